@@ -18,6 +18,7 @@
 pub mod damping;
 pub mod error;
 pub mod frequency;
+pub mod hybrid;
 mod kernel;
 pub mod modes;
 pub mod parameter;

@@ -86,7 +86,6 @@ pub fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes, Lin
 /// self-adjoint eigensolver, so the pencil is reduced with faer's own Cholesky factor and
 /// triangular solves, then `self_adjoint_eigen` solves the standard problem.
 /// Same errors and conventions as [`modes`].
-#[cfg(feature = "faer")]
 pub fn modes_faer(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes, LinearError> {
     use faer::linalg::triangular_solve::{
         solve_lower_triangular_in_place, solve_upper_triangular_in_place,

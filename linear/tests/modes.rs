@@ -52,7 +52,6 @@ fn two_dof_coupled_mass_eigenpairs() {
     }
 }
 
-#[cfg(feature = "faer")]
 #[test]
 fn faer_and_nalgebra_agree() {
     use hangoff_linear::modes::modes_faer;
@@ -200,7 +199,6 @@ fn bad_matrices_are_reported() {
         modal_damping_matrix(&m, &m, &neg),
         Err(LinearError::InvalidValue { .. })
     ));
-    #[cfg(feature = "faer")]
     {
         use hangoff_linear::modes::modes_faer;
         assert!(matches!(

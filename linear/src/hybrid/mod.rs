@@ -1,0 +1,235 @@
+//! Slack ropes and Coulomb bearing friction: the hang-off model as a piecewise-linear
+//! (hybrid) system, integrated exactly between switching instants that are located to a
+//! time tolerance (issue 7; model.md, "What the linear model leaves out").
+//!
+//! # The switching elements
+//! - **Slack** (option `slack`): segment j carries `T_j = a_j.q + b_j.qd + c_j.u` (its
+//!   [`crate::OutputRow`], `a_j = k_j g_j` with `g_j` the elongation per unit q) while its
+//!   elastic elongation `e_j = a_j.q + c_j^el.u` (the row without its rope-damping terms)
+//!   is positive, and nothing while it is negative: a rope cannot push. A slack segment's
+//!   terms `g_j T_j` leave M qdd + D qd + K q = f + B u entirely.
+//! - **Bearing friction** (option `friction`, thesis eq. 7.51-7.53): a sheave whose bearing
+//!   slips in direction `sigma = sign(alpha')` feels the moment `-sigma kappa N`, with the
+//!   radial load `N = T_a + T_b` of the segments on either side (taut ones only) and
+//!   `kappa = fr d_bore/2 sin(wrap/2)` [m]. A sheave at rest *sticks*: its DOF is removed
+//!   (`alpha` frozen, `alpha' = 0`) and the bearing supplies the moment `lambda` the rest of
+//!   the system needs to keep it there, as long as `|lambda| <= kappa N` (one coefficient
+//!   for sticking and sliding, as the thesis's model has). No sign function, so nothing
+//!   chatters: the sheave stays at rest exactly while the rope's moment is below the limit.
+//!
+//! Between switches each combination of states (a [`pattern`]) is a linear system
+//! `x' = A x + E w(t)` in the free DOFs, with `w = [u; 1; alpha_stuck]` linear in time over
+//! a communication step; it is solved exactly in its eigenvector basis ([`modal`]). Every
+//! switching condition is an affine function of (x, w) that must stay positive (a *guard*).
+//! [`search`] finds the first guard to turn negative with rigorous per-mode bounds on how
+//! far each guard can move over a sub-interval, bisecting only where a bound cannot rule a
+//! switch out, and locates the switch by bracketing to `time_tolerance`. So results do not
+//! depend on the communication step beyond that tolerance, and a switch (or a snap-load
+//! peak, tracked the same way) between communication points is never missed.
+//!
+//! A stinger with every rope slack falls freely (its DOF keeps only the gravity pendulum
+//! stiffness and the damping) until the ropes take load again; no special case is needed.
+//! The one thing the method cannot do is a DOF with neither stiffness nor damping (a
+//! defective state matrix); it reports that instead of producing NaN.
+
+pub mod modal;
+mod pattern;
+mod propagator;
+mod search;
+
+use nalgebra::{DMatrix, DVector};
+
+pub use pattern::{Bearing, Pattern};
+pub use propagator::HybridPropagator;
+
+use crate::{LinearError, LinearModel, OutputRow, INPUT_NAMES};
+
+/// One rope segment as the switching model sees it.
+#[derive(Debug, Clone)]
+pub struct RopeSegment {
+    /// Its tension row [N] (elastic and rope-damping parts), as in `LinearModel::segments`.
+    pub tension: OutputRow,
+    /// Axial stiffness k_j [N/m] (positive).
+    pub stiffness: f64,
+}
+
+/// The bearing of one sheave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BearingFriction {
+    /// Index into q of the sheave's rotation alpha.
+    pub dof: usize,
+    /// Indices into the segments of the rope segments on either side.
+    pub segments: [usize; 2],
+    /// Friction moment per newton of radial tension sum, `fr d_bore/2 sin(wrap/2)` [m].
+    pub moment_per_tension: f64,
+}
+
+/// What is switched on and how precisely switches are located.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HybridOptions {
+    /// Ropes go slack instead of pushing.
+    pub slack: bool,
+    /// Coulomb bearing friction with sticking.
+    pub friction: bool,
+    /// Switching instants are located to within this [s] (positive).
+    pub time_tolerance: f64,
+    /// The largest tension between communication points is found to within this [N].
+    pub peak_tolerance: f64,
+    /// A step with more switches than this is refused as chattering (Zeno behaviour).
+    pub max_events_per_step: usize,
+}
+
+impl Default for HybridOptions {
+    fn default() -> Self {
+        HybridOptions {
+            slack: true,
+            friction: false,
+            time_tolerance: 1e-6,
+            peak_tolerance: 100.0,
+            max_events_per_step: 10_000,
+        }
+    }
+}
+
+impl HybridOptions {
+    /// Check the tolerances.
+    pub fn check(&self) -> Result<(), LinearError> {
+        for (name, v) in [("time_tolerance", self.time_tolerance), ("peak_tolerance", self.peak_tolerance)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(LinearError::InvalidValue { name: name.into(), value: v, reason: "must be positive and finite".into() });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A switch, at `time` [s] after the start of the step in which it happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    pub time: f64,
+    pub kind: EventKind,
+}
+
+/// What switched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// Segment (index into the segments) went slack.
+    Slack(usize),
+    /// Segment took load again.
+    Taut(usize),
+    /// The sheave of bearing (index into the bearings) came to rest and stuck.
+    Stick(usize),
+    /// The bearing started slipping in this direction (+1 / -1 of alpha').
+    Slip(usize, i8),
+}
+
+/// The linear model's pieces the switching model is assembled from: the parts of M, D,
+/// K, f, B that no rope segment contributes ("rest"), and each segment's terms.
+#[derive(Debug, Clone)]
+pub struct HybridModel {
+    pub(crate) n: usize,
+    pub(crate) mass: DMatrix<f64>,
+    pub(crate) stiffness_rest: DMatrix<f64>,
+    pub(crate) damping_rest: DMatrix<f64>,
+    pub(crate) input_rest: DMatrix<f64>,
+    pub(crate) forcing: DVector<f64>,
+    pub(crate) segments: Vec<SegmentTerms>,
+    pub(crate) bearings: Vec<BearingFriction>,
+}
+
+/// `g` (elongation per unit q) and the tension row split into its parts.
+#[derive(Debug, Clone)]
+pub(crate) struct SegmentTerms {
+    pub g: DVector<f64>,
+    pub row: OutputRow,
+    /// The row's u part without the rope-damping (velocity) entries.
+    pub elastic_u: DVector<f64>,
+}
+
+/// Inputs 3..6 are velocities: they reach a tension only through rope damping.
+const VELOCITY_INPUTS: std::ops::Range<usize> = 3..6;
+
+impl HybridModel {
+    /// Split `model` (its damping assembled to a matrix) into segment terms and the rest.
+    /// `forcing` is the static forcing [N m]: gravity, plus buoyancy where there is any.
+    /// `stiffness[j]` is segment j's k_j; `bearings` may be empty when friction is off.
+    pub fn new(
+        model: &LinearModel,
+        forcing: DVector<f64>,
+        stiffness: &[f64],
+        bearings: Vec<BearingFriction>,
+    ) -> Result<Self, LinearError> {
+        model.check_dimensions()?;
+        let n = model.n_dof();
+        if stiffness.len() != model.segments.len() || forcing.len() != n {
+            return Err(LinearError::Dimension(format!(
+                "{} segment stiffnesses and {} forcing entries for {} segments and {n} DOFs",
+                stiffness.len(),
+                forcing.len(),
+                model.segments.len()
+            )));
+        }
+        crate::finite("forcing", forcing.as_slice())?;
+        let damping = model.damping_matrix()?;
+        let d_scale = damping.abs().max();
+        let mut k_rest = model.stiffness.clone();
+        let mut d_rest = damping;
+        let mut b_rest = model.input_matrix.clone();
+        let mut segments = Vec::with_capacity(stiffness.len());
+        for (row, &k) in model.segments.iter().zip(stiffness) {
+            if !(k > 0.0 && k.is_finite()) {
+                return Err(LinearError::InvalidValue { name: format!("stiffness of {}", row.name), value: k, reason: "must be positive".into() });
+            }
+            let g = &row.q / k;
+            k_rest -= &g * row.q.transpose();
+            d_rest -= &g * row.qd.transpose();
+            b_rest += &g * row.u.transpose();
+            let mut elastic_u = row.u.clone();
+            for i in VELOCITY_INPUTS {
+                elastic_u[i] = 0.0;
+            }
+            segments.push(SegmentTerms { g, row: row.clone(), elastic_u });
+        }
+        // What is left of K in a sheave's row is rounding of the subtraction; the gravity
+        // pendulum term in K_phiphi is many orders above it.
+        flush(&mut k_rest, model.stiffness.abs().max());
+        flush(&mut d_rest, d_scale);
+        flush(&mut b_rest, model.input_matrix.abs().max());
+        for b in &bearings {
+            if b.dof >= n || b.segments.iter().any(|&s| s >= segments.len()) {
+                return Err(LinearError::Dimension(format!("bearing of DOF {} refers to a DOF or segment that does not exist", b.dof)));
+            }
+            if !(b.moment_per_tension >= 0.0 && b.moment_per_tension.is_finite()) {
+                return Err(LinearError::InvalidValue { name: format!("friction moment per tension of DOF {}", b.dof), value: b.moment_per_tension, reason: "must be non-negative".into() });
+            }
+        }
+        Ok(HybridModel { n, mass: model.mass.clone(), stiffness_rest: k_rest, damping_rest: d_rest, input_rest: b_rest, forcing, segments, bearings })
+    }
+
+    /// Number of DOFs.
+    pub fn n_dof(&self) -> usize {
+        self.n
+    }
+
+    /// Number of rope segments.
+    pub fn n_segments(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// The bearings, in the order events refer to them.
+    pub fn bearings(&self) -> &[BearingFriction] {
+        &self.bearings
+    }
+}
+
+fn flush(m: &mut DMatrix<f64>, scale: f64) {
+    let tiny = 1e-12 * scale;
+    m.iter_mut().for_each(|v| {
+        if v.abs() < tiny {
+            *v = 0.0
+        }
+    });
+}
+
+/// Number of inputs of the model.
+pub(crate) const N_U: usize = INPUT_NAMES.len();

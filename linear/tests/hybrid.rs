@@ -1,0 +1,226 @@
+//! The slack/friction model against closed-form answers.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use hangoff_linear::hybrid::{
+    BearingFriction, Event, EventKind, HybridModel, HybridOptions, HybridPropagator,
+};
+use hangoff_linear::{DampingModel, LinearModel, OutputRow, Propagator, Integrator};
+use nalgebra::{DMatrix, DVector};
+
+const G: f64 = 9.81;
+const SURGE: usize = 0;
+const HEAVE: usize = 1;
+
+/// A mass m hanging from a rope of stiffness k whose top moves with the ship's heave z.
+/// DOF y: the mass's height [m]; elongation z - y; a dashpot of damping ratio `zeta` on y
+/// (an undamped free DOF is a Jordan block, which the modal method refuses; 1e-7 changes
+/// the closed-form answers by some 1e-7 relative).
+fn hanging_mass(m: f64, k: f64, zeta: f64) -> (LinearModel, Vec<f64>) {
+    let mut row = OutputRow::zeros("segment_rope_1", 1);
+    row.q[0] = -k;
+    row.u[HEAVE] = k;
+    let c = 2.0 * zeta * (k * m).sqrt();
+    let mut b = DMatrix::zeros(1, 9);
+    b[(0, HEAVE)] = k;
+    let model = LinearModel {
+        dof_names: vec!["y".into()],
+        mass: DMatrix::from_element(1, 1, m),
+        stiffness: DMatrix::from_element(1, 1, k),
+        damping: DampingModel::Matrix(DMatrix::from_element(1, 1, c)),
+        gravity_force: DVector::from_element(1, -m * G),
+        input_matrix: b,
+        outputs: vec![row.clone()],
+        segments: vec![row],
+    };
+    (model, vec![k])
+}
+
+fn start(model: &LinearModel, k: &[f64], options: HybridOptions, bearings: Vec<BearingFriction>) -> HybridPropagator {
+    let hm = HybridModel::new(model, model.gravity_force.clone(), k, bearings).unwrap();
+    HybridPropagator::new(Arc::new(hm), options).unwrap()
+}
+
+/// Run `t_end` seconds of the ship moving down at `v` from rest in steps of `h`; events
+/// with absolute times, and the largest tension seen.
+fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, f64) {
+    let (m, k, v) = (1000.0, 1.0e6, 0.5);
+    let (model, ks) = hanging_mass(m, k, 1e-7);
+    let options = HybridOptions { slack: true, time_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+    let mut p = start(&model, &ks, options, Vec::new());
+    let q0 = DVector::from_element(1, -m * G / k);
+    p.set_state(&q0, &DVector::zeros(1), &[0.0; 9]).unwrap();
+    let mut events = Vec::new();
+    let mut peak: f64 = 0.0;
+    let n = (t_end / h).round() as usize;
+    for i in 0..n {
+        let t0 = i as f64 * h;
+        let mut u = [0.0; 9];
+        u[HEAVE] = -v * t0;
+        u[3 + HEAVE] = -v;
+        let mut du = [0.0; 9];
+        du[HEAVE] = -v;
+        p.step(&u, &du, h).unwrap();
+        events.extend(p.last_events().iter().map(|e| Event { time: e.time + t0, kind: e.kind }));
+        peak = peak.max(p.last_peak_tension().0);
+    }
+    (events, peak)
+}
+
+/// Closed forms (ship moving down at v from static equilibrium): the rope slackens at
+/// t_s = asin(g / (w v)) / w, the mass flies freely (rope slack while v cos(w t_s) tau >
+/// g tau^2 / 2) for tau_f = 2 v cos(w t_s) / g, and the rope, taking load at the relative
+/// speed v cos(w t_s), stretches to g/w^2 + sqrt((g/w^2)^2 + (v cos(w t_s)/w)^2) (energy
+/// balance of the mass on the rope under gravity).
+fn drop_closed_form() -> (f64, f64, f64) {
+    let (m, k, v) = (1000.0f64, 1.0e6f64, 0.5f64);
+    let w = (k / m).sqrt();
+    let ts = (G / (w * v)).asin() / w;
+    let vr = v * (w * ts).cos();
+    let tf = 2.0 * vr / G;
+    let s = G / (w * w);
+    let peak = k * (s + (s * s + (vr / w).powi(2)).sqrt());
+    (ts, tf, peak)
+}
+
+#[test]
+fn a_dropped_rope_slackens_flies_and_snaps_as_the_closed_form_says() {
+    let (ts, tf, peak) = drop_closed_form();
+    let tol = 1e-7;
+    let (events, seen_peak) = drop_run(0.05, 0.25, tol);
+    assert!(events.len() >= 2, "{events:?}");
+    assert_eq!(events[0].kind, EventKind::Slack(0));
+    assert_eq!(events[1].kind, EventKind::Taut(0));
+    // The located times sit just past the switch, within the tolerance (plus the 1e-7
+    // damping ratio's effect, some 1e-9 s here).
+    assert!((events[0].time - ts).abs() < 3.0 * tol, "slack at {} vs {ts}", events[0].time);
+    assert!((events[1].time - events[0].time - tf).abs() < 3.0 * tol, "flight {} vs {tf}", events[1].time - events[0].time);
+    assert!((seen_peak - peak).abs() < 1e-4 * peak + 2.0, "peak {seen_peak} vs {peak}");
+}
+
+#[test]
+fn switch_times_and_peaks_do_not_depend_on_the_communication_step() {
+    let tol = 1e-6;
+    let (coarse, peak_coarse) = drop_run(1.0, 3.0, tol);
+    let (fine, peak_fine) = drop_run(0.01, 3.0, tol);
+    assert!(coarse.len() > 10, "the mass bounces repeatedly: {coarse:?}");
+    assert_eq!(coarse.len(), fine.len());
+    for (a, b) in coarse.iter().zip(&fine) {
+        assert_eq!(a.kind, b.kind);
+        assert!((a.time - b.time).abs() < 2.0 * tol, "{a:?} vs {b:?}");
+    }
+    assert!((peak_coarse - peak_fine).abs() < 2.0, "{peak_coarse} vs {peak_fine}");
+}
+
+/// A sheave (inertia J, radius R) between two ropes of stiffness k whose far ends the ship
+/// moves by s_a (surge) and s_b (heave): T_a = k (s_a + R alpha), T_b = k (s_b - R alpha),
+/// rope moment R (T_b - T_a), radial load T_a + T_b = k (s_a + s_b) whatever alpha is.
+fn sheave(j: f64, r: f64, k: f64) -> (LinearModel, Vec<f64>) {
+    let mut ta = OutputRow::zeros("segment_a_1", 1);
+    ta.q[0] = k * r;
+    ta.u[SURGE] = k;
+    let mut tb = OutputRow::zeros("segment_b_1", 1);
+    tb.q[0] = -k * r;
+    tb.u[HEAVE] = k;
+    let mut b = DMatrix::zeros(1, 9);
+    b[(0, SURGE)] = -k * r;
+    b[(0, HEAVE)] = k * r;
+    let model = LinearModel {
+        dof_names: vec!["alpha_1".into()],
+        mass: DMatrix::from_element(1, 1, j),
+        stiffness: DMatrix::from_element(1, 1, 2.0 * k * r * r),
+        damping: DampingModel::None,
+        gravity_force: DVector::zeros(1),
+        input_matrix: b,
+        outputs: vec![],
+        segments: vec![ta, tb],
+    };
+    (model, vec![k, k])
+}
+
+/// Run a sheave held still by the ropes' pretension; returns alpha after every step and
+/// the events with absolute times.
+fn sheave_run(moment_over_limit: f64, t_end: f64, h: f64) -> (Vec<f64>, Vec<Event>, f64, f64) {
+    let (j, r, k) = (5.0, 0.5, 1.0e5);
+    let (model, ks) = sheave(j, r, k);
+    let kappa = 0.01;
+    // Pretension 1 kN per rope (s_a + s_b = 0.02 m): limit kappa N = 0.2 N m.
+    let n_load = 2000.0;
+    let limit = kappa * n_load;
+    // Rope moment R k (s_b - s_a) = moment_over_limit * limit.
+    let diff = moment_over_limit * limit / (r * k);
+    let (sa, sb) = (0.5 * (n_load / k - diff), 0.5 * (n_load / k + diff));
+    let options = HybridOptions { slack: false, friction: true, time_tolerance: 1e-9, ..Default::default() };
+    let bearing = BearingFriction { dof: 0, segments: [0, 1], moment_per_tension: kappa };
+    let mut p = start(&model, &ks, options, vec![bearing]);
+    let mut u = [0.0; 9];
+    u[SURGE] = sa;
+    u[HEAVE] = sb;
+    p.set_state(&DVector::zeros(1), &DVector::zeros(1), &u).unwrap();
+    let mut alpha = Vec::new();
+    let mut events = Vec::new();
+    for i in 0..(t_end / h).round() as usize {
+        p.step(&u, &[0.0; 9], h).unwrap();
+        events.extend(p.last_events().iter().map(|e| Event { time: e.time + i as f64 * h, kind: e.kind }));
+        alpha.push(p.q()[0]);
+    }
+    let stiffness = 2.0 * k * r * r;
+    let omega = (stiffness / j).sqrt();
+    (alpha, events, limit / stiffness, omega)
+}
+
+#[test]
+fn a_sheave_below_the_friction_limit_does_not_move() {
+    let (alpha, events, _, _) = sheave_run(0.9, 5.0, 0.1);
+    assert!(events.is_empty(), "{events:?}");
+    assert!(alpha.iter().all(|&a| a == 0.0), "{alpha:?}");
+}
+
+#[test]
+fn a_sheave_above_the_limit_moves_as_a_coulomb_oscillator_and_sticks_in_the_dead_band() {
+    // Rope moment 4 kappa N on a sheave at rest with rope stiffness K_r = 2 k R^2: it slips
+    // forward about the shifted centre (M - kappa N)/K_r for half a period pi/w, reaching
+    // 2 (M - kappa N)/K_r = 6 kappa N/K_r; there the rope moment M - K_r alpha = -2 kappa N
+    // exceeds the limit, so it slips back about (M + kappa N)/K_r for another half period to
+    // 4 kappa N/K_r, where the rope moment is 0 and the bearing holds it for good.
+    let (alpha, events, unit, omega) = sheave_run(4.0, 2.0, 0.01);
+    let half = PI / omega;
+    let kinds: Vec<_> = events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, vec![EventKind::Slip(0, 1), EventKind::Slip(0, -1), EventKind::Stick(0)], "{events:?}");
+    assert!(events[0].time.abs() < 1e-12);
+    assert!((events[1].time - half).abs() < 1e-8, "{} vs {half}", events[1].time);
+    assert!((events[2].time - 2.0 * half).abs() < 1e-8, "{} vs {}", events[2].time, 2.0 * half);
+    let last = *alpha.last().unwrap();
+    assert!((last - 4.0 * unit).abs() < 1e-9 * unit.max(1e-12) + 1e-12, "{last} vs {}", 4.0 * unit);
+    // Slipping forward, alpha = 3 kappa N/K_r (1 - cos w t): the rope moment minus the
+    // friction limit accelerates it.
+    let first_t = 0.01;
+    let expected = 3.0 * unit * (1.0 - (omega * first_t).cos());
+    assert!((alpha[0] - expected).abs() < 1e-9 * expected, "{} vs {expected}", alpha[0]);
+}
+
+/// With nothing going slack the switching model is the linear model: compare with the
+/// exact linear propagator on a small damped model.
+#[test]
+fn without_switches_the_hybrid_propagator_is_the_linear_one() {
+    let (model, ks) = hanging_mass(1000.0, 1.0e6, 0.02);
+    let mut lin = Propagator::new(&model, Integrator::Direct, model.segments.clone()).unwrap();
+    let mut hyb = start(&model, &ks, HybridOptions::default(), Vec::new());
+    let q0 = DVector::from_element(1, -1000.0 * G / 1.0e6);
+    lin.set_physical_state(&q0, &DVector::zeros(1)).unwrap();
+    hyb.set_state(&q0, &DVector::zeros(1), &[0.0; 9]).unwrap();
+    for i in 0..200 {
+        let t = i as f64 * 0.05;
+        let mut u = [0.0; 9];
+        u[HEAVE] = 0.002 * (3.0 * t).sin();
+        let mut du = [0.0; 9];
+        du[HEAVE] = (0.002 * (3.0 * (t + 0.05)).sin() - u[HEAVE]) / 0.05;
+        lin.step(&u, &du, 0.05).unwrap();
+        hyb.step(&u, &du, 0.05).unwrap();
+        assert!(hyb.last_events().is_empty());
+        let (q, qd) = lin.physical_state();
+        assert!((q[0] - hyb.q()[0]).abs() < 1e-12 * q0[0].abs(), "{} vs {}", q[0], hyb.q()[0]);
+        assert!((qd[0] - hyb.qd()[0]).abs() < 1e-9, "{} vs {}", qd[0], hyb.qd()[0]);
+    }
+}
