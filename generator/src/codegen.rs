@@ -55,7 +55,7 @@ struct ParamContext {
     unit_lit: String,
     description_lit: String,
     start: String,
-    kind: &'static str,
+    kind: String,
 }
 
 #[derive(Serialize)]
@@ -140,12 +140,23 @@ impl Names {
     }
 }
 
-fn kind_name(k: ParameterKind) -> &'static str {
+fn kind_name(k: ParameterKind) -> String {
     match k {
-        ParameterKind::Positive => "Positive",
-        ParameterKind::NonNegative => "NonNegative",
-        ParameterKind::Fraction => "Fraction",
+        ParameterKind::Positive => "Positive".into(),
+        ParameterKind::NonNegative => "NonNegative".into(),
+        ParameterKind::Fraction => "Fraction".into(),
+        ParameterKind::WaterLevel { hinge_z } => format!("WaterLevel {{ hinge_z: {} }}", float_lit(hinge_z)),
     }
+}
+
+/// A finite f64 as a Rust literal that reads back to the same bits (`{:?}` is the shortest
+/// round-tripping form and always has a `.` or an exponent).
+fn float_lit(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn point_lit(p: [f64; 2]) -> String {
+    format!("[{}, {}]", float_lit(p[0]), float_lit(p[1]))
 }
 
 fn xml_escape(s: &str) -> String {
@@ -163,6 +174,7 @@ fn base_unit(name: &str) -> Option<&'static str> {
         "rad/s2" => r#"rad="1" s="-2""#,
         "N" => r#"kg="1" m="1" s="-2""#,
         "kg" => r#"kg="1""#,
+        "kg/m3" => r#"kg="1" m="-3""#,
         "N/m" => r#"kg="1" s="-2""#,
         "N.m" => r#"kg="1" m="2" s="-2""#,
         "kg.m2" => r#"kg="1" m="2""#,
@@ -280,6 +292,57 @@ impl Reeving {
             },
         ];
         ctx.insert("row_groups", &groups);
+        // Data of the options outside the linear equations: rope segments and sheave
+        // contacts (slack, bearing friction), displacing parts (static buoyancy).
+        let segment_names: Vec<String> = eq.segments.iter().map(|r| r.name.clone()).collect();
+        let stiffness_exprs: Vec<serde_json::Value> = m
+            .cables
+            .iter()
+            .flat_map(|c| c.segments.iter())
+            .zip(&segment_names)
+            .map(|(seg, name)| serde_json::json!({"expr": names.expr(&seg.stiffness), "name": name}))
+            .collect();
+        ctx.insert("segment_stiffness", &stiffness_exprs);
+        let contacts: Vec<serde_json::Value> = m
+            .sheave_contacts()
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "dof": c.dof,
+                    "a": c.segments[0],
+                    "b": c.segments[1],
+                    "wrap": float_lit(c.wrap_angle),
+                    "radius": float_lit(c.radius),
+                    "comment": format!("{}: {} -> {}", names.dofs[c.dof], segment_names[c.segments[0]], segment_names[c.segments[1]]),
+                })
+            })
+            .collect();
+        ctx.insert("sheave_contacts", &contacts);
+        ctx.insert("hinge", &point_lit(m.hinge));
+        let buoyant: Vec<serde_json::Value> = m
+            .buoyant_parts()
+            .iter()
+            .map(|b| {
+                let shape = match b.shape {
+                    hangoff_linear::BuoyantShape::Rod { from, to, volume_per_m } => format!(
+                        "BuoyantShape::Rod {{ from: {}, to: {}, volume_per_m: {} }}",
+                        point_lit(from),
+                        point_lit(to),
+                        float_lit(volume_per_m)
+                    ),
+                    hangoff_linear::BuoyantShape::Point { at, volume } => {
+                        format!("BuoyantShape::Point {{ at: {}, volume: {} }}", point_lit(at), float_lit(volume))
+                    }
+                };
+                serde_json::json!({"name_lit": lit(&b.name), "shape": shape})
+            })
+            .collect();
+        ctx.insert("buoyant_parts", &buoyant);
+        ctx.insert("p_g", &const_name(crate::validate::GRAVITY));
+        ctx.insert("p_friction_coefficient", &const_name(crate::validate::FRICTION_COEFFICIENT));
+        ctx.insert("p_bore_diameter", &const_name(crate::validate::BORE_DIAMETER));
+        ctx.insert("p_water_level", &const_name(crate::validate::WATER_LEVEL));
+        ctx.insert("p_water_density", &const_name(crate::validate::WATER_DENSITY));
         ctx.insert("viscous", &eq.viscous.as_ref().map(|d| names.sym(d)));
         ctx.insert("rope_damping", &eq.rope_damping.as_ref().map(|d| names.sym(d)));
         let modal = m.damping.modal.as_ref().map(|ranges| {

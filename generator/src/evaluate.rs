@@ -59,14 +59,36 @@ pub fn evaluate(model: &Model, eq: &Equations, p: &[f64], damping: DampingKind) 
             .map(|(i, r)| row(r, if rope { extra.as_ref().map(|e| &e[i]) } else { None }, p))
             .collect()
     };
+    let param = |name: &str| p[model.parameter_index(name).expect("a parameter every model has")];
+    let n = eq.gravity.len();
+    let buoyancy = model.buoyant_parts();
+    let (water_level, water_density) = (param(crate::validate::WATER_LEVEL), param(crate::validate::WATER_DENSITY));
+    // Static forcing: gravity plus the static buoyancy of the submerged parts.
+    let gravity_force = DVector::from_iterator(n, eq.gravity.iter().map(|g| g.eval(p)))
+        + hangoff_linear::static_buoyancy_force(
+            model.hinge,
+            &buoyancy,
+            water_level,
+            water_density,
+            param(crate::validate::GRAVITY),
+            n,
+        );
     LinearModel {
         dof_names: eq.dof_names.clone(),
         mass,
         stiffness,
         damping: damping_model,
-        gravity_force: DVector::from_iterator(eq.gravity.len(), eq.gravity.iter().map(|g| g.eval(p))),
+        gravity_force,
         input_matrix: input,
         outputs: rows(&eq.outputs, &eq.rope_outputs),
         segments: rows(&eq.segments, &eq.rope_segments),
+        segment_stiffness: model.cables.iter().flat_map(|c| c.segments.iter().map(|s| s.stiffness.eval(p))).collect(),
+        sheave_contacts: model.sheave_contacts(),
+        friction_coefficient: param(crate::validate::FRICTION_COEFFICIENT),
+        bore_diameter: param(crate::validate::BORE_DIAMETER),
+        hinge: model.hinge,
+        buoyancy,
+        water_level,
+        water_density,
     }
 }

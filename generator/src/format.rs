@@ -42,8 +42,43 @@ pub struct ReevingFile {
     pub cables: Vec<CableSpec>,
     #[serde(default)]
     pub damping: Option<DampingSpec>,
+    /// Sheave bearing friction constants (thesis eq. 7.51); defaults when absent.
+    #[serde(default)]
+    pub friction: Option<FrictionSpec>,
+    /// Still water for the static buoyancy (thesis 7.3.5); the stinger is dry when absent.
+    #[serde(default)]
+    pub buoyancy: Option<BuoyancySpec>,
     #[serde(default)]
     pub sets: BTreeMap<String, SetSpec>,
+}
+
+/// `[friction]`: the constants of the sheaves' bearing friction M_f = fr d_bore / 2 N
+/// (thesis eq. 7.51). They become the FMU parameters `friction_coefficient` and
+/// `bore_diameter`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    /// Friction coefficient of the double-row cylindrical roller bearings (dimensionless,
+    /// default 0.0011).
+    #[serde(default)]
+    pub coefficient: Option<f64>,
+    /// Bore diameter of the bearings [m] (default 0.25).
+    #[serde(default)]
+    pub bore_diameter: Option<f64>,
+}
+
+/// `[buoyancy]`: the still water surface and density. They become the FMU parameters
+/// `water_level` and `water_density`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuoyancySpec {
+    /// z of the still water surface in the ship frame [m] (relative to the ship's CoG, z
+    /// up; typically negative). Default: 10 m below the lowest point of the stinger.
+    #[serde(default)]
+    pub water_level: Option<f64>,
+    /// Water density [kg/m^3] (default 1025).
+    #[serde(default)]
+    pub water_density: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -122,6 +157,13 @@ pub struct PartSpec {
     /// the shifted CoG.
     #[serde(default)]
     pub cog_offset: Option<[f64; 2]>,
+    /// Volume of water a `rod` part displaces per metre of its length [m^3/m] (static
+    /// buoyancy, thesis 7.3.5), along the rod's centre line from `from` to `to`.
+    #[serde(default)]
+    pub displaced_volume_per_m: Option<f64>,
+    /// Volume of water an `at` or `cog` part displaces [m^3], centred at its point.
+    #[serde(default)]
+    pub displaced_volume: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -28,7 +28,11 @@ pub struct Part {
     pub cog: [f64; 2],
     /// Rotational inertia about the part's own CoG [kg m^2].
     pub inertia: Poly,
+    /// The water it displaces, reference geometry (static buoyancy), when given.
+    pub buoyancy: Option<BuoyantShape>,
 }
+
+pub use hangoff_linear::{BuoyantPart, BuoyantShape, SheaveContact};
 
 pub use crate::format::{Carrier, LoadCellEnd, TerminalKind};
 
@@ -234,6 +238,54 @@ impl Model {
             }
         }
         v
+    }
+
+    /// The parts that displace water, file order.
+    pub fn buoyant_parts(&self) -> Vec<BuoyantPart> {
+        self.parts
+            .iter()
+            .filter_map(|p| p.buoyancy.clone().map(|shape| BuoyantPart { name: p.name.clone(), shape }))
+            .collect()
+    }
+
+    /// Index of the first segment of each cable in the flat segment list (cable by cable,
+    /// path order: the order of `LinearModel::segments`).
+    pub fn segment_offsets(&self) -> Vec<usize> {
+        self.cables
+            .iter()
+            .scan(0, |acc, c| {
+                let o = *acc;
+                *acc += c.segments.len();
+                Some(o)
+            })
+            .collect()
+    }
+
+    /// The rope contact of every sheave, in DOF order: the segments on either side in the
+    /// path of the cable that runs over it, and its wrap angle from the reference geometry
+    /// (the angle between the incoming and outgoing path directions).
+    pub fn sheave_contacts(&self) -> Vec<SheaveContact> {
+        let offsets = self.segment_offsets();
+        (0..self.sheaves.len())
+            .map(|s| {
+                let (c, pos) = self
+                    .cables
+                    .iter()
+                    .enumerate()
+                    .find_map(|(c, cable)| cable.sheaves.iter().position(|&x| x == s).map(|pos| (c, pos)))
+                    .expect("validation puts every sheave on exactly one cable");
+                // Path element pos + 1 is this sheave: segment pos ends there, pos + 1 starts.
+                let cable = &self.cables[c];
+                let (a, b) = (&cable.segments[pos], &cable.segments[pos + 1]);
+                let cos = (a.direction[0] * b.direction[0] + a.direction[1] * b.direction[1]).clamp(-1.0, 1.0);
+                SheaveContact {
+                    dof: 1 + s,
+                    segments: [offsets[c] + pos, offsets[c] + pos + 1],
+                    wrap_angle: cos.acos(),
+                    radius: self.sheaves[s].radius,
+                }
+            })
+            .collect()
     }
 
     /// Damping model for a set (or the file's default).

@@ -13,6 +13,20 @@ use crate::poly::Poly;
 pub const GRAVITY: &str = "g";
 const STANDARD_GRAVITY: f64 = 9.80665;
 
+/// Parameters every model has, from the `[friction]` and `[buoyancy]` sections (or their
+/// defaults): FMU parameters like the named ones, but reserved names that a file cannot
+/// declare in `[parameters]` or use elsewhere (a parameter set may override them).
+pub const FRICTION_COEFFICIENT: &str = "friction_coefficient";
+pub const BORE_DIAMETER: &str = "bore_diameter";
+pub const WATER_LEVEL: &str = "water_level";
+pub const WATER_DENSITY: &str = "water_density";
+pub const RESERVED: [&str; 4] = [FRICTION_COEFFICIENT, BORE_DIAMETER, WATER_LEVEL, WATER_DENSITY];
+
+/// The default water level: this far below the lowest point of the stinger's reference
+/// geometry (rounded down to a whole metre), so a file without `[buoyancy]` keeps its
+/// stinger out of the water (the thesis's case).
+pub const DRY_WATER_MARGIN: f64 = 10.0;
+
 struct Builder {
     parameters: Vec<model::Parameter>,
     used: Vec<bool>,
@@ -178,6 +192,14 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if !value.is_finite() {
             return Err(Invalid::new(field, "value must be a finite number"));
         }
+        if RESERVED.contains(&name.as_str()) {
+            let section = if name.starts_with("water") { "buoyancy" } else { "friction" };
+            let key = if name == FRICTION_COEFFICIENT { "coefficient" } else { name.as_str() };
+            return Err(Invalid::new(
+                field,
+                format!("'{name}' is a reserved parameter: give its value as `{key}` in [{section}]"),
+            ));
+        }
         parameters.push(model::Parameter { name: name.clone(), value, unit, description, kind: ParameterKind::NonNegative });
     }
     if !parameters.iter().any(|p| p.name == GRAVITY) {
@@ -239,6 +261,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if given != 1 {
             return Err(Invalid::new(&field, "give exactly one of `rod`, `cog` or `at`"));
         }
+        let mut rod_ends = None;
         let (mut cog, inertia) = if let Some(rod) = &p.rod {
             let a = b.stinger_point(&rod.from, &format!("{field}.rod.from"), &hinge_name)?;
             let e = b.stinger_point(&rod.to, &format!("{field}.rod.to"), &hinge_name)?;
@@ -246,6 +269,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             if l2 == 0.0 {
                 return Err(Invalid::new(format!("{field}.rod"), "a rod needs two different end points"));
             }
+            rod_ends = Some((a, e));
             ([(a[0] + e[0]) / 2.0, (a[1] + e[1]) / 2.0], mass.scaled(l2 / 12.0))
         } else if let Some(c) = &p.cog {
             let cog = b.stinger_point(c, &format!("{field}.cog"), &hinge_name)?;
@@ -261,6 +285,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if p.inertia.is_some() && p.cog.is_none() {
             return Err(Invalid::new(format!("{field}.inertia"), "only a part given by `cog` takes an inertia"));
         }
+        let geometric_point = cog;
         if let Some(off) = p.cog_offset {
             if p.at.is_some() {
                 return Err(Invalid::new(format!("{field}.cog_offset"), "a point mass has no CoG to correct; move `at`"));
@@ -271,7 +296,38 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if p.name.trim().is_empty() {
             return Err(Invalid::new(format!("{field}.name"), "must not be empty"));
         }
-        parts.push(Part { name: p.name.clone(), mass, cog, inertia });
+        // Static buoyancy: the displacing geometry is the rod's centre line, or the point
+        // (`at`, or the CoG of a `cog` part); a `cog_offset` moves the mass, not the water.
+        let volume = |v: f64, key: &str| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(Invalid::new(format!("{field}.{key}"), format!("{v} must be a non-negative volume")))
+            }
+        };
+        let buoyancy = match (p.displaced_volume_per_m, p.displaced_volume, rod_ends) {
+            (Some(_), Some(_), _) => {
+                return Err(Invalid::new(&field, "give `displaced_volume_per_m` (a rod) or `displaced_volume` (a point), not both"))
+            }
+            (Some(v), None, Some((from, to))) => {
+                Some(BuoyantShape::Rod { from, to, volume_per_m: volume(v, "displaced_volume_per_m")? })
+            }
+            (Some(_), None, None) => {
+                return Err(Invalid::new(
+                    format!("{field}.displaced_volume_per_m"),
+                    "only a `rod` part has a length; give a point part's `displaced_volume` [m^3]",
+                ))
+            }
+            (None, Some(_), Some(_)) => {
+                return Err(Invalid::new(
+                    format!("{field}.displaced_volume"),
+                    "a `rod` part displaces water along its length: give `displaced_volume_per_m` [m^3/m]",
+                ))
+            }
+            (None, Some(v), None) => Some(BuoyantShape::Point { at: geometric_point, volume: volume(v, "displaced_volume")? }),
+            (None, None, _) => None,
+        };
+        parts.push(Part { name: p.name.clone(), mass, cog, inertia, buoyancy });
     }
 
     // Sheaves.
@@ -519,6 +575,67 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             damping.rope = Some(b.value(&r.beta, "damping.rope.beta", ParameterKind::NonNegative)?);
         }
         default_damping = damping_kind(&d.model, &damping, "damping.model")?;
+    }
+
+    // Friction and buoyancy constants: always parameters (reserved names), from their
+    // sections or the defaults.
+    let friction = file.friction.as_ref();
+    let water = file.buoyancy.as_ref();
+    let lowest = b
+        .stinger_points
+        .values()
+        .map(|p| p[1])
+        .chain(parts.iter().flat_map(|p| {
+            let mut z = vec![p.cog[1]];
+            match &p.buoyancy {
+                Some(BuoyantShape::Rod { from, to, .. }) => z.extend([from[1], to[1]]),
+                Some(BuoyantShape::Point { at, .. }) => z.push(at[1]),
+                None => {}
+            }
+            z
+        }))
+        .chain(sheaves.iter().filter(|s| s.carrier == Carrier::Stinger).map(|s| s.position[1]))
+        .fold(hinge[1], f64::min);
+    let reserved = [
+        (
+            FRICTION_COEFFICIENT,
+            friction.and_then(|f| f.coefficient).unwrap_or(hangoff_linear::DEFAULT_FRICTION_COEFFICIENT),
+            "friction.coefficient",
+            ParameterKind::NonNegative,
+            "1",
+            "friction coefficient of the sheaves' double-row cylindrical roller bearings (thesis eq. 7.51)",
+        ),
+        (
+            BORE_DIAMETER,
+            friction.and_then(|f| f.bore_diameter).unwrap_or(hangoff_linear::DEFAULT_BORE_DIAMETER),
+            "friction.bore_diameter",
+            ParameterKind::NonNegative,
+            "m",
+            "bore diameter of the sheaves' bearings (thesis eq. 7.51)",
+        ),
+        (
+            WATER_LEVEL,
+            water.and_then(|w| w.water_level).unwrap_or((lowest - DRY_WATER_MARGIN).floor()),
+            "buoyancy.water_level",
+            ParameterKind::WaterLevel { hinge_z: hinge[1] },
+            "m",
+            "z of the still water surface in the ship frame (from the ship's CoG, z up); must lie below the hinge",
+        ),
+        (
+            WATER_DENSITY,
+            water.and_then(|w| w.water_density).unwrap_or(hangoff_linear::DEFAULT_WATER_DENSITY),
+            "buoyancy.water_density",
+            ParameterKind::NonNegative,
+            "kg/m3",
+            "water density (static buoyancy of the submerged stinger parts)",
+        ),
+    ];
+    for (name, value, field, kind, unit, description) in reserved {
+        if let Some(why) = kind.violation(value) {
+            return Err(Invalid::new(field, format!("{value} {why}")));
+        }
+        b.parameters.push(model::Parameter { name: name.into(), value, unit: unit.into(), description: description.into(), kind });
+        b.used.push(true);
     }
 
     // Parameter sets.

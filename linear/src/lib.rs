@@ -10,11 +10,18 @@
 //! ([`INPUT_NAMES`]): ship surge [m], heave [m], pitch [rad] at the ship's CoG, then their
 //! velocities and accelerations. Forces are in N, moments in N m, everything SI.
 //!
+//! Besides the linear equations, a [`LinearModel`] carries the data of the options that
+//! model.md lists as left out of the linear model: the stiffness and neighbourhood of the
+//! rope segments and the bearing constants (for slack ropes and Coulomb friction), and the
+//! displacing parts of the stinger (static buoyancy, [`buoyancy`], already included in
+//! `gravity_force`).
+//!
 //! This crate holds only numbers: the generator builds a [`LinearModel`] from a reeving
 //! file (interpreting its symbolic coefficients), and the FMU builds the same structure
 //! from the generated Rust code. What both then do with it (damping assembly, static
 //! equilibrium, modes, exact propagation, frequency response) lives here, once.
 
+pub mod buoyancy;
 pub mod damping;
 pub mod error;
 pub mod frequency;
@@ -25,6 +32,7 @@ pub mod propagate;
 pub mod statics;
 pub mod synthetic;
 
+pub use buoyancy::{static_buoyancy_force, BuoyantPart, BuoyantShape};
 pub use damping::{DampingModel, ModalRange};
 pub use error::LinearError;
 pub use frequency::{
@@ -49,6 +57,20 @@ pub const INPUT_NAMES: [&str; 9] = [
     "heave_acc",
     "pitch_acc",
 ];
+
+/// Friction coefficient of a sheave bearing when the reeving file gives none: 0.0011, a
+/// typical catalogue value for cylindrical roller bearings (thesis eq. 7.51, `fr`).
+pub const DEFAULT_FRICTION_COEFFICIENT: f64 = 0.0011;
+
+/// Bearing bore diameter [m] when the reeving file gives none: 0.25 m, an estimate for
+/// Audacia's 1.54 m sheaves (a bore of about 1/6 of the outer diameter; a double-row
+/// cylindrical roller bearing of that bore is rated for a static radial load of the order
+/// of a few MN, a few times the ~0.95 MN an Audacia sheave carries at rest: 2 x 18.9 MN /
+/// 40 parts). The friction moment is proportional to it: give the real value when known.
+pub const DEFAULT_BORE_DIAMETER: f64 = 0.25;
+
+/// Water density [kg/m^3] when the reeving file gives none: sea water.
+pub const DEFAULT_WATER_DENSITY: f64 = 1025.0;
 
 /// Units of [`INPUT_NAMES`], same order.
 pub const INPUT_UNITS: [&str; 9] = [
@@ -102,6 +124,36 @@ impl OutputRow {
     }
 }
 
+/// The rope contact of one sheave: the data of the Coulomb bearing friction of thesis
+/// eq. 7.51-7.53. The radial (normal) load on the sheave's axle is, by eq. 7.53,
+///
+/// ```text
+///     N = sin(wrap_angle / 2) (T_a + T_b)
+/// ```
+///
+/// with `T_a`, `T_b` the tensions of `segments[0]` and `segments[1]` (rows of
+/// [`LinearModel::segments`]), and the friction moment of the bearing (eq. 7.51) has the
+/// magnitude `friction_coefficient * bore_diameter / 2 * N` ([`LinearModel`] fields),
+/// opposing the sheave's rotation (or, at rest, any rotation while the rope's moment stays
+/// below it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SheaveContact {
+    /// Index into q of this sheave's `alpha`.
+    pub dof: usize,
+    /// Indices into [`LinearModel::segments`] of the rope segments on either side of the
+    /// sheave: `[upstream, downstream]` in the cable's path direction (the segment that
+    /// ends at the sheave, the one that starts there).
+    pub segments: [usize; 2],
+    /// Contact (wrap) angle d-theta of eq. 7.53 [rad], from the reference geometry: pi
+    /// minus the angle between the two rope legs as seen from the sheave (equivalently the
+    /// angle between the path directions of the incoming and the outgoing segment), so pi
+    /// for a rope that reverses direction, 0 for one that runs straight on. Sheave radii
+    /// are ignored for the directions, as everywhere in model.md.
+    pub wrap_angle: f64,
+    /// Sheave radius [m] (rope centre line).
+    pub radius: f64,
+}
+
 /// A fully evaluated linear hang-off model (all parameters substituted).
 #[derive(Debug, Clone)]
 pub struct LinearModel {
@@ -113,7 +165,11 @@ pub struct LinearModel {
     pub stiffness: DMatrix<f64>,
     /// Damping model; [`LinearModel::damping_matrix`] assembles it.
     pub damping: DampingModel,
-    /// Gravity forcing f_g [N m] at the reference configuration.
+    /// Static forcing f_g [N m] at the reference configuration: gravity plus the static
+    /// buoyancy of the submerged parts ([`buoyancy::static_buoyancy_force`] for
+    /// [`LinearModel::buoyancy`], `water_level`, `water_density` and the model's g; zero
+    /// when the stinger is out of the water). Every consumer (static equilibrium, the
+    /// propagators) takes the static forcing from here, so it must not be added again.
     pub gravity_force: DVector<f64>,
     /// Input matrix B (n_dof x 9), columns in [`INPUT_NAMES`] order.
     pub input_matrix: DMatrix<f64>,
@@ -121,6 +177,26 @@ pub struct LinearModel {
     pub outputs: Vec<OutputRow>,
     /// The tension row of every rope segment [N], for `min_tension` and slack checks.
     pub segments: Vec<OutputRow>,
+    /// Axial stiffness k_j [N/m] of each entry of `segments` (same order), for the
+    /// parameter values the model was evaluated with: a segment's tension is
+    /// `T_j = k_j du_j` with `du_j = segments[j].q . q / k_j + ...` (the rows are `k_j g_j`).
+    pub segment_stiffness: Vec<f64>,
+    /// The rope contact of every sheave DOF, in DOF order (`sheave_contacts[i].dof == i + 1`
+    /// for a reeving; empty for a model without sheaves).
+    pub sheave_contacts: Vec<SheaveContact>,
+    /// Friction coefficient of the sheaves' double-row cylindrical roller bearings
+    /// (`fr` of eq. 7.51), dimensionless, >= 0.
+    pub friction_coefficient: f64,
+    /// Bore diameter of the sheaves' bearings (`d_bore` of eq. 7.51) [m], >= 0.
+    pub bore_diameter: f64,
+    /// The stinger's hinge A [m], ship frame (the origin of the buoyancy moments).
+    pub hinge: [f64; 2],
+    /// The parts that displace water, reference geometry ([`buoyancy`]).
+    pub buoyancy: Vec<BuoyantPart>,
+    /// Still water level [m], z in the ship frame, that `gravity_force` was evaluated with.
+    pub water_level: f64,
+    /// Water density [kg/m^3] that `gravity_force` was evaluated with.
+    pub water_density: f64,
 }
 
 impl LinearModel {
@@ -178,6 +254,29 @@ impl LinearModel {
         for row in self.outputs.iter().chain(&self.segments) {
             row.check_dimensions(n)?;
         }
+        if self.segment_stiffness.len() != self.segments.len() {
+            return Err(LinearError::Dimension(format!(
+                "segment_stiffness has {} entries for {} segments",
+                self.segment_stiffness.len(),
+                self.segments.len()
+            )));
+        }
+        finite("segment_stiffness", &self.segment_stiffness)?;
+        for (i, c) in self.sheave_contacts.iter().enumerate() {
+            if c.dof == 0 || c.dof >= n || c.segments.iter().any(|&s| s >= self.segments.len()) {
+                return Err(LinearError::Dimension(format!(
+                    "sheave_contacts[{i}] refers to DOF {} and segments {:?} of {n} DOFs and {} segments",
+                    c.dof,
+                    c.segments,
+                    self.segments.len()
+                )));
+            }
+            finite(&format!("sheave_contacts[{i}]"), &[c.wrap_angle, c.radius])?;
+        }
+        finite(
+            "friction/buoyancy constants",
+            &[self.friction_coefficient, self.bore_diameter, self.water_level, self.water_density],
+        )?;
         Ok(())
     }
 

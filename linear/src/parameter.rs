@@ -3,7 +3,7 @@
 //! an importer at fmi2ExitInitializationMode).
 
 /// The admissible range of a named parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ParameterKind {
     /// Strictly positive: stiffness, mass, inertia, gravity.
     Positive,
@@ -11,6 +11,9 @@ pub enum ParameterKind {
     NonNegative,
     /// A fraction of critical damping, in [0, 1).
     Fraction,
+    /// A water level [m, ship frame]: finite and strictly below the stinger's hinge, whose
+    /// height z this holds ([`crate::buoyancy::water_level_violation`]).
+    WaterLevel { hinge_z: f64 },
 }
 
 impl ParameterKind {
@@ -25,15 +28,19 @@ impl ParameterKind {
             ParameterKind::Fraction if !(0.0..1.0).contains(&value) => {
                 Some("must be a fraction of critical damping in [0, 1)")
             }
+            ParameterKind::WaterLevel { hinge_z } => crate::buoyancy::water_level_violation(value, hinge_z),
             _ => None,
         }
     }
 
     /// The stricter of two uses of one parameter (a fraction is also non-negative; a value
-    /// used as a mass and as a damping value must be positive).
+    /// used as a mass and as a damping value must be positive). A water level is only ever
+    /// a water level (the generator never lets a file use it elsewhere), so it wins.
     pub fn merge(self, other: ParameterKind) -> ParameterKind {
         use ParameterKind::*;
         match (self, other) {
+            (WaterLevel { hinge_z: a }, WaterLevel { hinge_z: b }) => WaterLevel { hinge_z: a.min(b) },
+            (w @ WaterLevel { .. }, _) | (_, w @ WaterLevel { .. }) => w,
             (Fraction, _) | (_, Fraction) => Fraction,
             (Positive, _) | (_, Positive) => Positive,
             _ => NonNegative,

@@ -8,7 +8,9 @@
 //! enters only through the relative rotation), and by `R alpha_b - R alpha_a` through the
 //! sheaves at its ends. The stinger is one rigid body with its CoG at `(rx, rz)` from the
 //! hinge; gravity gives `f_g = g m rx` and the pendulum stiffness `-g m rz`; ship
-//! accelerations act through the hinge's motion. With the default [`ChainSpec`] (4 cables
+//! accelerations act through the hinge's motion. Every sheave reverses its rope (wrap angle pi);
+//! the bearings have the default friction constants; no part displaces water (the water
+//! level is 100 m below the hinge). With the default [`ChainSpec`] (4 cables
 //! of 11 sheaves) it has Audacia's size: 45 DOFs, 48 segment rows, 4 load cells.
 
 use nalgebra::{DMatrix, DVector};
@@ -100,6 +102,8 @@ pub fn chain_model(spec: &ChainSpec) -> LinearModel {
 
     let r = spec.sheave_radius;
     let mut segments = Vec::new();
+    let mut segment_stiffness = Vec::new();
+    let mut sheave_contacts = Vec::new();
     let mut load_cells = Vec::new();
     for c in 0..spec.cables {
         let first = 1 + c * m;
@@ -140,12 +144,23 @@ pub fn chain_model(spec: &ChainSpec) -> LinearModel {
                 row.qd = &g * (beta * k);
                 row.u[5] = beta * k * h[2];
             }
+            if j < m {
+                // Sheave j + 1 of this cable, between segments j and j + 1: the rope runs
+                // from one block to the other and back, so it reverses direction.
+                sheave_contacts.push(crate::SheaveContact {
+                    dof: first + j,
+                    segments: [segments.len(), segments.len() + 1],
+                    wrap_angle: std::f64::consts::PI,
+                    radius: r,
+                });
+            }
             if j == m {
                 let mut cell = row.clone();
                 cell.name = format!("load_cell_{}", c + 1);
                 load_cell = Some(cell);
             }
             segments.push(row);
+            segment_stiffness.push(k);
         }
         if let Some(cell) = load_cell {
             load_cells.push((cell, blocks as f64));
@@ -173,6 +188,14 @@ pub fn chain_model(spec: &ChainSpec) -> LinearModel {
         input_matrix,
         outputs,
         segments,
+        segment_stiffness,
+        sheave_contacts,
+        friction_coefficient: crate::DEFAULT_FRICTION_COEFFICIENT,
+        bore_diameter: crate::DEFAULT_BORE_DIAMETER,
+        hinge: [spec.hinge.0, spec.hinge.1],
+        buoyancy: Vec::new(),
+        water_level: spec.hinge.1 - 100.0,
+        water_density: crate::DEFAULT_WATER_DENSITY,
     }
 }
 
