@@ -168,3 +168,61 @@ fn nothing_is_generated_for_a_bad_file() {
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0, "no file may be written");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn appended(extra: &str) -> String {
+    let text = SMALL.to_string() + extra;
+    match Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()) {
+        Ok(_) => panic!("appending {extra:?} should have been rejected"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn negative_friction_constants() {
+    let m = appended("\n[friction]\ncoefficient = -0.001\n");
+    assert_mentions(&m, &["friction.coefficient", "-0.001 must not be negative"]);
+    let m = appended("\n[friction]\nbore_diameter = -0.2\n");
+    assert_mentions(&m, &["friction.bore_diameter", "-0.2 must not be negative"]);
+    let m = appended("\n[friction]\nbore = 0.2\n");
+    assert_mentions(&m, &["unknown field `bore`"]);
+    let m = appended("\n[sets.x]\nvalues = { friction_coefficient = -1.0 }\n");
+    assert_mentions(&m, &["sets.x.values.friction_coefficient", "must not be negative"]);
+}
+
+#[test]
+fn water_level_at_or_above_the_hinge_and_negative_density() {
+    // The hinge A is at z = 5.
+    for level in ["5.0", "12.0"] {
+        let m = appended(&format!("\n[buoyancy]\nwater_level = {level}\n"));
+        assert_mentions(&m, &["buoyancy.water_level", "must lie below the stinger's hinge A"]);
+    }
+    let m = appended("\n[buoyancy]\nwater_level = 4.99\nwater_density = -1025.0\n");
+    assert_mentions(&m, &["buoyancy.water_density", "must not be negative"]);
+    let m = appended("\n[sets.flood]\nvalues = { water_level = 6.0 }\n");
+    assert_mentions(&m, &["sets.flood.values.water_level", "must lie below"]);
+    let text = SMALL.to_string() + "\n[buoyancy]\nwater_level = 4.99\n";
+    assert!(Reeving::from_str(&text, Path::new("ok.toml"), text.as_bytes()).is_ok());
+}
+
+#[test]
+fn reserved_parameter_names() {
+    let m = message("g = 9.81", "g = 9.81\nwater_level = -3.0");
+    assert_mentions(&m, &["parameters.water_level", "reserved", "`water_level` in [buoyancy]"]);
+    let m = message("g = 9.81", "g = 9.81\nfriction_coefficient = 0.1");
+    assert_mentions(&m, &["parameters.friction_coefficient", "`coefficient` in [friction]"]);
+    // Nor can another field refer to one.
+    let m = message("mass = \"m2\"", "mass = \"water_density\"");
+    assert_mentions(&m, &["stinger.parts[1].mass", "unknown parameter 'water_density'"]);
+}
+
+#[test]
+fn displaced_volumes_fit_the_part() {
+    let m = message("at = \"P2\"", "at = \"P2\"\ndisplaced_volume_per_m = 0.1");
+    assert_mentions(&m, &["stinger.parts[1].displaced_volume_per_m", "only a `rod` part has a length"]);
+    let m = message("rod = { from = \"A\", to = \"P1\" }", "rod = { from = \"A\", to = \"P1\" }\ndisplaced_volume = 0.1");
+    assert_mentions(&m, &["stinger.parts[0].displaced_volume", "displaced_volume_per_m"]);
+    let m = message("at = \"P2\"", "at = \"P2\"\ndisplaced_volume = -0.1");
+    assert_mentions(&m, &["stinger.parts[1].displaced_volume", "-0.1 must be a non-negative volume"]);
+    let m = message("at = \"P2\"", "at = \"P2\"\ndisplaced_volume = 0.1\ndisplaced_volume_per_m = 0.1");
+    assert_mentions(&m, &["stinger.parts[1]", "not both"]);
+}
