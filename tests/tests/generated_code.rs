@@ -30,6 +30,12 @@ fn compare(g: &LinearModel, i: &LinearModel) {
     }
     assert_eq!(g.outputs.len(), i.outputs.len());
     assert_eq!(g.segments.len(), i.segments.len());
+    // The data of the options outside the linear equations (friction, slack, buoyancy).
+    same(&DMatrix::from_column_slice(g.segment_stiffness.len(), 1, &g.segment_stiffness), &DMatrix::from_column_slice(i.segment_stiffness.len(), 1, &i.segment_stiffness), "segment_stiffness");
+    assert_eq!(g.sheave_contacts, i.sheave_contacts);
+    assert_eq!((g.friction_coefficient, g.bore_diameter), (i.friction_coefficient, i.bore_diameter));
+    assert_eq!((g.hinge, g.water_level, g.water_density), (i.hinge, i.water_level, i.water_density));
+    assert_eq!(g.buoyancy, i.buoyancy);
 }
 
 #[test]
