@@ -809,6 +809,91 @@ mod tests {
         }
     }
 
+    /// The bearing friction constants and the still water are Real parameters with the
+    /// reeving file's (here: the defaults') start values, in the table and in
+    /// modelDescription.xml.
+    #[test]
+    fn friction_and_buoyancy_constants_are_fmu_parameters() {
+        use crate::descriptors::{Causality, VarType};
+        for name in ["friction_coefficient", "bore_diameter", "water_level", "water_density"] {
+            let v = &Fmu::variables()[var(name)];
+            assert_eq!((v.causality, v.var_type), (Causality::Parameter, VarType::Real), "{name}");
+            let p = crate::generated::PARAMETERS.iter().find(|p| p.name == name).unwrap();
+            assert_eq!(v.start, Some(p.start), "{name}");
+            assert!(!v.description.is_empty() && !v.unit.is_empty(), "{name}");
+            let decl = format!("<ScalarVariable name=\"{name}\" valueReference=\"{}\" causality=\"parameter\"", v.vr);
+            let at = crate::MODEL_DESCRIPTION.find(&decl).unwrap_or_else(|| panic!("{decl}"));
+            let rest = &crate::MODEL_DESCRIPTION[at..];
+            let real = &rest[rest.find("<Real").unwrap()..];
+            assert!(real.starts_with(&format!("<Real start=\"{:?}\" unit=\"{}\"", p.start, v.unit)), "{name}: {}", &real[..60]);
+        }
+        // audacia.toml has no [friction] or [buoyancy]: the documented defaults, and a
+        // water level well below the stinger (which hangs from its hinge downwards).
+        let start = |n: &str| Fmu::variables()[var(n)].start.unwrap();
+        assert_eq!(start("friction_coefficient"), hangoff_linear::DEFAULT_FRICTION_COEFFICIENT);
+        assert_eq!(start("bore_diameter"), hangoff_linear::DEFAULT_BORE_DIAMETER);
+        assert_eq!(start("water_density"), hangoff_linear::DEFAULT_WATER_DENSITY);
+        assert!(start("water_level") <= crate::generated::HINGE[1] - 10.0);
+    }
+
+    /// Negative friction constants or density and a water level at or above the hinge
+    /// are refused at fmi2ExitInitializationMode, naming the parameter; the instance
+    /// stays in initialisation mode and takes a good value.
+    #[test]
+    fn bad_friction_and_buoyancy_values_are_refused_at_exit_initialization() {
+        let hinge_z = crate::generated::HINGE[1];
+        for (name, value, why) in [
+            ("friction_coefficient", -0.0011, "must not be negative"),
+            ("bore_diameter", -0.25, "must not be negative"),
+            ("water_density", -1025.0, "must not be negative"),
+            ("water_level", hinge_z, "must lie below the stinger's hinge A"),
+            ("water_level", hinge_z + 20.0, "must lie below the stinger's hinge A"),
+        ] {
+            let mut m = Fmu::new();
+            m.enter_initialization(&Experiment::default()).unwrap();
+            m.set_real(var(name), value);
+            let e = m.exit_initialization().unwrap_err();
+            assert!(
+                e.message.starts_with("invalid parameter values: parameter ")
+                    && e.message.contains(&format!("parameter {name} = {value}"))
+                    && e.message.contains(why),
+                "{name} = {value}: {}",
+                e.message
+            );
+            let good = Fmu::variables()[var(name)].start.unwrap();
+            m.set_real(var(name), good);
+            m.exit_initialization().unwrap();
+        }
+    }
+
+    /// The running model carries the values set for the constants; Audacia's stinger
+    /// displaces no water, so no water level changes its static state.
+    #[test]
+    fn set_constants_reach_the_linear_model_and_audacias_statics_ignore_the_water() {
+        let start = |level: f64| {
+            let mut m = Fmu::new();
+            m.enter_initialization(&Experiment::default()).unwrap();
+            m.set_real(var("friction_coefficient"), 0.004);
+            m.set_real(var("bore_diameter"), 0.3);
+            m.set_real(var("water_level"), level);
+            m.set_real(var("water_density"), 1000.0);
+            m.exit_initialization().unwrap();
+            m
+        };
+        let hinge_z = crate::generated::HINGE[1];
+        let dry = start(-1000.0);
+        let lm = dry.linear_model().unwrap();
+        assert_eq!((lm.friction_coefficient, lm.bore_diameter, lm.water_level, lm.water_density), (0.004, 0.3, -1000.0, 1000.0));
+        assert!(lm.buoyancy.is_empty());
+        assert_eq!(lm.sheave_contacts.len(), lm.n_dof() - 1);
+        assert_eq!(lm.segment_stiffness.len(), lm.segments.len());
+        let wet = start(hinge_z - 0.5);
+        let (q0, _) = dry.state().unwrap();
+        let (q1, _) = wet.state().unwrap();
+        assert_eq!(q0, q1);
+        assert_eq!(wet.linear_model().unwrap().gravity_force, lm.gravity_force);
+    }
+
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.
     #[test]
     fn snapshots_continue_bit_for_bit_with_lazy_outputs() {
