@@ -79,6 +79,29 @@ pub fn render(reeving: &Reeving, set: Option<&ParameterSet>) -> String {
         let _ = writeln!(s, "  rope: c_j = ({}) k_j on every segment", b.render_short(&names, " "));
     }
     let _ = writeln!(s);
+    let buoyant = m.buoyant_parts();
+    if buoyant.is_empty() {
+        let _ = writeln!(s, "Static buoyancy: no part declares a displaced volume (f_g is gravity alone).");
+    } else {
+        let _ = writeln!(s, "Static buoyancy (added to f_g: -rho g V (c - A)_x of each part's piece below water_level):");
+        for b in &buoyant {
+            let shape = match b.shape {
+                hangoff_linear::BuoyantShape::Rod { from, to, volume_per_m } => format!(
+                    "rod from [{}, {}] to [{}, {}], {} m3/m",
+                    crate::poly::format_number(from[0]), crate::poly::format_number(from[1]),
+                    crate::poly::format_number(to[0]), crate::poly::format_number(to[1]),
+                    crate::poly::format_number(volume_per_m)
+                ),
+                hangoff_linear::BuoyantShape::Point { at, volume } => format!(
+                    "point at [{}, {}], {} m3",
+                    crate::poly::format_number(at[0]), crate::poly::format_number(at[1]),
+                    crate::poly::format_number(volume)
+                ),
+            };
+            let _ = writeln!(s, "  {}: {shape}", b.name);
+        }
+    }
+    let _ = writeln!(s);
     let _ = writeln!(s, "Equations (undamped part; add D q' as above):");
     for i in 0..dofs.len() {
         let mut lhs = Vec::new();
