@@ -49,7 +49,12 @@ fn base_set_ranks_k2_first_and_pitch_over_heave_over_surge() {
     // K1 moves sheave 6 more than the force (it is the sheave's own dead-end part).
     let k1 = r.ranking.iter().find(|e| e.name == "K1").unwrap();
     assert!(k1.sheave_change.abs() > 10.0 * k1.output_change.abs());
-    assert_eq!(r.unused, vec!["zeta_1", "zeta_2_5", "zeta_6_up"]);
+    // The modal fractions do not enter with the base set's damping; the bearing friction
+    // constants do not enter the linear model, and Audacia's stinger displaces no water.
+    assert_eq!(
+        r.unused,
+        vec!["zeta_1", "zeta_2_5", "zeta_6_up", "friction_coefficient", "bore_diameter", "water_level", "water_density"]
+    );
 }
 
 /// With the adjusted (stiff) set the stinger follows the ship's rotation and the force is
