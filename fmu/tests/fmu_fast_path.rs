@@ -128,7 +128,9 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
         assert_eq!(s.set_many(&ins, &[0.5; 9]), Status::Ok);
         assert_eq!(s.set_many(&ins, &v), Status::Error);
         assert!(
-            s.last().contains(&format!("fmi2SetReal: pitch_vel (vr 5) = {bad}: must be finite; nothing was set")),
+            s.last().contains(&format!(
+                "fmi2SetReal: pitch_vel (vr 5) = {bad}: must be finite; nothing was set"
+            )),
             "{}",
             s.last()
         );
@@ -147,19 +149,29 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
     // A run that goes past the inputs: the first value reference that is not one.
     let past: Vec<u32> = (0..=9).collect();
     assert_eq!(s.set_many(&past, &[0.0; 10]), Status::Error);
-    assert!(s.last().contains("fmi2SetReal: unknown value reference 9"), "{}", s.last());
+    assert!(
+        s.last().contains("fmi2SetReal: unknown value reference 9"),
+        "{}",
+        s.last()
+    );
     assert_eq!(s.set_der(&past, &[0.0; 10]), Status::Error);
     assert!(
-        s.last().contains("fmi2SetRealInputDerivatives: unknown value reference 9"),
+        s.last()
+            .contains("fmi2SetRealInputDerivatives: unknown value reference 9"),
         "{}",
         s.last()
     );
     // A contiguous run of outputs cannot be set, nor their derivatives.
     assert_eq!(s.set_many(&outs, &vec![0.0; outs.len()]), Status::Error);
-    assert!(s.last().contains("load_cell_1 (vr 100) is an output"), "{}", s.last());
+    assert!(
+        s.last().contains("load_cell_1 (vr 100) is an output"),
+        "{}",
+        s.last()
+    );
     assert_eq!(s.set_der(&outs, &vec![0.0; outs.len()]), Status::Error);
     assert!(
-        s.last().contains("load_cell_1 (vr 100) is an output; derivatives can only be set for inputs"),
+        s.last()
+            .contains("load_cell_1 (vr 100) is an output; derivatives can only be set for inputs"),
         "{}",
         s.last()
     );
@@ -171,7 +183,8 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
     };
     assert_eq!(st, Status::Error);
     assert!(
-        s.last().contains("surge_vel (vr 3): derivative order 2 is not supported"),
+        s.last()
+            .contains("surge_vel (vr 3): derivative order 2 is not supported"),
         "{}",
         s.last()
     );
@@ -184,7 +197,10 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
         Status::Error
     );
     assert!(
-        s.last().contains(&format!("fmi2GetReal: unknown value reference {}", last + 1)),
+        s.last().contains(&format!(
+            "fmi2GetReal: unknown value reference {}",
+            last + 1
+        )),
         "{}",
         s.last()
     );
@@ -209,9 +225,16 @@ fn runs_follow_the_state_rules() {
         unsafe { fmi::fmi2GetReal(s.c, outs.as_ptr(), outs.len(), v.as_mut_ptr()) },
         Status::Error
     );
-    assert!(s.last().contains("fmi2GetReal: illegal call sequence"), "{}", s.last());
+    assert!(
+        s.last().contains("fmi2GetReal: illegal call sequence"),
+        "{}",
+        s.last()
+    );
     unsafe {
-        assert_eq!(fmi::fmi2SetupExperiment(s.c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(
+            fmi::fmi2SetupExperiment(s.c, 0, 0.0, 0.0, 0, 0.0),
+            Status::Ok
+        );
         assert_eq!(fmi::fmi2EnterInitializationMode(s.c), Status::Ok);
     }
     let (u, _) = inputs(1, 1.0);

@@ -27,7 +27,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use super::instance::{
-    call_logger, Instance, CAT_DISCARD, CAT_ERROR, INSTANCE_MAGIC, LOG_CATEGORIES,
+    call_logger, Instance, RunKind, CAT_DISCARD, CAT_ERROR, INSTANCE_MAGIC, LOG_CATEGORIES,
 };
 use super::model::{CoSimModel, Experiment};
 use super::state::{self, MachineState, Mask};
@@ -488,6 +488,55 @@ pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> Status {
 // Getting and setting values
 // ---------------------------------------------------------------------------------------
 
+/// `vrs` and `out` of one length from the importer's pointers, or the error of a NULL one.
+unsafe fn get_args<'a, T>(
+    inst: &Instance<impl CoSimModel>,
+    function: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+) -> Result<(&'a [fmi2ValueReference], &'a mut [T]), Status> {
+    // Both checked (each NULL array is reported), the first error returned.
+    match unsafe {
+        (
+            slice(inst, function, "vr[]", vr, nvr),
+            slice_mut(inst, function, "value[]", value, nvr),
+        )
+    } {
+        (Ok(a), Ok(b)) => Ok((a, b)),
+        (Err(s), _) | (_, Err(s)) => Err(s),
+    }
+}
+
+/// The general path of the getters: `out[k]` is variable `vrs[k]`, which must be of type
+/// `want`.
+fn get_values<M: CoSimModel, T>(
+    inst: &Instance<M>,
+    function: &str,
+    vrs: &[fmi2ValueReference],
+    out: &mut [T],
+    want: VarType,
+    get: impl Fn(&M, usize) -> T,
+) -> Status {
+    for (o, &r) in out.iter_mut().zip(vrs) {
+        match resolve(inst, function, r, Some(want), type_name(want)) {
+            Ok(i) => *o = get(&inst.model, i),
+            Err(s) => return s,
+        }
+    }
+    Status::Ok
+}
+
+/// Bring the outputs up to date (the model's error, logged, otherwise).
+fn update_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &str) -> Result<(), Status> {
+    inst.model.update_outputs().map_err(|e| {
+        inst.log(e.status, CAT_ERROR, &format!("{function}: {}", e.message));
+        e.status
+    })
+}
+
+/// `fmi2GetReal`. A run of consecutive outputs (what a master reads every step) takes a
+/// fast path: no per-element lookup, the values copied at once; the same values.
 pub unsafe fn get_real<M: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -497,13 +546,18 @@ pub unsafe fn get_real<M: CoSimModel>(
     const F: &str = "fmi2GetReal";
     unsafe {
         call::<M>(c, F, state::GET_VALUES, |inst| {
-            let (vrs, out) = match (
-                slice(inst, F, "vr[]", vr, nvr),
-                slice_mut(inst, F, "value[]", value, nvr),
-            ) {
-                (Ok(a), Ok(b)) => (a, b),
-                (Err(s), _) | (_, Err(s)) => return s,
+            let (vrs, out) = match get_args(inst, F, vr, nvr, value) {
+                Ok(a) => a,
+                Err(s) => return s,
             };
+            if let Some(first) = inst.run_of(vrs, RunKind::RealOutputs) {
+                inst.model.request_outputs(first, vrs.len());
+                if let Err(s) = update_outputs(inst, F) {
+                    return s;
+                }
+                inst.model.get_real_outputs(first, out);
+                return Status::Ok;
+            }
             // Bring the outputs up to date only when some are asked for (so that inputs and
             // parameters can be read back whatever state the outputs are in).
             let mut wants_output = false;
@@ -516,18 +570,11 @@ pub unsafe fn get_real<M: CoSimModel>(
                 }
             }
             if wants_output {
-                if let Err(e) = inst.model.update_outputs() {
-                    inst.log(e.status, CAT_ERROR, &format!("{F}: {}", e.message));
-                    return e.status;
+                if let Err(s) = update_outputs(inst, F) {
+                    return s;
                 }
             }
-            for (k, &r) in vrs.iter().enumerate() {
-                match resolve(inst, F, r, Some(VarType::Real), "Real") {
-                    Ok(i) => out[k] = inst.model.get_real(i),
-                    Err(s) => return s,
-                }
-            }
-            Status::Ok
+            get_values(inst, F, vrs, out, VarType::Real, M::get_real)
         })
     }
 }
@@ -541,20 +588,10 @@ pub unsafe fn get_integer<M: CoSimModel>(
     const F: &str = "fmi2GetInteger";
     unsafe {
         call::<M>(c, F, state::GET_VALUES, |inst| {
-            let (vrs, out) = match (
-                slice(inst, F, "vr[]", vr, nvr),
-                slice_mut(inst, F, "value[]", value, nvr),
-            ) {
-                (Ok(a), Ok(b)) => (a, b),
-                (Err(s), _) | (_, Err(s)) => return s,
-            };
-            for (k, &r) in vrs.iter().enumerate() {
-                match resolve(inst, F, r, Some(VarType::Integer), "Integer") {
-                    Ok(i) => out[k] = inst.model.get_integer(i),
-                    Err(s) => return s,
-                }
+            match get_args(inst, F, vr, nvr, value) {
+                Ok((vrs, out)) => get_values(inst, F, vrs, out, VarType::Integer, M::get_integer),
+                Err(s) => s,
             }
-            Status::Ok
         })
     }
 }
@@ -668,8 +705,67 @@ pub unsafe fn set_string<M: CoSimModel>(
     }
 }
 
+/// `vrs` and `vals` of one length from the importer's pointers, or the error of a NULL one.
+unsafe fn set_args<'a, T>(
+    inst: &Instance<impl CoSimModel>,
+    function: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+) -> Result<(&'a [fmi2ValueReference], &'a [T]), Status> {
+    // Both checked (each NULL array is reported), the first error returned.
+    match unsafe {
+        (
+            slice(inst, function, "vr[]", vr, nvr),
+            slice(inst, function, "value[]", value, nvr),
+        )
+    } {
+        (Ok(a), Ok(b)) => Ok((a, b)),
+        (Err(s), _) | (_, Err(s)) => Err(s),
+    }
+}
+
+/// The general path of the setters: every value is checked first (value reference, type
+/// `want`, settability in this state, the model's `check`); only if every one passes are
+/// they stored with `set`.
+fn set_values<M: CoSimModel, T: Copy + std::fmt::Display>(
+    inst: &mut Instance<M>,
+    function: &str,
+    vrs: &[fmi2ValueReference],
+    vals: &[T],
+    want: VarType,
+    check: impl Fn(&M, usize, T) -> Result<(), String>,
+    set: impl Fn(&mut M, usize, T),
+) -> Status {
+    // Check everything, then store (a second lookup is cheaper than an allocation).
+    for (&r, &x) in vrs.iter().zip(vals) {
+        let i = match resolve(inst, function, r, Some(want), type_name(want)) {
+            Ok(i) => i,
+            Err(s) => return s,
+        };
+        let v = inst.variable(i);
+        if let Err(why) = settable(v, inst.state) {
+            return inst.error(function, &format!("{} (vr {r}) {why}", v.name));
+        }
+        if let Err(why) = check(&inst.model, i, x) {
+            return inst.error(
+                function,
+                &format!("{} (vr {r}) = {x}: {why}; nothing was set", v.name),
+            );
+        }
+    }
+    for (&r, &x) in vrs.iter().zip(vals) {
+        let i = inst.lookup(r).expect("checked above");
+        set(&mut inst.model, i, x);
+    }
+    Status::Ok
+}
+
 /// `fmi2SetReal`: all values are checked first (value reference, type, settability in this
 /// state, the model's own check, e.g. finiteness); only if every one passes are they stored.
+/// A run of consecutive inputs (what a master sets every step) takes a fast path: no
+/// per-element lookup, the model checks and stores the run at once; when it refuses a
+/// value, the general path finds and reports it.
 pub unsafe fn set_real<M: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -679,35 +775,25 @@ pub unsafe fn set_real<M: CoSimModel>(
     const F: &str = "fmi2SetReal";
     unsafe {
         call::<M>(c, F, state::SET_REAL, |inst| {
-            let (vrs, vals) = match (
-                slice(inst, F, "vr[]", vr, nvr),
-                slice(inst, F, "value[]", value, nvr),
-            ) {
-                (Ok(a), Ok(b)) => (a, b),
-                (Err(s), _) | (_, Err(s)) => return s,
+            let (vrs, vals) = match set_args(inst, F, vr, nvr, value) {
+                Ok(a) => a,
+                Err(s) => return s,
             };
-            // Check everything, then store (a second lookup is cheaper than an allocation).
-            for (&r, &x) in vrs.iter().zip(vals) {
-                let i = match resolve(inst, F, r, Some(VarType::Real), "Real") {
-                    Ok(i) => i,
-                    Err(s) => return s,
-                };
-                let v = inst.variable(i);
-                if let Err(why) = settable(v, inst.state) {
-                    return inst.error(F, &format!("{} (vr {r}) {why}", v.name));
-                }
-                if let Err(why) = inst.model.check_real(i, x) {
-                    return inst.error(
-                        F,
-                        &format!("{} (vr {r}) = {x}: {why}; nothing was set", v.name),
-                    );
+            // Inputs may be set in every state fmi2SetReal may be called in.
+            if let Some(first) = inst.run_of(vrs, RunKind::RealInputs) {
+                if inst.model.set_real_inputs(first, vals) {
+                    return Status::Ok;
                 }
             }
-            for (&r, &x) in vrs.iter().zip(vals) {
-                let i = inst.lookup(r).expect("checked above");
-                inst.model.set_real(i, x);
-            }
-            Status::Ok
+            set_values(
+                inst,
+                F,
+                vrs,
+                vals,
+                VarType::Real,
+                M::check_real,
+                M::set_real,
+            )
         })
     }
 }
@@ -721,34 +807,18 @@ pub unsafe fn set_integer<M: CoSimModel>(
     const F: &str = "fmi2SetInteger";
     unsafe {
         call::<M>(c, F, state::SET_INTEGER, |inst| {
-            let (vrs, vals) = match (
-                slice(inst, F, "vr[]", vr, nvr),
-                slice(inst, F, "value[]", value, nvr),
-            ) {
-                (Ok(a), Ok(b)) => (a, b),
-                (Err(s), _) | (_, Err(s)) => return s,
-            };
-            for (&r, &x) in vrs.iter().zip(vals) {
-                let i = match resolve(inst, F, r, Some(VarType::Integer), "Integer") {
-                    Ok(i) => i,
-                    Err(s) => return s,
-                };
-                let v = inst.variable(i);
-                if let Err(why) = settable(v, inst.state) {
-                    return inst.error(F, &format!("{} (vr {r}) {why}", v.name));
-                }
-                if let Err(why) = inst.model.check_integer(i, x) {
-                    return inst.error(
-                        F,
-                        &format!("{} (vr {r}) = {x}: {why}; nothing was set", v.name),
-                    );
-                }
+            match set_args(inst, F, vr, nvr, value) {
+                Ok((vrs, vals)) => set_values(
+                    inst,
+                    F,
+                    vrs,
+                    vals,
+                    VarType::Integer,
+                    M::check_integer,
+                    M::set_integer,
+                ),
+                Err(s) => s,
             }
-            for (&r, &x) in vrs.iter().zip(vals) {
-                let i = inst.lookup(r).expect("checked above");
-                inst.model.set_integer(i, x);
-            }
-            Status::Ok
         })
     }
 }
@@ -1055,7 +1125,8 @@ pub unsafe fn get_directional_derivative<M: CoSimModel>(
 }
 
 /// `fmi2SetRealInputDerivatives`: only for Real inputs, orders 1..=MAX_INPUT_DERIVATIVE_ORDER;
-/// checked as a whole before anything is stored, like `fmi2SetReal`.
+/// checked as a whole before anything is stored, like `fmi2SetReal` (and with the same
+/// fast path for a run of consecutive inputs).
 pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -1074,6 +1145,13 @@ pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
                 (Ok(a), Ok(b), Ok(d)) => (a, b, d),
                 (Err(s), _, _) | (_, Err(s), _) | (_, _, Err(s)) => return s,
             };
+            if let Some(first) = inst.run_of(vrs, RunKind::RealInputs) {
+                let max = M::MAX_INPUT_DERIVATIVE_ORDER;
+                let orders_ok = orders.iter().fold(true, |ok, &o| ok & (1 <= o && o <= max));
+                if orders_ok && inst.model.set_input_derivatives(first, orders, vals) {
+                    return Status::Ok;
+                }
+            }
             for k in 0..nvr {
                 let (r, o, x) = (vrs[k], orders[k], vals[k]);
                 let i = match resolve(inst, F, r, Some(VarType::Real), "Real") {

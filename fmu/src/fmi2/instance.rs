@@ -6,7 +6,7 @@ use std::ffi::{CStr, CString};
 use super::model::{CoSimModel, Experiment};
 use super::state::{MachineState, Mask};
 use super::types::*;
-use crate::descriptors::Variable;
+use crate::descriptors::{Causality, VarType, Variable};
 
 /// Log categories this FMU declares in modelDescription.xml (`LogCategories`).
 pub const LOG_CATEGORIES: [&str; 4] = [
@@ -49,7 +49,34 @@ pub(crate) struct Instance<M: CoSimModel> {
     /// for a direct table (`u32::MAX`: no such variable); else sorted (vr, index) pairs.
     vr_table: Vec<u32>,
     vr_sorted: Vec<(fmi2ValueReference, usize)>,
+    /// For each variable index i: how many variables i, i + 1, .. are Real inputs with
+    /// consecutive value references (0 when i is not one), for the fast path of
+    /// [`Instance::run_of`]; `output_runs` the same for Real outputs.
+    input_runs: Vec<u32>,
+    output_runs: Vec<u32>,
     pub(crate) model: M,
+}
+
+/// The two kinds of variable runs the per-step calls take a fast path for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RunKind {
+    RealInputs,
+    RealOutputs,
+}
+
+/// For each index of `vars`, the length of the run of `is_kind` variables starting there
+/// whose value references and indices both go up by one.
+fn runs(vars: &[Variable], is_kind: impl Fn(&Variable) -> bool) -> Vec<u32> {
+    let mut r = vec![0u32; vars.len()];
+    for i in (0..vars.len()).rev() {
+        if !is_kind(&vars[i]) {
+            continue;
+        }
+        let continues =
+            i + 1 < vars.len() && r[i + 1] > 0 && vars[i].vr.checked_add(1) == Some(vars[i + 1].vr);
+        r[i] = if continues { r[i + 1] + 1 } else { 1 };
+    }
+    r
 }
 
 impl<M: CoSimModel> Instance<M> {
@@ -87,6 +114,12 @@ impl<M: CoSimModel> Instance<M> {
             experiment: Experiment::default(),
             vr_table,
             vr_sorted,
+            input_runs: runs(M::variables(), |v| {
+                v.var_type == VarType::Real && v.causality == Causality::Input
+            }),
+            output_runs: runs(M::variables(), |v| {
+                v.var_type == VarType::Real && v.causality == Causality::Output
+            }),
             model: M::new(),
         })
     }
@@ -150,6 +183,29 @@ impl<M: CoSimModel> Instance<M> {
             .binary_search_by_key(&vr, |(v, _)| *v)
             .ok()
             .map(|k| self.vr_sorted[k].1)
+    }
+
+    /// If `vrs` is one run of consecutive value references of consecutive variables of
+    /// `kind` (a fast path may then skip the per-element checks: every one is known, of
+    /// type Real, and an input, resp. an output), the index of the first; else `None` (also
+    /// for an empty `vrs`).
+    #[inline]
+    pub(crate) fn run_of(&self, vrs: &[fmi2ValueReference], kind: RunKind) -> Option<usize> {
+        let &first = vrs.first()?;
+        let i = self.lookup(first)?;
+        let runs = match kind {
+            RunKind::RealInputs => &self.input_runs,
+            RunKind::RealOutputs => &self.output_runs,
+        };
+        if (runs[i] as usize) < vrs.len() {
+            return None;
+        }
+        // Within the run, so `first + k` does not overflow. Branch-free: it vectorises.
+        let consecutive = vrs
+            .iter()
+            .enumerate()
+            .fold(true, |ok, (k, &r)| ok & (r == first.wrapping_add(k as u32)));
+        consecutive.then_some(i)
     }
 
     pub(crate) fn variable(&self, index: usize) -> &'static Variable {

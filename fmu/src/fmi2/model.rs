@@ -111,6 +111,61 @@ pub trait CoSimModel: Sized + 'static {
     /// communication point (already accepted by `check_input_derivative`).
     fn set_input_derivative(&mut self, var: usize, order: i32, value: f64);
 
+    // Fast paths for the calls a master makes every step. The layer uses them only for
+    // variables `first..first + n` that are all Real inputs (resp. Real outputs) with
+    // consecutive value references, after its own checks of the call; each must do exactly
+    // what the per-variable methods would (the defaults do just that). A model overrides
+    // them to store or copy the run at once.
+
+    /// `set_real` of `values[k]` into variable `first + k`, if `check_real` accepts every
+    /// value: then true. Otherwise false, and nothing is set: the layer then takes the
+    /// general path, which reports the offending variable (a model may also return false
+    /// for a run it has no fast path for).
+    fn set_real_inputs(&mut self, first: usize, values: &[f64]) -> bool {
+        let accepted = values
+            .iter()
+            .enumerate()
+            .all(|(k, &x)| self.check_real(first + k, x).is_ok());
+        if accepted {
+            for (k, &x) in values.iter().enumerate() {
+                self.set_real(first + k, x);
+            }
+        }
+        accepted
+    }
+
+    /// `set_input_derivative(first + k, orders[k], values[k])` for every k (orders already
+    /// checked by the layer), if `check_input_derivative` accepts every one: then true.
+    /// Otherwise false, and nothing is set (as for [`CoSimModel::set_real_inputs`]).
+    fn set_input_derivatives(&mut self, first: usize, orders: &[i32], values: &[f64]) -> bool {
+        let accepted = orders
+            .iter()
+            .zip(values)
+            .enumerate()
+            .all(|(k, (&o, &x))| self.check_input_derivative(first + k, o, x).is_ok());
+        if accepted {
+            for (k, (&o, &x)) in orders.iter().zip(values).enumerate() {
+                self.set_input_derivative(first + k, o, x);
+            }
+        }
+        accepted
+    }
+
+    /// [`CoSimModel::request_output`] for the outputs `first..first + n`.
+    fn request_outputs(&mut self, first: usize, n: usize) {
+        for k in 0..n {
+            self.request_output(first + k);
+        }
+    }
+
+    /// `out[k] = get_real(first + k)` for the outputs `first..first + out.len()` (after
+    /// [`CoSimModel::update_outputs`]).
+    fn get_real_outputs(&self, first: usize, out: &mut [f64]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.get_real(first + k);
+        }
+    }
+
     /// `fmi2EnterInitializationMode`.
     fn enter_initialization(&mut self, experiment: &Experiment) -> Result<(), ModelError>;
 
