@@ -36,6 +36,7 @@
 //! deterministically when needed).
 
 use std::marker::PhantomData;
+use std::ops::Range;
 
 use hangoff_linear::propagate::{Integrator, Propagator};
 use hangoff_linear::{LinearModel, OutputRow};
@@ -356,6 +357,32 @@ impl<S: VesselSpec> HangoffModel<S> {
         self.compute_values(true, true);
     }
 
+    /// The range of `u` that variables `first..first + n` are, if they are inputs in order.
+    /// The layer calls the fast paths only for runs of consecutive value references, and
+    /// the roles follow the value references, so the first and the last role tell.
+    #[inline]
+    fn input_range(&self, first: usize, n: usize) -> Option<Range<usize>> {
+        let last = first.checked_add(n.checked_sub(1)?)?;
+        match (self.roles.get(first)?, self.roles.get(last)?) {
+            (&Role::Input(j), &Role::Input(l)) if l == j + n - 1 && l < N_INPUTS => Some(j..l + 1),
+            _ => None,
+        }
+    }
+
+    /// The range of `values` that variables `first..first + n` are, if they are outputs in
+    /// order (what [`CoSimModel::get_real`] reads for each; as for `input_range`).
+    #[inline]
+    fn output_range(&self, first: usize, n: usize) -> Option<Range<usize>> {
+        let last = first.checked_add(n.checked_sub(1)?)?;
+        let at = |r: &Role| match *r {
+            Role::Output(j) => Some(j),
+            Role::MinTension => self.values.len().checked_sub(1),
+            _ => None,
+        };
+        let (j, l) = (at(self.roles.get(first)?)?, at(self.roles.get(last)?)?);
+        (l == j + n - 1 && l < self.values.len()).then_some(j..l + 1)
+    }
+
     /// The discard of a step whose output `k` (index into `values`) is not finite.
     #[cold]
     fn non_finite_output(&self, k: usize, slopes: &[f64; N_INPUTS]) -> ModelError {
@@ -374,6 +401,25 @@ impl<S: VesselSpec> HangoffModel<S> {
             self.u,
             slopes
         ))
+    }
+}
+
+/// Whether every value is finite (branch-free: it vectorises).
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+/// `dst[r] = values` and `set[r] = true` (straight array stores for the usual run of all
+/// the inputs).
+#[inline]
+fn set_run(dst: &mut [f64; N_INPUTS], set: &mut [bool; N_INPUTS], r: Range<usize>, values: &[f64]) {
+    if let Ok(all) = <&[f64; N_INPUTS]>::try_from(values) {
+        *dst = *all;
+        *set = [true; N_INPUTS];
+    } else {
+        dst[r.clone()].copy_from_slice(values);
+        set[r].fill(true);
     }
 }
 
@@ -594,6 +640,56 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         if let Role::Input(i) = self.roles[var] {
             self.du[i] = value;
             self.slope_set[i] = true;
+        }
+    }
+
+    // The fast paths: a run of inputs is a range of `u`/`du`, a run of outputs one of
+    // `values` (outputs are laid out in value-reference order: the rows, phi, min_tension).
+
+    fn set_real_inputs(&mut self, first: usize, values: &[f64]) -> bool {
+        let Some(r) = self.input_range(first, values.len()) else {
+            return false;
+        };
+        if !all_finite(values) {
+            return false;
+        }
+        set_run(&mut self.u, &mut self.value_set, r, values);
+        self.invalidate();
+        true
+    }
+
+    fn set_input_derivatives(&mut self, first: usize, _orders: &[i32], values: &[f64]) -> bool {
+        let Some(r) = self.input_range(first, values.len()) else {
+            return false;
+        };
+        if !all_finite(values) {
+            return false;
+        }
+        set_run(&mut self.du, &mut self.slope_set, r, values);
+        true
+    }
+
+    fn request_outputs(&mut self, first: usize, n: usize) {
+        match (
+            self.roles.get(first),
+            n.checked_sub(1).and_then(|k| self.roles.get(first + k)),
+        ) {
+            // A run of outputs in value-reference order: min_tension can only be its last.
+            (Some(Role::Output(_)), Some(Role::Output(_))) => self.want_rows = true,
+            (Some(Role::Output(_)), Some(Role::MinTension)) => {
+                (self.want_rows, self.want_min) = (true, true)
+            }
+            _ => (0..n).for_each(|k| self.request_output(first + k)),
+        }
+    }
+
+    fn get_real_outputs(&self, first: usize, out: &mut [f64]) {
+        match self.output_range(first, out.len()) {
+            Some(r) => out.copy_from_slice(&self.values[r]),
+            None => out
+                .iter_mut()
+                .enumerate()
+                .for_each(|(k, o)| *o = self.get_real(first + k)),
         }
     }
 
