@@ -271,14 +271,14 @@ impl Propagator {
     pub fn step(&mut self, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
         check_step(h)?;
         // A NaN would otherwise stay in the state for good.
-        if !u0.iter().chain(du).all(|v| v.is_finite()) {
+        // (Branch-free: it vectorises.)
+        if !u0.iter().chain(du).fold(true, |ok, v| ok & v.is_finite()) {
             return Err(non_finite_input(u0, du));
         }
         let r = self.inputs.rank;
         let mut w0 = [0.0; INPUT_SLOTS];
         let mut w1 = [0.0; INPUT_SLOTS];
-        self.inputs.apply(u0, 1.0, &mut w0[..r]);
-        self.inputs.apply(du, 0.0, &mut w1[..r]);
+        self.inputs.apply(u0, du, &mut w0, &mut w1);
         match &mut self.core {
             Core::Modal(m) => {
                 let ModalCore {
@@ -615,18 +615,38 @@ impl InputMap {
         (InputMap { rank, active, w }, basis)
     }
 
-    /// `out = W [gravity; u]` (`gravity` is 1 for values, 0 for slopes).
+    /// `w0 = W [1; u0]` and `w1 = W [0; du]` (the first `rank` entries; the rest are left
+    /// alone). Each entry is `0 + c_1 v_1 + c_2 v_2 + ..` over the active slots in order.
     #[inline]
-    fn apply(&self, u: &[f64; 9], gravity: f64, out: &mut [f64]) {
+    fn apply(
+        &self,
+        u0: &[f64; 9],
+        du: &[f64; 9],
+        w0: &mut [f64; INPUT_SLOTS],
+        w1: &mut [f64; INPUT_SLOTS],
+    ) {
+        let v0: [f64; INPUT_SLOTS] = std::array::from_fn(|s| if s == 0 { 1.0 } else { u0[s - 1] });
+        let v1: [f64; INPUT_SLOTS] = std::array::from_fn(|s| if s == 0 { 0.0 } else { du[s - 1] });
+        // The active slots' values once (not per row, and without a branch per term).
         let na = self.active.len();
-        for (k, o) in out.iter_mut().enumerate() {
-            let row = &self.w[k * na..(k + 1) * na];
-            let mut acc = 0.0;
-            for (&slot, &c) in self.active.iter().zip(row) {
-                let v = if slot == 0 { gravity } else { u[slot - 1] };
-                acc += c * v;
+        if na == 0 {
+            return; // rank 0: no forcing at all
+        }
+        let mut g0 = [0.0; INPUT_SLOTS];
+        let mut g1 = [0.0; INPUT_SLOTS];
+        for (a, &slot) in self.active.iter().enumerate() {
+            g0[a] = v0[slot];
+            g1[a] = v1[slot];
+        }
+        let (g0, g1) = (&g0[..na], &g1[..na]);
+        for (k, row) in self.w.chunks_exact(na).take(self.rank).enumerate() {
+            let (mut a0, mut a1) = (0.0, 0.0);
+            for ((&c, &x0), &x1) in row.iter().zip(g0).zip(g1) {
+                a0 += c * x0;
+                a1 += c * x1;
             }
-            *o = acc;
+            w0[k] = a0;
+            w1[k] = a1;
         }
     }
 }
