@@ -193,6 +193,37 @@ fn accumulate<F: MulAdd>(acc: &mut [[f64; LANES]; CHAINS], cols: &[f64], x: &[f6
     }
 }
 
+/// Whether every `|x_i| < t` (false for a NaN), branch-free.
+#[inline]
+pub(crate) fn all_below(isa: Isa, x: &[f64], t: f64) -> bool {
+    match isa {
+        Isa::Baseline => all_below_impl(x, t),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `gemv`.
+        Isa::Avx2Fma => unsafe { all_below_avx2(x, t) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `gemv`.
+        Isa::Avx512 => unsafe { all_below_avx512(x, t) },
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn all_below_avx2(x: &[f64], t: f64) -> bool {
+    all_below_impl(x, t)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f")]
+unsafe fn all_below_avx512(x: &[f64], t: f64) -> bool {
+    all_below_impl(x, t)
+}
+
+#[inline(always)]
+fn all_below_impl(x: &[f64], t: f64) -> bool {
+    x.iter().fold(true, |ok, v| ok & (v.abs() < t))
+}
+
 /// Per-mode first-order-hold coefficients, structure of arrays (see `propagate`).
 #[derive(Debug, Clone)]
 pub(crate) struct ModalCoefficients {

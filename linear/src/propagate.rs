@@ -424,7 +424,7 @@ impl Propagator {
     /// absolute sums); false when some may not be (evaluate them to know). A cheap check
     /// for a caller that must detect a non-finite output without evaluating every row.
     pub fn outputs_surely_finite(&self, u: &[f64; 9]) -> bool {
-        self.out.surely_finite(&self.state, u)
+        self.out.surely_finite(self.isa, &self.state, u)
     }
 
     /// The complete dynamic state as numbers: a version tag, the integrator, the state
@@ -834,12 +834,10 @@ impl OutputMap {
 
     /// Whether every entry of `[state; u_active]` is below `finite_below` in magnitude.
     #[inline]
-    fn surely_finite(&self, state: &[f64], u: &[f64; 9]) -> bool {
+    fn surely_finite(&self, isa: Isa, state: &[f64], u: &[f64; 9]) -> bool {
         let t = self.finite_below;
         // A NaN fails the comparison too. Branch-free so that it vectorises.
-        let state_ok = state[..self.n_cols]
-            .iter()
-            .fold(true, |ok, v| ok & (v.abs() < t));
+        let state_ok = kernel::all_below(isa, &state[..self.n_cols], t);
         let u_ok = self
             .u_cols
             .iter()
@@ -850,19 +848,32 @@ impl OutputMap {
 
 /// The smallest of `values`, as `values.fold(INFINITY, f64::min)` (NaNs are skipped, all
 /// NaN or empty gives infinity), with independent chains.
+///
+/// Each chain keeps `v` when `v < m` (a NaN never is, and `m` starts at infinity, so it is
+/// never NaN): `f64::min` but for which of two equal values is kept, which matters only for
+/// +0 and -0 (handled below). The comparison form is one `minpd` per vector on x86-64.
 #[inline]
 fn min_of(values: &[f64]) -> f64 {
-    let mut m = [f64::INFINITY; 4];
-    let mut chunks = values.chunks_exact(4);
+    #[inline(always)]
+    fn lower(m: f64, v: f64) -> f64 {
+        if v < m {
+            v
+        } else {
+            m
+        }
+    }
+    const C: usize = 8;
+    let mut m = [f64::INFINITY; C];
+    let mut chunks = values.chunks_exact(C);
     for c in chunks.by_ref() {
-        for l in 0..4 {
-            m[l] = m[l].min(c[l]);
+        for l in 0..C {
+            m[l] = lower(m[l], c[l]);
         }
     }
     for (l, &v) in chunks.remainder().iter().enumerate() {
-        m[l] = m[l].min(v);
+        m[l] = lower(m[l], v);
     }
-    let r = m[0].min(m[1]).min(m[2].min(m[3]));
+    let r = m.iter().copied().fold(f64::INFINITY, lower);
     if r == 0.0 {
         // +0 and -0 compare equal: which one a fold returns depends on the order.
         return values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -1319,6 +1330,40 @@ fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `min_of` is the plain fold of `f64::min`, bit for bit, whatever the length, the
+    /// position of the smallest value, NaNs, infinities and signed zeros.
+    #[test]
+    fn min_of_is_the_fold_of_f64_min() {
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            1.5,
+            -2.25,
+        ];
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for len in 0..40 {
+            for _ in 0..200 {
+                let v: Vec<f64> = (0..len)
+                    .map(|_| match next() % 4 {
+                        0 => specials[(next() % specials.len() as u64) as usize],
+                        _ => (next() % 1000) as f64 - 500.0,
+                    })
+                    .collect();
+                let fold = v.iter().copied().fold(f64::INFINITY, f64::min);
+                assert_eq!(min_of(&v).to_bits(), fold.to_bits(), "{v:?}");
+            }
+        }
+    }
 
     fn compose(a: &OscillatorFoh, t: f64) -> OscillatorFoh {
         // Two steps of length t: the second sees f0 + f1 t + f1 tau.
