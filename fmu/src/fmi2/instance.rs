@@ -148,26 +148,41 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     /// Trace a call (debug logging, category `logCalls`).
+    #[inline]
     pub(crate) fn trace(&self, message: impl FnOnce() -> String) {
         if self.log_on[CAT_CALLS] {
-            self.log(Status::Ok, CAT_CALLS, &message());
+            self.trace_now(message());
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn trace_now(&self, message: String) {
+        self.log(Status::Ok, CAT_CALLS, &message);
+    }
+
     /// Check that `function` may be called now; log and return `Err(Status::Error)` if not.
+    /// (Inlined, with the error out of line: every call of every function goes through it.)
+    #[inline]
     pub(crate) fn check_state(&self, function: &str, allowed: Mask) -> Result<(), Status> {
         if allowed.contains(self.state) {
             Ok(())
         } else {
-            Err(self.error(
-                function,
-                &format!(
-                    "illegal call sequence: not allowed in state {} (allowed in: {})",
-                    self.state,
-                    allowed.describe()
-                ),
-            ))
+            Err(self.illegal_call(function, allowed))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn illegal_call(&self, function: &str, allowed: Mask) -> Status {
+        self.error(
+            function,
+            &format!(
+                "illegal call sequence: not allowed in state {} (allowed in: {})",
+                self.state,
+                allowed.describe()
+            ),
+        )
     }
 
     /// Index into `M::variables()` of value reference `vr`.

@@ -37,6 +37,7 @@ pub enum MachineState {
 
 impl MachineState {
     /// The bit of this state in a [`Mask`].
+    #[inline]
     pub const fn bit(self) -> u16 {
         1 << (self as u8)
     }
@@ -82,6 +83,7 @@ impl fmt::Display for MachineState {
 pub struct Mask(pub u16);
 
 impl Mask {
+    #[inline]
     pub fn contains(self, s: MachineState) -> bool {
         self.0 & s.bit() != 0
     }
