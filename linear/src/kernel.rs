@@ -219,9 +219,67 @@ unsafe fn all_below_avx512(x: &[f64], t: f64) -> bool {
     all_below_impl(x, t)
 }
 
+/// `x.iter().all(|v| v.abs() < t)`, with the failures counted in 64-bit lanes (a fold of
+/// `bool`s vectorises with packing steps) and no early exit.
 #[inline(always)]
 fn all_below_impl(x: &[f64], t: f64) -> bool {
-    x.iter().fold(true, |ok, v| ok & (v.abs() < t))
+    let failures = x.iter().fold(0u64, |n, v| n | u64::from(!(v.abs() < t)));
+    failures == 0
+}
+
+/// The smallest of `values` by `<` (a NaN is never kept; infinity when there is nothing
+/// else), in [`MIN_CHAINS`] chains: chain `l` sees `values[l], values[l + MIN_CHAINS], ..`.
+/// Only comparisons, so every build gives the same value; which of two equal values (+0
+/// and -0) is kept is left to the caller.
+#[inline]
+pub(crate) fn min_chains(isa: Isa, values: &[f64]) -> f64 {
+    match isa {
+        Isa::Baseline => min_chains_impl(values),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `gemv`.
+        Isa::Avx2Fma => unsafe { min_chains_avx2(values) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `gemv`.
+        Isa::Avx512 => unsafe { min_chains_avx512(values) },
+    }
+}
+
+/// Chains of [`min_chains`].
+const MIN_CHAINS: usize = 8;
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn min_chains_avx2(values: &[f64]) -> f64 {
+    min_chains_impl(values)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f")]
+unsafe fn min_chains_avx512(values: &[f64]) -> f64 {
+    min_chains_impl(values)
+}
+
+#[inline(always)]
+fn min_chains_impl(values: &[f64]) -> f64 {
+    #[inline(always)]
+    fn lower(m: f64, v: f64) -> f64 {
+        if v < m {
+            v
+        } else {
+            m
+        }
+    }
+    let mut m = [f64::INFINITY; MIN_CHAINS];
+    let mut chunks = values.chunks_exact(MIN_CHAINS);
+    for c in chunks.by_ref() {
+        for l in 0..MIN_CHAINS {
+            m[l] = lower(m[l], c[l]);
+        }
+    }
+    for (l, &v) in chunks.remainder().iter().enumerate() {
+        m[l] = lower(m[l], v);
+    }
+    m.iter().copied().fold(f64::INFINITY, lower)
 }
 
 /// Per-mode first-order-hold coefficients, structure of arrays (see `propagate`).
@@ -345,6 +403,54 @@ mod tests {
                     // Small integers and quarters: every partial sum is exact.
                     assert_eq!(*yi, e, "{rows}x{cols} row {i}");
                 }
+            }
+        }
+    }
+
+    /// The bit-pattern form of the bound check is `|v| < t` for every value, every build.
+    #[test]
+    fn all_below_is_the_plain_comparison() {
+        let vals = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            2.5e300,
+            -2.5e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        let bounds = [
+            1.0,
+            2.5e300,
+            3e300,
+            f64::MAX,
+            f64::INFINITY,
+            5e-324,
+            0.0,
+            -1.0,
+            f64::NAN,
+        ];
+        for &t in &bounds {
+            for len in 0..4 {
+                for start in 0..vals.len() {
+                    let x: Vec<f64> = (0..len)
+                        .map(|k| vals[(start + 3 * k) % vals.len()])
+                        .collect();
+                    let plain = x.iter().all(|v| v.abs() < t);
+                    for isa in [Isa::Baseline, Isa::detect()] {
+                        assert_eq!(all_below(isa, &x, t), plain, "{x:?} < {t}");
+                    }
+                }
+            }
+            let long: Vec<f64> = (0..45).map(|k| (k as f64 - 20.0) * 1e299).collect();
+            for isa in [Isa::Baseline, Isa::detect()] {
+                assert_eq!(all_below(isa, &long, t), long.iter().all(|v| v.abs() < t));
             }
         }
     }

@@ -332,7 +332,7 @@ impl Propagator {
     /// Panics if `out.len() != self.n_outputs()` or `rows` is out of range.
     pub fn min_output(&self, u: &[f64; 9], out: &mut [f64], rows: Range<usize>) -> f64 {
         self.outputs(u, out);
-        min_of(&out[rows])
+        min_of(self.isa, &out[rows])
     }
 
     /// Rows `rows` only: `out[k]` is row `rows.start + k`, the same bits as
@@ -416,7 +416,7 @@ impl Propagator {
             |k| start + k,
             |k, y| vals[k] = y,
         );
-        min_of(vals)
+        min_of(self.isa, vals)
     }
 
     /// True when every output row is certainly finite at the current state for inputs `u`
@@ -849,31 +849,11 @@ impl OutputMap {
 /// The smallest of `values`, as `values.fold(INFINITY, f64::min)` (NaNs are skipped, all
 /// NaN or empty gives infinity), with independent chains.
 ///
-/// Each chain keeps `v` when `v < m` (a NaN never is, and `m` starts at infinity, so it is
-/// never NaN): `f64::min` but for which of two equal values is kept, which matters only for
-/// +0 and -0 (handled below). The comparison form is one `minpd` per vector on x86-64.
+/// The chains keep `v` when `v < m` ([`kernel::min_chains`]): `f64::min` but for which of
+/// two equal values is kept, which matters only for +0 and -0 (handled below).
 #[inline]
-fn min_of(values: &[f64]) -> f64 {
-    #[inline(always)]
-    fn lower(m: f64, v: f64) -> f64 {
-        if v < m {
-            v
-        } else {
-            m
-        }
-    }
-    const C: usize = 8;
-    let mut m = [f64::INFINITY; C];
-    let mut chunks = values.chunks_exact(C);
-    for c in chunks.by_ref() {
-        for l in 0..C {
-            m[l] = lower(m[l], c[l]);
-        }
-    }
-    for (l, &v) in chunks.remainder().iter().enumerate() {
-        m[l] = lower(m[l], v);
-    }
-    let r = m.iter().copied().fold(f64::INFINITY, lower);
+fn min_of(isa: Isa, values: &[f64]) -> f64 {
+    let r = kernel::min_chains(isa, values);
     if r == 0.0 {
         // +0 and -0 compare equal: which one a fold returns depends on the order.
         return values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -1360,7 +1340,9 @@ mod tests {
                     })
                     .collect();
                 let fold = v.iter().copied().fold(f64::INFINITY, f64::min);
-                assert_eq!(min_of(&v).to_bits(), fold.to_bits(), "{v:?}");
+                for isa in [Isa::Baseline, Isa::detect()] {
+                    assert_eq!(min_of(isa, &v).to_bits(), fold.to_bits(), "{v:?}");
+                }
             }
         }
     }
