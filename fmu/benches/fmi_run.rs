@@ -9,7 +9,8 @@
 //!
 //! `cargo bench -p hangoff-fmu --bench fmi_run` prints a summary table (best and median of
 //! `HANGOFF_BENCH_RUNS` runs, default 21, after a warm-up run: wall time, ratio to real
-//! time, time per step), then criterion's measurements of the same runs. A filter argument
+//! time, time per step, and the same runs' CPU time on Linux), then criterion's
+//! measurements of the same runs. A filter argument
 //! (`cargo bench -p hangoff-fmu --bench fmi_run -- "1 s modal"`) selects cases in both;
 //! `HANGOFF_BENCH_SUMMARY_ONLY=1` skips criterion. Numbers and how they were obtained:
 //! docs/performance.md.
@@ -111,7 +112,37 @@ enum Reads {
     SetupOnly,
 }
 
-/// One full run; returns the wall time and a checksum of the outputs.
+/// CPU time of the calling thread (Linux `CLOCK_THREAD_CPUTIME_ID`): what a run cost the
+/// core it ran on, without the time other processes had that core (on a shared machine
+/// the wall-time median mostly measures how often the run was preempted).
+#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
+fn thread_cpu_time() -> Option<Duration> {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: glibc's clock_gettime with a valid clock id and a pointer to a timespec
+    // (two 64-bit fields on 64-bit Linux).
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    (rc == 0).then(|| Duration::new(t.tv_sec as u64, t.tv_nsec as u32))
+}
+
+#[cfg(not(all(target_os = "linux", target_pointer_width = "64")))]
+fn thread_cpu_time() -> Option<Duration> {
+    None
+}
+
+/// One full run; returns the wall time, the thread's CPU time (where available) and a
+/// checksum of the outputs.
 fn run(
     s: &Setup,
     h: f64,
@@ -119,7 +150,7 @@ fn run(
     damping: i32,
     integrator: i32,
     reads: Reads,
-) -> (Duration, f64) {
+) -> (Duration, Option<Duration>, f64) {
     let cb = fmi2CallbackFunctions {
         // SAFETY: same C ABI (fmi2Status is a C int).
         logger: Some(unsafe {
@@ -148,6 +179,7 @@ fn run(
     let mut out = vec![0.0; vrs.len()];
     let order = [1; 9];
     let mut checksum = 0.0;
+    let cpu_start = thread_cpu_time();
     let start = Instant::now();
     unsafe {
         let c = fmi::fmi2Instantiate(
@@ -198,7 +230,11 @@ fn run(
         fmi::fmi2Terminate(c);
         fmi::fmi2FreeInstance(c);
     }
-    (start.elapsed(), black_box(checksum))
+    let wall = start.elapsed();
+    let cpu = thread_cpu_time()
+        .zip(cpu_start)
+        .map(|(end, start)| end.saturating_sub(start));
+    (wall, cpu, black_box(checksum))
 }
 
 /// The first command-line argument that is not an option (criterion's filter), if any.
@@ -246,7 +282,7 @@ fn main() {
     println!("{} FMU ({} DOFs), {DURATION} s simulated, modal damping, inputs piecewise linear; reads: all = every output each step, forces = load cells and total_force only", generated::MODEL_IDENTIFIER, generated::DOF_NAMES.len());
     println!("best and median of {runs} runs after a warm-up run");
     println!(
-        "{:<6} {:<11} {:<12} {:>10} {:>10} {:>14} {:>10} {:>10}",
+        "{:<6} {:<11} {:<12} {:>10} {:>10} {:>14} {:>10} {:>10} {:>10} {:>10}",
         "step",
         "integrator",
         "reads",
@@ -254,11 +290,13 @@ fn main() {
         "median",
         "real time / x",
         "best [us]",
+        "median",
+        "CPU best",
         "median"
     );
     println!(
-        "{:<31} {:>10} {:>10} {:>14} {:>21}",
-        "", "", "", "(best)", "per step"
+        "{:<31} {:>10} {:>10} {:>14} {:>21} {:>21}",
+        "", "wall", "wall", "(best)", "per step (wall)", "CPU time [ms]"
     );
     let records = [record(1.0), record(0.1)];
     let inputs = |h: f64| if h == 1.0 { &records[0] } else { &records[1] };
@@ -267,27 +305,38 @@ fn main() {
             continue;
         }
         let _ = run(&s, h, inputs(h), damping, integrator, reads); // warm-up
-        let mut times: Vec<f64> = (0..runs)
+        let (mut times, mut cpu_times): (Vec<f64>, Vec<Option<f64>>) = (0..runs)
             .map(|_| {
-                run(&s, h, inputs(h), damping, integrator, reads)
-                    .0
-                    .as_secs_f64()
+                let (wall, cpu, _) = run(&s, h, inputs(h), damping, integrator, reads);
+                (wall.as_secs_f64(), cpu.map(|c| c.as_secs_f64()))
             })
-            .collect();
+            .unzip();
         times.sort_by(f64::total_cmp);
         let best = times[0];
         let median = times[runs / 2];
+        // CPU time of the same runs, best and median [ms] ("-" where not measured).
+        let cpu: Option<Vec<f64>> = cpu_times.drain(..).collect();
+        let cpu = cpu.map_or_else(
+            || format!("{:>10} {:>10}", "-", "-"),
+            |mut c| {
+                c.sort_by(f64::total_cmp);
+                format!("{:>10.3} {:>10.3}", c[0] * 1e3, c[runs / 2] * 1e3)
+            },
+        );
         if reads == Reads::SetupOnly {
             println!(
-                "{label:<6} {integ_name:<11} {reads_name:<12} {:>10.3} {:>10.3}",
+                "{label:<6} {integ_name:<11} {reads_name:<12} {:>10.3} {:>10.3} {:>14} {:>10} {:>10} {cpu}",
                 best * 1e3,
-                median * 1e3
+                median * 1e3,
+                "",
+                "",
+                ""
             );
             continue;
         }
         let steps = DURATION / h;
         println!(
-            "{label:<6} {integ_name:<11} {reads_name:<12} {:>10.2} {:>10.2} {:>14.0} {:>10.3} {:>10.3}",
+            "{label:<6} {integ_name:<11} {reads_name:<12} {:>10.2} {:>10.2} {:>14.0} {:>10.3} {:>10.3} {cpu}",
             best * 1e3,
             median * 1e3,
             DURATION / best,
