@@ -223,7 +223,10 @@ unsafe fn all_below_avx512(x: &[f64], t: f64) -> bool {
 /// `bool`s vectorises with packing steps) and no early exit.
 #[inline(always)]
 fn all_below_impl(x: &[f64], t: f64) -> bool {
-    let failures = x.iter().fold(0u64, |n, v| n | u64::from(!(v.abs() < t)));
+    let failures = x.iter().fold(0u64, |n, v| {
+        let below = v.abs() < t; // false for a NaN
+        n | u64::from(!below)
+    });
     failures == 0
 }
 
