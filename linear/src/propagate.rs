@@ -271,14 +271,14 @@ impl Propagator {
     pub fn step(&mut self, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
         check_step(h)?;
         // A NaN would otherwise stay in the state for good.
-        if !u0.iter().chain(du).all(|v| v.is_finite()) {
+        // (Branch-free: it vectorises.)
+        if !u0.iter().chain(du).fold(true, |ok, v| ok & v.is_finite()) {
             return Err(non_finite_input(u0, du));
         }
         let r = self.inputs.rank;
         let mut w0 = [0.0; INPUT_SLOTS];
         let mut w1 = [0.0; INPUT_SLOTS];
-        self.inputs.apply(u0, 1.0, &mut w0[..r]);
-        self.inputs.apply(du, 0.0, &mut w1[..r]);
+        self.inputs.apply(u0, du, &mut w0, &mut w1);
         match &mut self.core {
             Core::Modal(m) => {
                 let ModalCore {
@@ -332,7 +332,7 @@ impl Propagator {
     /// Panics if `out.len() != self.n_outputs()` or `rows` is out of range.
     pub fn min_output(&self, u: &[f64; 9], out: &mut [f64], rows: Range<usize>) -> f64 {
         self.outputs(u, out);
-        min_of(&out[rows])
+        min_of(self.isa, &out[rows])
     }
 
     /// Rows `rows` only: `out[k]` is row `rows.start + k`, the same bits as
@@ -416,7 +416,7 @@ impl Propagator {
             |k| start + k,
             |k, y| vals[k] = y,
         );
-        min_of(vals)
+        min_of(self.isa, vals)
     }
 
     /// True when every output row is certainly finite at the current state for inputs `u`
@@ -424,7 +424,7 @@ impl Propagator {
     /// absolute sums); false when some may not be (evaluate them to know). A cheap check
     /// for a caller that must detect a non-finite output without evaluating every row.
     pub fn outputs_surely_finite(&self, u: &[f64; 9]) -> bool {
-        self.out.surely_finite(&self.state, u)
+        self.out.surely_finite(self.isa, &self.state, u)
     }
 
     /// The complete dynamic state as numbers: a version tag, the integrator, the state
@@ -615,18 +615,38 @@ impl InputMap {
         (InputMap { rank, active, w }, basis)
     }
 
-    /// `out = W [gravity; u]` (`gravity` is 1 for values, 0 for slopes).
+    /// `w0 = W [1; u0]` and `w1 = W [0; du]` (the first `rank` entries; the rest are left
+    /// alone). Each entry is `0 + c_1 v_1 + c_2 v_2 + ..` over the active slots in order.
     #[inline]
-    fn apply(&self, u: &[f64; 9], gravity: f64, out: &mut [f64]) {
+    fn apply(
+        &self,
+        u0: &[f64; 9],
+        du: &[f64; 9],
+        w0: &mut [f64; INPUT_SLOTS],
+        w1: &mut [f64; INPUT_SLOTS],
+    ) {
+        let v0: [f64; INPUT_SLOTS] = std::array::from_fn(|s| if s == 0 { 1.0 } else { u0[s - 1] });
+        let v1: [f64; INPUT_SLOTS] = std::array::from_fn(|s| if s == 0 { 0.0 } else { du[s - 1] });
+        // The active slots' values once (not per row, and without a branch per term).
         let na = self.active.len();
-        for (k, o) in out.iter_mut().enumerate() {
-            let row = &self.w[k * na..(k + 1) * na];
-            let mut acc = 0.0;
-            for (&slot, &c) in self.active.iter().zip(row) {
-                let v = if slot == 0 { gravity } else { u[slot - 1] };
-                acc += c * v;
+        if na == 0 {
+            return; // rank 0: no forcing at all
+        }
+        let mut g0 = [0.0; INPUT_SLOTS];
+        let mut g1 = [0.0; INPUT_SLOTS];
+        for (a, &slot) in self.active.iter().enumerate() {
+            g0[a] = v0[slot];
+            g1[a] = v1[slot];
+        }
+        let (g0, g1) = (&g0[..na], &g1[..na]);
+        for (k, row) in self.w.chunks_exact(na).take(self.rank).enumerate() {
+            let (mut a0, mut a1) = (0.0, 0.0);
+            for ((&c, &x0), &x1) in row.iter().zip(g0).zip(g1) {
+                a0 += c * x0;
+                a1 += c * x1;
             }
-            *o = acc;
+            w0[k] = a0;
+            w1[k] = a1;
         }
     }
 }
@@ -814,12 +834,10 @@ impl OutputMap {
 
     /// Whether every entry of `[state; u_active]` is below `finite_below` in magnitude.
     #[inline]
-    fn surely_finite(&self, state: &[f64], u: &[f64; 9]) -> bool {
+    fn surely_finite(&self, isa: Isa, state: &[f64], u: &[f64; 9]) -> bool {
         let t = self.finite_below;
         // A NaN fails the comparison too. Branch-free so that it vectorises.
-        let state_ok = state[..self.n_cols]
-            .iter()
-            .fold(true, |ok, v| ok & (v.abs() < t));
+        let state_ok = kernel::all_below(isa, &state[..self.n_cols], t);
         let u_ok = self
             .u_cols
             .iter()
@@ -830,19 +848,12 @@ impl OutputMap {
 
 /// The smallest of `values`, as `values.fold(INFINITY, f64::min)` (NaNs are skipped, all
 /// NaN or empty gives infinity), with independent chains.
+///
+/// The chains keep `v` when `v < m` ([`kernel::min_chains`]): `f64::min` but for which of
+/// two equal values is kept, which matters only for +0 and -0 (handled below).
 #[inline]
-fn min_of(values: &[f64]) -> f64 {
-    let mut m = [f64::INFINITY; 4];
-    let mut chunks = values.chunks_exact(4);
-    for c in chunks.by_ref() {
-        for l in 0..4 {
-            m[l] = m[l].min(c[l]);
-        }
-    }
-    for (l, &v) in chunks.remainder().iter().enumerate() {
-        m[l] = m[l].min(v);
-    }
-    let r = m[0].min(m[1]).min(m[2].min(m[3]));
+fn min_of(isa: Isa, values: &[f64]) -> f64 {
+    let r = kernel::min_chains(isa, values);
     if r == 0.0 {
         // +0 and -0 compare equal: which one a fold returns depends on the order.
         return values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -1299,6 +1310,42 @@ fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `min_of` is the plain fold of `f64::min`, bit for bit, whatever the length, the
+    /// position of the smallest value, NaNs, infinities and signed zeros.
+    #[test]
+    fn min_of_is_the_fold_of_f64_min() {
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            1.5,
+            -2.25,
+        ];
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for len in 0..40 {
+            for _ in 0..200 {
+                let v: Vec<f64> = (0..len)
+                    .map(|_| match next() % 4 {
+                        0 => specials[(next() % specials.len() as u64) as usize],
+                        _ => (next() % 1000) as f64 - 500.0,
+                    })
+                    .collect();
+                let fold = v.iter().copied().fold(f64::INFINITY, f64::min);
+                for isa in [Isa::Baseline, Isa::detect()] {
+                    assert_eq!(min_of(isa, &v).to_bits(), fold.to_bits(), "{v:?}");
+                }
+            }
+        }
+    }
 
     fn compose(a: &OscillatorFoh, t: f64) -> OscillatorFoh {
         // Two steps of length t: the second sees f0 + f1 t + f1 tau.
