@@ -144,6 +144,12 @@ impl MotionRecord {
         Ok(MotionRecord { time, inputs, source: origin })
     }
 
+    /// The nine inputs of a pipeline record ([`crate::pipeline::MotionRecord`], uniform
+    /// samples from its `t0` [s] every `dt` [s]); its measured columns are left out.
+    pub fn from_pipeline(record: &crate::pipeline::MotionRecord, source: &str) -> MotionRecord {
+        MotionRecord { time: record.times(), inputs: record.input_rows(), source: source.to_string() }
+    }
+
     /// Read a motion CSV (`time,surge,heave,pitch[,...]`, SI units) with
     /// [`MotionRecord::from_table`].
     pub fn read_csv(path: &Path, derivatives: Derivatives) -> Result<MotionRecord> {
@@ -277,6 +283,12 @@ pub struct Runner {
 impl Runner {
     /// Build the propagator ([`Integrator::automatic`]) for `rows` of `model`.
     pub fn new(model: &LinearModel, rows: &[OutputRow], hold: InputHold) -> Result<Runner> {
+        Self::with_integrator(model, rows, hold, Integrator::automatic(&model.damping))
+    }
+
+    /// As [`Runner::new`] with a chosen integrator ([`Integrator::Modal`] needs classical
+    /// damping: none, Rayleigh, modal).
+    pub fn with_integrator(model: &LinearModel, rows: &[OutputRow], hold: InputHold, integrator: Integrator) -> Result<Runner> {
         let (prop, split) = if hold.split() {
             let (m, t) = quasi_static_split(model)?;
             let mut rows = rows.to_vec();
@@ -286,9 +298,9 @@ impl Runner {
                     row.u[3 + c] += row.qd.dot(&t.column(c));
                 }
             }
-            (Propagator::new(&m, Integrator::automatic(&m.damping), rows)?, Some(t))
+            (Propagator::new(&m, integrator, rows)?, Some(t))
         } else {
-            (Propagator::new(model, Integrator::automatic(&model.damping), rows.to_vec())?, None)
+            (Propagator::new(model, integrator, rows.to_vec())?, None)
         };
         Ok(Runner { prop, hold, split, model: model.clone() })
     }
@@ -410,4 +422,16 @@ pub enum Start {
 /// every sample (`[row][sample]`, row units).
 pub fn simulate(model: &LinearModel, record: &MotionRecord, rows: &[OutputRow], start: &Start, hold: InputHold) -> Result<Vec<Vec<f64>>> {
     Runner::new(model, rows, hold)?.run(record, start)
+}
+
+/// [`simulate`] with a chosen integrator.
+pub fn simulate_with(
+    model: &LinearModel,
+    record: &MotionRecord,
+    rows: &[OutputRow],
+    start: &Start,
+    hold: InputHold,
+    integrator: Integrator,
+) -> Result<Vec<Vec<f64>>> {
+    Runner::with_integrator(model, rows, hold, integrator)?.run(record, start)
 }

@@ -109,6 +109,10 @@ pub struct UncertaintyResult {
     /// Sum of both (thesis 7.10.5).
     pub total_band: f64,
     pub errors: MeasurementErrors,
+    /// The predicted series after the skipped start-up [unit]: maximum, minimum and base
+    /// input motions (the order of `predicted`), every `dt` of the record; for figures.
+    #[serde(skip)]
+    pub series: Vec<Vec<f64>>,
 }
 
 fn case(label: &str, v: &[f64], base_std: Option<f64>) -> Case {
@@ -216,5 +220,6 @@ pub fn uncertainty(
         input_band,
         measured_band,
         errors: *errors,
+        series: vec![y_max, y_min, y_base],
     })
 }

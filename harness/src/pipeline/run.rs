@@ -85,6 +85,10 @@ pub struct RunResult {
     pub reeving: PathBuf,
     pub set: Option<String>,
     pub record: MotionRecord,
+    /// The record the FL model ran on: `record` upsampled `upsample` times (`record` is
+    /// every `upsample`-th sample of it).
+    pub fl_record: MotionRecord,
+    pub upsample: usize,
     pub notes: Vec<String>,
     /// Flexible-links outputs through the FMU: load cells, total_force, phi, min_tension.
     pub fl: Vec<Series>,
@@ -246,6 +250,8 @@ pub fn run_with_progress(
         reeving: reeving_path.to_path_buf(),
         set: set.map(str::to_string),
         record,
+        fl_record: fine,
+        upsample: factor,
         notes,
         fl,
         rl_total,

@@ -47,6 +47,9 @@ pub struct Report {
     pub figures: Vec<Figure>,
     /// Figures the analysis could not compute, with the reason.
     pub missing: Vec<MissingFigure>,
+    /// Companion files written beside the page (name, content), e.g. the data analysed.
+    #[serde(skip)]
+    pub attachments: Vec<(String, String)>,
 }
 
 /// How to write a report.
@@ -95,6 +98,13 @@ impl Report {
         self
     }
 
+    /// A companion file `name` (a plain file name, not `index.html`, `figures.json` or
+    /// `png`) written into the report directory with the page, atomically with it.
+    pub fn attach(&mut self, name: impl Into<String>, content: impl Into<String>) -> &mut Self {
+        self.attachments.push((name.into(), content.into()));
+        self
+    }
+
     /// Record a figure that could not be computed.
     pub fn missing(&mut self, id: impl Into<String>, title: impl Into<String>, reason: impl Into<String>) -> &mut Self {
         self.missing.push(MissingFigure { id: id.into(), title: title.into(), reason: reason.into() });
@@ -116,6 +126,13 @@ impl Report {
         for id in self.figures.iter().map(|f| &f.id).chain(self.missing.iter().map(|m| &m.id)) {
             if !ids.insert(id.as_str()) {
                 return Err(report_err(format!("figure id `{id}` is used twice")));
+            }
+        }
+        let mut names = std::collections::HashSet::new();
+        for (file, _) in &self.attachments {
+            let plain = !file.is_empty() && !file.starts_with('.') && !file.contains(['/', '\\']);
+            if !plain || ["index.html", "figures.json", "png"].contains(&file.as_str()) || !names.insert(file.as_str()) {
+                return Err(report_err(format!("attachment `{file}`: not a plain file name of its own (or used twice)")));
             }
         }
         if options.strict {
@@ -170,6 +187,9 @@ impl Report {
         };
         write("index.html", &html)?;
         write("figures.json", &serde_json::to_string_pretty(&json).expect("figures serialise"))?;
+        for (file, text) in &self.attachments {
+            write(file, text)?;
+        }
 
         // Into place.
         let built = tmp.keep();
