@@ -26,7 +26,9 @@ use crate::analyses::sensitivity::{sensitivity, Excitation};
 use crate::analyses::timedomain::{simulate, Derivatives, InputHold, MotionRecord, Start};
 use crate::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use crate::analyses::uplift::{min_tension_bounds, rice_poisson, trace_uplift, UpliftEstimate};
-use crate::analyses::study::{study, StudyInputs};
+use crate::analyses::study::{study, SeaStudy, StudyInputs};
+use crate::cli::pipeline::{with_spinner, FilterArgs};
+use crate::pipeline::InputSource;
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use crate::report::WriteOptions;
 use crate::master::{InputTable, ResultTable};
@@ -281,29 +283,45 @@ pub enum AnalysesCommand {
         #[arg(long)]
         json: bool,
     },
-    /// One HTML report answering the thesis's five research questions for a sea state (and a
-    /// record with a measured force, for question 1).
+    /// One HTML report answering the thesis's five research questions for a record (logger
+    /// export or motion record): the pipeline, RL and FL (FMU, direct and modal) predictions,
+    /// review, sensitivity and uncertainty; with --rao/--hs/--tp and --threshold also the
+    /// sea state's uplift probability and operability map.
     Study {
         reeving: PathBuf,
+        /// A logger export (thesis appendix A format) or a motion record (`hangoff preprocess` output).
+        input: PathBuf,
+        /// The report directory (index.html, figures.json, summary.json, record.csv).
+        #[arg(long)]
+        report: PathBuf,
         #[arg(long)]
         set: Option<String>,
+        /// Parameter set of the modal-integrator prediction (default: <set>_modal if the file
+        /// has it, else the set with modal damping).
+        #[arg(long)]
+        modal_set: Option<String>,
+        /// Channel map of a logger export (default: <stem>.channels.toml beside it).
+        #[arg(long)]
+        channels: Option<PathBuf>,
+        #[arg(long)]
+        skip_malformed: bool,
+        #[command(flatten)]
+        filter: FilterArgs,
+        /// Fraction by which the sensitivity reduces each parameter and motion.
+        #[arg(long, default_value_t = 0.02)]
+        fraction: f64,
+        /// Seconds at the start left out of every statistic (start-up).
+        #[arg(long, default_value_t = 0.0)]
+        skip: f64,
+        /// Optional sea state for the uplift probability and operability map.
         #[command(flatten)]
         sea: SeaStateArgs,
-        /// Uplift threshold [kN].
+        /// Uplift threshold [kN] (with a sea state).
         #[arg(long)]
-        threshold: f64,
-        /// Uplift duration [h].
+        threshold: Option<f64>,
+        /// Uplift duration [h] (with a sea state).
         #[arg(long, default_value_t = 3.0)]
         duration: f64,
-        /// Motions with a measured total force (CSV), for question 1.
-        #[arg(long)]
-        record: Option<PathBuf>,
-        /// The measured column of the record [N].
-        #[arg(long, default_value = "total_force")]
-        measured: String,
-        /// The report directory.
-        #[arg(short = 'o', long)]
-        output: PathBuf,
         /// Replace an existing report directory.
         #[arg(long)]
         overwrite: bool,
@@ -803,27 +821,40 @@ impl AnalysesCommand {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, set, sea, threshold, duration, record, measured, output, overwrite, png } => {
-                let (rao, spectrum) = sea.resolve()?;
-                if !(duration.is_finite() && duration > 0.0) {
-                    bail!("--duration {duration}: must be a positive number of hours");
+            AnalysesCommand::Study { reeving, input, report, set, modal_set, channels, skip_malformed, filter, fraction, skip, sea, threshold, duration, overwrite, png } => {
+                if report.exists() && !overwrite {
+                    bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
+                let sea = match (sea.given(), threshold) {
+                    (false, None) => None,
+                    (false, Some(_)) => bail!("--threshold needs a sea state (--rao with --hs and --tp, or --spectrum)"),
+                    (true, None) => bail!("a sea state in the study needs --threshold [kN] for the uplift probability"),
+                    (true, Some(t)) => {
+                        if !(duration.is_finite() && duration > 0.0) {
+                            bail!("--duration {duration}: must be a positive number of hours");
+                        }
+                        let (rao, spectrum) = sea.resolve()?;
+                        Some(SeaStudy { rao, spectrum, threshold: t * 1e3, duration_s: duration * 3600.0 })
+                    }
+                };
                 let inputs = StudyInputs {
                     reeving,
                     set,
-                    rao: rao.source.clone(),
-                    spectrum,
-                    threshold: threshold * 1e3,
-                    duration_s: duration * 3600.0,
-                    record: record.map(|r| (r, measured)),
+                    modal_set,
+                    source: InputSource::detect(&input, channels.as_deref(), skip_malformed)?,
+                    preprocess: filter.options()?,
+                    upsample: filter.upsample,
+                    fraction,
+                    skip_s: skip,
+                    sea,
                 };
-                let report = study(&inputs)?;
-                let written = report.write(&output, &WriteOptions { png, overwrite, ..WriteOptions::default() })?;
-                println!("wrote {} ({} figures)", written.html.display(), written.drawn);
+                let result = with_spinner(|stage| study(&inputs, stage))?;
+                let written = result.report.write(&report, &WriteOptions { png, overwrite, ..WriteOptions::default() })?;
+                println!("wrote {} ({} figures; numbers in {})", written.html.display(), written.drawn, report.join("summary.json").display());
                 for (id, why) in &written.not_drawn {
                     println!("  not drawn: {id}: {why}");
                 }
-                for n in &report.notes {
+                for n in &result.report.notes {
                     println!("  {n}");
                 }
             }

@@ -118,14 +118,9 @@ pub enum PipelineCommand {
     },
 }
 
-/// `run` with a spinner naming the stage when stderr is a terminal (long records take a while).
-fn run_shown(
-    reeving: &Path,
-    set: Option<&str>,
-    source: &InputSource,
-    options: &PreprocessOptions,
-    upsample: Option<usize>,
-) -> Result<RunResult> {
+/// Run `f` with a spinner naming the stage it reports, when stderr is a terminal (long
+/// records take a while).
+pub(crate) fn with_spinner<T>(f: impl FnOnce(&dyn Fn(&str)) -> T) -> T {
     use std::io::IsTerminal;
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new_spinner();
@@ -137,11 +132,22 @@ fn run_shown(
             b.set_message(s.to_string());
         }
     };
-    let result = run_with_progress(reeving, set, source, options, upsample, &stage);
+    let result = f(&stage);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     result
+}
+
+/// `run` with a spinner naming the stage.
+fn run_shown(
+    reeving: &Path,
+    set: Option<&str>,
+    source: &InputSource,
+    options: &PreprocessOptions,
+    upsample: Option<usize>,
+) -> Result<RunResult> {
+    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, stage))
 }
 
 fn workspace_file(rel: &str) -> PathBuf {
