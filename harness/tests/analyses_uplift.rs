@@ -154,8 +154,8 @@ fn propagator_realisations_match_the_synthesised_force() {
     let rao = RaoTable::load(&root("data/rao/audacia_example.csv")).unwrap();
     let spectrum = WaveSpectrum::jonswap(4.0, 9.0, 3.3).unwrap();
     let sel = OutputSel::parse(&model, "total_force").unwrap();
-    let a = realisation(&model, sel, &rao, &spectrum, 900.0, 0.2, McMethod::Spectral, 7, 3).unwrap().remove(0);
-    let b = realisation(&model, sel, &rao, &spectrum, 900.0, 0.2, McMethod::Propagator, 7, 3).unwrap().remove(0);
+    let a = realisation(&model, sel, &rao, &spectrum, 900.0, 0.2, McMethod::Spectral, 7, 3, None).unwrap().remove(0);
+    let b = realisation(&model, sel, &rao, &spectrum, 900.0, 0.2, McMethod::Propagator, 7, 3, None).unwrap().remove(0);
     let std = |v: &[f64]| {
         let m = v.iter().sum::<f64>() / v.len() as f64;
         (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()

@@ -8,7 +8,8 @@
 //! - [`uplift`]: the probability that a force falls below a threshold at least once in a
 //!   duration, from Rice's crossing rate and a Poisson assumption, and from a trace.
 //! - [`montecarlo`]: seeded time-domain realisations (FFT random-phase synthesis, either of
-//!   the force directly or of the nine inputs run through the exact propagator).
+//!   the force directly, of the nine inputs run through the exact propagator, or of them
+//!   run through the vessel's FMU with [`fmu_drive`]).
 //! - [`operability`]: the uplift probability over an Hs x Tp grid.
 //! - [`timedomain`]: motion records and the exact propagator run over them.
 //! - [`calibrate`] with [`optimise`] (bounded Nelder-Mead): fit named parameters to a record.
@@ -26,6 +27,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod calibrate;
+pub mod fmu_drive;
 pub mod frf;
 pub mod montecarlo;
 pub mod operability;

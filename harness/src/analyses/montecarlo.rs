@@ -23,6 +23,15 @@
 //!   (each component pre-filtered by `1/sinc^2(w dt/2)`; without it a stiff reeving's
 //!   force would carry a large interpolation error), started in the steady state of the
 //!   same sum (so there is no start-up transient). This checks the whole time-domain chain.
+//! - [`McMethod::Fmu`]: the same nine inputs, pre-filtered the same way, driven through the
+//!   vessel's FMU by the harness's master ([`super::fmu_drive`], straight lines between
+//!   samples, the FMU's own coordinates). An FMU starts at static equilibrium, not in the
+//!   steady state, so each realisation starts a warm-up earlier, at `-W`: the sum is
+//!   periodic in the FFT length, so its samples before 0 are the buffer's last ones, and
+//!   the samples from 0 on are those of the other methods. `W = ln(1e6) / r` with `r` the
+//!   slowest modal decay rate (`zeta w`, or `w (zeta - sqrt(zeta^2 - 1))` for an overdamped
+//!   mode), within 10 s and one FFT period, so that the start-up has decayed by 1e-6. The
+//!   realisations run one after another (one FMU instance at a time).
 //!
 //! `min_tension` takes the smallest segment tension at every sample. A realisation counts
 //! when a sample is below the threshold or a three-sample local minimum's parabola dips
@@ -43,6 +52,7 @@ use serde::Serialize;
 use super::response::rao_at;
 use super::stats::{clopper_pearson_interval, count_excursions, falls_below, wilson_interval, Interval};
 use super::timedomain::{InputHold, MotionRecord, Runner, Start};
+use crate::fmi::Fmu;
 use super::{static_values, AnalysisError, OutputSel, Result};
 use crate::seastate::{RaoTable, WaveSpectrum};
 
@@ -51,6 +61,7 @@ use crate::seastate::{RaoTable, WaveSpectrum};
 pub enum McMethod {
     Spectral,
     Propagator,
+    Fmu,
 }
 
 impl McMethod {
@@ -59,7 +70,8 @@ impl McMethod {
         match s {
             "spectral" => Ok(McMethod::Spectral),
             "propagator" => Ok(McMethod::Propagator),
-            _ => Err(AnalysisError::Invalid(format!("unknown Monte Carlo method '{s}'; use 'spectral' or 'propagator'"))),
+            "fmu" => Ok(McMethod::Fmu),
+            _ => Err(AnalysisError::Invalid(format!("unknown Monte Carlo method '{s}'; use 'spectral', 'propagator' or 'fmu'"))),
         }
     }
 }
@@ -104,6 +116,8 @@ pub struct McResult {
     pub components: usize,
     pub fft_len: usize,
     pub seed: u64,
+    /// Warm-up before each realisation [s] (FMU method; 0 otherwise).
+    pub warm_up_s: f64,
 }
 
 /// The smallest length >= n whose prime factors are 2, 3, 5 and 7 (fast FFT sizes).
@@ -235,10 +249,12 @@ fn components(
     Ok(Components { fft_len, samples, bins, omega, amplitude, rows, rao: raos, dofs })
 }
 
-/// `Re sum_k c_k e^{i 2 pi k n / N}` for n < samples, by one inverse FFT.
-fn synthesise(fft: &Arc<dyn Fft<f64>>, buf: &mut [Complex64], scratch: &mut [Complex64], samples: usize) -> Vec<f64> {
+/// `Re sum_k c_k e^{i 2 pi k n / N}` for `-warm <= n < samples` (periodic in N), by one
+/// inverse FFT.
+fn synthesise(fft: &Arc<dyn Fft<f64>>, buf: &mut [Complex64], scratch: &mut [Complex64], warm: usize, samples: usize) -> Vec<f64> {
     fft.process_with_scratch(buf, scratch);
-    buf[..samples].iter().map(|c| c.re).collect()
+    let n = buf.len();
+    (0..warm + samples).map(|i| buf[(n - warm + i) % n].re).collect()
 }
 
 /// Everything a realisation needs that does not change between realisations.
@@ -249,16 +265,41 @@ struct Prepared {
     fft: Arc<dyn Fft<f64>>,
     /// A runner with the discretisation for dt cached (propagator method).
     propagator: Option<Runner>,
+    /// The FMU's output and the warm-up in samples (FMU method; the FMU itself is passed
+    /// to [`Prepared::realise`], since an FMU cannot be shared between threads).
+    fmu: Option<(String, usize)>,
     n_rows: usize,
     dt: f64,
 }
 
+/// The warm-up of the FMU method [s] (module documentation).
+fn warm_up(model: &LinearModel, dt: f64, fft_len: usize) -> Result<f64> {
+    let modes = super::frf::natural_modes(model, &model.damping_matrix()?)?;
+    let rate = modes
+        .iter()
+        .map(|m| {
+            let (w, z) = (2.0 * PI * m.frequency_hz, m.damping_ratio);
+            if z < 1.0 { z * w } else { w * (z - (z * z - 1.0).sqrt()) }
+        })
+        .fold(f64::INFINITY, f64::min);
+    Ok((1e6f64.ln() / rate).max(10.0).min(fft_len as f64 * dt))
+}
+
 impl Prepared {
-    fn new(model: &LinearModel, output: OutputSel, rao: &RaoTable, spectrum: &WaveSpectrum, duration_s: f64, dt: f64, method: McMethod) -> Result<Self> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(model: &LinearModel, output: OutputSel, rao: &RaoTable, spectrum: &WaveSpectrum, duration_s: f64, dt: f64, method: McMethod, fmu: bool) -> Result<Self> {
         super::positive("duration", duration_s)?;
         super::positive("dt", dt)?;
         let with_propagator = method == McMethod::Propagator;
         let comp = components(model, output, rao, spectrum, duration_s, dt, with_propagator)?;
+        let fmu = match (method, fmu) {
+            (McMethod::Fmu, true) => {
+                let warm = (warm_up(model, dt, comp.fft_len)? / dt).ceil() as usize;
+                Some((super::fmu_drive::fmu_output(model, output)?, warm.min(comp.fft_len)))
+            }
+            (McMethod::Fmu, false) => return Err(AnalysisError::Invalid("the fmu Monte Carlo method needs an FMU (build one with `hangoff build-fmu` or let `uplift` build it)".into())),
+            _ => None,
+        };
         let rows = output.rows(model);
         let (q_static, means) = static_values(model, &rows)?;
         let fft = FftPlanner::new().plan_fft_inverse(comp.fft_len);
@@ -269,11 +310,11 @@ impl Prepared {
         } else {
             None
         };
-        Ok(Prepared { comp, means, q_static, fft, propagator, n_rows: rows.len(), dt })
+        Ok(Prepared { comp, means, q_static, fft, propagator, fmu, n_rows: rows.len(), dt })
     }
 
     /// Realisation `index`: every row's series (`[row][sample]`).
-    fn realise(&self, seed: u64, index: usize) -> Result<Vec<Vec<f64>>> {
+    fn realise(&self, seed: u64, index: usize, fmu: Option<&Fmu>) -> Result<Vec<Vec<f64>>> {
         let comp = &self.comp;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(realisation_seed(seed, index as u64));
         // Complex Gaussian coefficients: Rayleigh amplitude sqrt(-ln u1) (E = 1 in square),
@@ -289,25 +330,26 @@ impl Prepared {
             .collect();
         let mut buf = vec![Complex64::new(0.0, 0.0); comp.fft_len];
         let mut scratch = vec![Complex64::new(0.0, 0.0); self.fft.get_inplace_scratch_len()];
-        let Some(prepared) = &self.propagator else {
+        if self.propagator.is_none() && self.fmu.is_none() {
             return Ok((0..self.n_rows)
                 .map(|j| {
                     buf.iter_mut().for_each(|b| *b = Complex64::new(0.0, 0.0));
                     for (i, &k) in comp.bins.iter().enumerate() {
                         buf[k] = comp.amplitude[i] * comp.rows[i][j] * phase[i];
                     }
-                    let mut y = synthesise(&self.fft, &mut buf, &mut scratch, comp.samples);
+                    let mut y = synthesise(&self.fft, &mut buf, &mut scratch, 0, comp.samples);
                     y.iter_mut().for_each(|v| *v += self.means[j]);
                     y
                 })
                 .collect());
-        };
+        }
         // The nine inputs: displacement, velocity (x i w), acceleration (x -w^2); and the
         // same pre-filtered by 1/sinc^2(w dt/2) to step the propagator with (the
         // band-limited hold of super::timedomain, exact here since every component is
         // known).
-        let mut inputs: Vec<[f64; 9]> = vec![[0.0; 9]; comp.samples];
-        let mut steps: Vec<[f64; 9]> = vec![[0.0; 9]; comp.samples];
+        let warm = self.fmu.as_ref().map_or(0, |f| f.1);
+        let mut inputs: Vec<[f64; 9]> = vec![[0.0; 9]; warm + comp.samples];
+        let mut steps: Vec<[f64; 9]> = vec![[0.0; 9]; warm + comp.samples];
         for c in 0..3 {
             for d in 0..3 {
                 for (target, compensate) in [(&mut inputs, false), (&mut steps, true)] {
@@ -319,13 +361,18 @@ impl Prepared {
                         let g = if compensate { (x / x.sin()).powi(2) } else { 1.0 };
                         buf[k] = comp.amplitude[i] * comp.rao[i][c] * phase[i] * f * g;
                     }
-                    let x = synthesise(&self.fft, &mut buf, &mut scratch, comp.samples);
+                    let x = synthesise(&self.fft, &mut buf, &mut scratch, warm, comp.samples);
                     for (u, v) in target.iter_mut().zip(x) {
                         u[c + 3 * d] = v;
                     }
                 }
             }
         }
+        if let (Some((name, warm)), Some(fmu)) = (&self.fmu, fmu) {
+            let y = super::fmu_drive::drive(fmu, -(*warm as f64) * self.dt, self.dt, &steps, std::slice::from_ref(name))?;
+            return Ok(y.into_iter().map(|v| v[*warm..].to_vec()).collect());
+        }
+        let prepared = self.propagator.as_ref().expect("the propagator method");
         // The steady state of the same sum at t = 0: no start-up transient.
         let mut q = self.q_static.clone();
         let mut qd = DVector::zeros(q.len());
@@ -348,7 +395,8 @@ impl Prepared {
 }
 
 /// The Monte Carlo estimate of the probability that `output` falls below `threshold` [N]
-/// at least once in `duration_s` in the sea state (module documentation).
+/// at least once in `duration_s` in the sea state (module documentation); not for
+/// [`McMethod::Fmu`] ([`monte_carlo_with`]).
 pub fn monte_carlo(
     model: &LinearModel,
     output: OutputSel,
@@ -358,24 +406,41 @@ pub fn monte_carlo(
     duration_s: f64,
     options: &McOptions,
 ) -> Result<McResult> {
+    monte_carlo_with(model, output, rao, spectrum, threshold, duration_s, options, None)
+}
+
+/// [`monte_carlo`] with the FMU of `model` for [`McMethod::Fmu`] (see
+/// [`super::fmu_drive::check_parameters`] for an FMU from elsewhere). The FMU method runs
+/// the realisations one after another, the others in parallel.
+#[allow(clippy::too_many_arguments)]
+pub fn monte_carlo_with(
+    model: &LinearModel,
+    output: OutputSel,
+    rao: &RaoTable,
+    spectrum: &WaveSpectrum,
+    threshold: f64,
+    duration_s: f64,
+    options: &McOptions,
+    fmu: Option<&Fmu>,
+) -> Result<McResult> {
     if options.realisations == 0 {
         return Err(AnalysisError::InvalidValue { name: "--monte-carlo".into(), value: 0.0, reason: "needs at least one realisation".into() });
     }
-    let prepared = Prepared::new(model, output, rao, spectrum, duration_s, options.dt, options.method)?;
-    let results: Vec<(bool, usize, f64)> = (0..options.realisations)
-        .into_par_iter()
-        .map(|r| -> Result<(bool, usize, f64)> {
-            let series = prepared.realise(options.seed, r)?;
-            let min: Vec<f64> = if series.len() == 1 {
-                series.into_iter().next().expect("one row")
-            } else {
-                (0..prepared.comp.samples).map(|i| series.iter().map(|s| s[i]).fold(f64::INFINITY, f64::min)).collect()
-            };
-            let mean = min.iter().sum::<f64>() / min.len() as f64;
-            let var = min.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / min.len() as f64;
-            Ok((falls_below(&min, threshold, true), count_excursions(&min, threshold, true), var))
-        })
-        .collect::<Result<_>>()?;
+    let prepared = Prepared::new(model, output, rao, spectrum, duration_s, options.dt, options.method, fmu.is_some())?;
+    let statistics = |series: Vec<Vec<f64>>| -> (bool, usize, f64) {
+        let min: Vec<f64> = if series.len() == 1 {
+            series.into_iter().next().expect("one row")
+        } else {
+            (0..prepared.comp.samples).map(|i| series.iter().map(|s| s[i]).fold(f64::INFINITY, f64::min)).collect()
+        };
+        let mean = min.iter().sum::<f64>() / min.len() as f64;
+        let var = min.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / min.len() as f64;
+        (falls_below(&min, threshold, true), count_excursions(&min, threshold, true), var)
+    };
+    let results: Vec<(bool, usize, f64)> = match (options.method, fmu) {
+        (McMethod::Fmu, f) => (0..options.realisations).map(|r| Ok(statistics(prepared.realise(options.seed, r, f)?))).collect::<Result<_>>()?,
+        _ => (0..options.realisations).into_par_iter().map(|r| Ok(statistics(prepared.realise(options.seed, r, None)?))).collect::<Result<_>>()?,
+    };
     let hits = results.iter().filter(|r| r.0).count();
     let n_real = options.realisations;
     let mean_count = results.iter().map(|r| r.1 as f64).sum::<f64>() / n_real as f64;
@@ -395,12 +460,14 @@ pub fn monte_carlo(
         components: prepared.comp.bins.len(),
         fft_len: prepared.comp.fft_len,
         seed: options.seed,
+        warm_up_s: prepared.fmu.as_ref().map_or(0.0, |f| f.1 as f64 * options.dt),
     })
 }
 
 /// Realisation `index` of `seed`: every row's series (`[row][sample]`, samples at
-/// `i dt`), by the chosen method. The two methods give the same series for the same seed
-/// and index up to the propagator's input interpolation (a check, and data for plots).
+/// `i dt`), by the chosen method (`fmu` for [`McMethod::Fmu`]: the FMU's one output). The
+/// methods give the same series for the same seed and index up to the time-domain
+/// interpolation (a check, and data for plots).
 #[allow(clippy::too_many_arguments)]
 pub fn realisation(
     model: &LinearModel,
@@ -412,6 +479,7 @@ pub fn realisation(
     method: McMethod,
     seed: u64,
     index: usize,
+    fmu: Option<&Fmu>,
 ) -> Result<Vec<Vec<f64>>> {
-    Prepared::new(model, output, rao, spectrum, duration_s, dt, method)?.realise(seed, index)
+    Prepared::new(model, output, rao, spectrum, duration_s, dt, method, fmu.is_some())?.realise(seed, index, fmu)
 }

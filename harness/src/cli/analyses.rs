@@ -17,7 +17,10 @@ use serde_json::json;
 
 use crate::analyses::calibrate::{calibrate, parse_fit, CalibrationOptions, MeasuredRecord, Objective};
 use crate::analyses::frf::{amplification, compute_frf, governing_motion, transfer_unit, FrfGrid, TypicalAmplitudes};
-use crate::analyses::montecarlo::{monte_carlo, McMethod, McOptions};
+use crate::analyses::fmu_drive::{check_parameters, drive, fmu_output};
+use crate::analyses::montecarlo::{monte_carlo_with, McMethod, McOptions};
+use crate::fmi::Fmu;
+use crate::package::{build_fmu, PackageOptions};
 use crate::analyses::operability::{operability, GridRange};
 use crate::analyses::optimise::NelderMeadOptions;
 use crate::analyses::plot::{frf_plot, operability_plot};
@@ -118,7 +121,7 @@ pub enum AnalysesCommand {
         json: bool,
     },
     /// Force response spectrum of a sea state: m0, m2, m4, standard deviation, Tz, per-motion
-    /// contributions; with --check-hours, a synthesised record through the exact propagator.
+    /// contributions; with --check-hours, a synthesised record through the exact propagator or the FMU.
     ForceSpectrum {
         reeving: PathBuf,
         #[arg(long)]
@@ -131,12 +134,19 @@ pub enum AnalysesCommand {
         /// Write w [rad/s], f [Hz], S_eta and S_F as CSV.
         #[arg(short = 'o', long = "csv")]
         csv: Option<PathBuf>,
-        /// Length of the check record [h] (0: no check).
+        /// Length of the check record [h] (0: no check): motions synthesised from the sea state (random phases, seeded) and run through the exact propagator or the FMU (--check-method).
         #[arg(long, default_value_t = 0.0)]
         check_hours: f64,
         /// Seed of the check record's phases.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run the check record through `propagator` (exact propagator) or `fmu` (the
+        /// vessel's FMU, built unless --fmu is given).
+        #[arg(long, default_value = "propagator")]
+        check_method: String,
+        /// The FMU of the reeving file and set for `--check-method fmu`.
+        #[arg(long)]
+        fmu: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -162,10 +172,14 @@ pub enum AnalysesCommand {
         monte_carlo: Option<usize>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// `propagator` (inputs through the exact propagator) or `spectral` (the force directly).
+        /// `propagator` (inputs through the exact propagator), `fmu` (inputs through the
+        /// vessel's FMU, built unless --fmu is given) or `spectral` (the force directly).
         #[arg(long, default_value = "propagator")]
         mc_method: String,
-        /// Sample interval of the realisations [s] (default Tz/40 of the force, within 0.02-0.5 s).
+        /// The FMU of the reeving file and set for `--mc-method fmu` (default: built for them).
+        #[arg(long)]
+        fmu: Option<PathBuf>,
+        /// Sample interval of the realisations [s] (default Tz/40 of the force, within 0.02-0.5 s; for `fmu` at most a twentieth of the first mode's period).
         #[arg(long)]
         dt: Option<f64>,
         #[arg(long)]
@@ -403,6 +417,32 @@ fn default_dt(stats: &[ResponseStatistics], rao: &RaoTable) -> f64 {
     (tz / 40.0).clamp(0.02, 0.5).min(0.9 * std::f64::consts::PI / hi)
 }
 
+/// The sample interval at which an FMU driven with straight lines between samples is
+/// within 1 % of the smooth-input answer: a twentieth of the first mode's period
+/// ([`crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD`], docs/pipeline.md) [s].
+fn fmu_dt(model: &hangoff_linear::LinearModel) -> anyhow::Result<f64> {
+    let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
+    Ok(1.0 / (crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD * f1))
+}
+
+/// The FMU at `given` (checked against the set: [`check_parameters`]) or one built for the
+/// reeving file and set in a temporary folder (kept alive by the returned guard).
+fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: Option<&Path>) -> anyhow::Result<(Fmu, Option<tempfile::TempDir>)> {
+    match given {
+        Some(p) => {
+            let fmu = Fmu::open(p)?;
+            check_parameters(&fmu, setup, &p.display().to_string())?;
+            Ok((fmu, None))
+        }
+        None => {
+            let dir = tempfile::tempdir().context("creating a temporary folder for the FMU")?;
+            let options = PackageOptions { reeving: reeving.to_path_buf(), set: set.map(str::to_string), output: dir.path().join("model.fmu"), workspace: None, verbose: false };
+            let packaged = build_fmu(&options).context("building the FMU")?;
+            Ok((Fmu::open(&packaged.path)?, Some(dir)))
+        }
+    }
+}
+
 fn print_estimate(e: &UpliftEstimate) {
     println!("  mean (static)           {:>14.3} kN", kn(e.mean));
     println!("  standard deviation      {:>14.3} kN", kn(e.std));
@@ -544,7 +584,7 @@ impl AnalysesCommand {
                     }
                 }
             }
-            AnalysesCommand::ForceSpectrum { reeving, set, sea, output, csv, check_hours, seed, json } => {
+            AnalysesCommand::ForceSpectrum { reeving, set, sea, output, csv, check_hours, seed, check_method, fmu, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let sel = OutputSel::parse(&model, &output)?;
@@ -554,11 +594,26 @@ impl AnalysesCommand {
                 let (rao, spectrum) = sea.resolve()?;
                 let t = WaveTransfer::new(&model, sel, &rao, &GridOptions::default())?;
                 let st = t.statistics(&spectrum)?[0];
+                let through_fmu = match check_method.as_str() {
+                    "propagator" => false,
+                    "fmu" => true,
+                    other => bail!("--check-method {other}: expected propagator or fmu"),
+                };
+                if (fmu.is_some() && !through_fmu) || (through_fmu && !(check_hours > 0.0)) {
+                    bail!("--fmu and --check-method fmu go with --check-hours h (a check record run through the FMU)");
+                }
                 let check = if check_hours > 0.0 {
-                    let dt = default_dt(&[st], &rao);
+                    let dt = if through_fmu { default_dt(&[st], &rao).min(fmu_dt(&model)?) } else { default_dt(&[st], &rao) };
                     let synth = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed, ..SynthesisOptions::default() })?;
                     let record = MotionRecord::from_synthesis(&synth, dt, check_hours * 3600.0)?;
-                    let y = simulate(&model, &record, &sel.rows(&model), &Start::QuasiStatic, InputHold::BandLimited)?.remove(0);
+                    let y = if through_fmu {
+                        // The FMU starts at static equilibrium too; the inputs carry the
+                        // band-limited hold's pre-filter, as the propagator's do.
+                        let (f, _guard) = vessel_fmu(&setup, &reeving, set.as_deref(), fmu.as_deref())?;
+                        drive(&f, 0.0, dt, &record.step_inputs(InputHold::BandLimited)?, &[fmu_output(&model, sel)?])?.remove(0)
+                    } else {
+                        simulate(&model, &record, &sel.rows(&model), &Start::QuasiStatic, InputHold::BandLimited)?.remove(0)
+                    };
                     // Skip the start-up: 10 periods of the slowest wave component.
                     let skip = ((10.0 * 2.0 * std::f64::consts::PI / synth.band.0) / dt).ceil() as usize;
                     let y = &y[skip.min(y.len() - 2)..];
@@ -581,7 +636,7 @@ impl AnalysesCommand {
                     let v = json!({
                         "model": setup.label(), "output": output, "sea_state": spectrum.describe(), "rao": rao.source,
                         "statistics": st,
-                        "check": check.map(|(m, s, dt, n, _)| json!({"hours": check_hours, "seed": seed, "dt_s": dt, "components": n, "mean": m, "std": s})),
+                        "check": check.map(|(m, s, dt, n, _)| json!({"hours": check_hours, "seed": seed, "dt_s": dt, "components": n, "mean": m, "std": s, "through": check_method})),
                     });
                     println!("{}", serde_json::to_string_pretty(&v)?);
                     return Ok(());
@@ -602,14 +657,15 @@ impl AnalysesCommand {
                 println!("  wave variance outside the RAO range: {:.3} %", 100.0 * st.wave_energy_outside());
                 if let Some((m, s, dt, n, _)) = check {
                     println!(
-                        "  check: {check_hours} h synthesised ({n} components, seed {seed}, dt {dt:.3} s) through the exact propagator: mean {:.4} {u}, std {:.4} {u} (spectral {:.4})",
+                        "  check: {check_hours} h synthesised ({n} components, seed {seed}, dt {dt:.3} s) through {}: mean {:.4} {u}, std {:.4} {u} (spectral {:.4})",
+                        if through_fmu { "the FMU" } else { "the exact propagator" },
                         m * sc,
                         s * sc,
                         st.std * sc
                     );
                 }
             }
-            AnalysesCommand::Uplift { reeving, set, sea, threshold, duration, output, monte_carlo: mc, seed, mc_method, dt, json } => {
+            AnalysesCommand::Uplift { reeving, set, sea, threshold, duration, output, monte_carlo: mc, seed, mc_method, fmu, dt, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let sel = OutputSel::parse(&model, &output)?;
@@ -620,6 +676,9 @@ impl AnalysesCommand {
                     bail!("--duration {duration}: must be a positive number of hours");
                 }
                 let method = McMethod::parse(&mc_method)?;
+                if fmu.is_some() && !(method == McMethod::Fmu && mc.is_some()) {
+                    bail!("--fmu is used by --monte-carlo N --mc-method fmu only");
+                }
                 let (rao, spectrum) = sea.resolve()?;
                 let t = WaveTransfer::new(&model, sel, &rao, &GridOptions::default())?;
                 let stats = t.statistics(&spectrum)?;
@@ -629,8 +688,19 @@ impl AnalysesCommand {
                 let bounds = if sel == OutputSel::MinTension { Some(min_tension_bounds(estimates.clone())?) } else { None };
                 let mc_result = match mc {
                     Some(n) => {
-                        let dt = dt.unwrap_or_else(|| default_dt(&stats, &rao));
-                        Some(monte_carlo(&model, sel, &rao, &spectrum, thr, dur, &McOptions { realisations: n, seed, dt, method, confidence: 0.95 })?)
+                        let dt = match (method, dt) {
+                            (McMethod::Fmu, given) => {
+                                let finest = fmu_dt(&model)?;
+                                if given.is_some_and(|d| d > finest) {
+                                    eprintln!("note: --dt {} s is coarser than {finest:.4} s, a twentieth of the first mode's period: the FMU's straight lines between samples will excite that mode (docs/uplift.md)", given.unwrap_or_default());
+                                }
+                                given.unwrap_or_else(|| default_dt(&stats, &rao).min(finest))
+                            }
+                            (_, given) => given.unwrap_or_else(|| default_dt(&stats, &rao)),
+                        };
+                        let options = McOptions { realisations: n, seed, dt, method, confidence: 0.95 };
+                        let loaded = if method == McMethod::Fmu { Some(vessel_fmu(&setup, &reeving, set.as_deref(), fmu.as_deref())?) } else { None };
+                        Some(monte_carlo_with(&model, sel, &rao, &spectrum, thr, dur, &options, loaded.as_ref().map(|(f, _)| f))?)
                     }
                     None => None,
                 };
@@ -671,6 +741,7 @@ impl AnalysesCommand {
                         "    95 % Wilson [{:.4e}, {:.4e}], Clopper-Pearson [{:.4e}, {:.4e}]; mean down-crossings per realisation {:.4e}",
                         m.wilson.low, m.wilson.high, m.clopper_pearson.low, m.clopper_pearson.high, m.mean_down_crossings
                     );
+                    println!("    rms standard deviation of the realisations {:.3} kN{}{}", kn(m.mean_variance.sqrt()), if stats.len() == 1 { format!(" (spectral {:.3} kN)", kn(stats[0].std)) } else { String::new() }, if m.warm_up_s > 0.0 { format!("; each after a {:.1} s warm-up", m.warm_up_s) } else { String::new() });
                 }
             }
             AnalysesCommand::UpliftTrace { trace, column, threshold, duration, segments, json } => {

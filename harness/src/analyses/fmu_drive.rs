@@ -1,0 +1,77 @@
+//! Drive an FMU of the model.md contract with sampled model inputs through the harness's
+//! co-simulation master ([`crate::master::simulate`]): the nine inputs joined linearly
+//! between samples (value and slope per step, `fmi2SetRealInputDerivatives`), one
+//! communication step per sample interval, outputs read at every sample.
+//!
+//! Used by the FMU method of [`super::montecarlo`] and the FMU check of `hangoff
+//! force-spectrum`. [`check_parameters`] makes sure an FMU given by the user was built for
+//! the parameter set the other estimates use.
+
+use hangoff_generator::DampingKind;
+use hangoff_linear::{LinearModel, INPUT_NAMES};
+
+use super::{AnalysisError, ModelSetup, OutputSel, Result};
+use crate::fmi::model_description::VariableKind;
+use crate::fmi::Fmu;
+use crate::master::{simulate, InputTable, SimulationOptions};
+
+/// The FMU output of a selection: a contract output, `phi` or `min_tension` (the FMU has
+/// no sheave rotations).
+pub fn fmu_output(model: &LinearModel, sel: OutputSel) -> Result<String> {
+    match sel {
+        OutputSel::Dof(_) => Err(AnalysisError::Invalid(format!("the FMU has no output {}; use a load cell, total_force, phi or min_tension", sel.name(model)))),
+        s => Ok(s.name(model)),
+    }
+}
+
+/// Run `fmu` from static equilibrium at `t0` [s] over `inputs` (model.md order and units)
+/// sampled every `dt` [s]; returns each of `outputs` at every sample (`[output][sample]`).
+pub fn drive(fmu: &Fmu, t0: f64, dt: f64, inputs: &[[f64; 9]], outputs: &[String]) -> Result<Vec<Vec<f64>>> {
+    super::positive("dt", dt)?;
+    if inputs.len() < 2 {
+        return Err(AnalysisError::Invalid(format!("{} input samples: the FMU needs at least 2", inputs.len())));
+    }
+    let time: Vec<f64> = (0..inputs.len()).map(|i| t0 + i as f64 * dt).collect();
+    let cols: Vec<(&str, Vec<f64>)> = INPUT_NAMES.iter().enumerate().map(|(k, n)| (*n, inputs.iter().map(|u| u[k]).collect())).collect();
+    let table = InputTable::from_columns(time, cols)?;
+    let options = SimulationOptions { step: Some(dt), outputs: Some(outputs.to_vec()), ..SimulationOptions::default() };
+    let result = simulate(fmu, &table, &options)?;
+    if result.len() != inputs.len() {
+        return Err(AnalysisError::Invalid(format!("the FMU returned {} samples for {} inputs", result.len(), inputs.len())));
+    }
+    Ok(outputs.iter().map(|n| result.column(n).expect("recorded").to_vec()).collect())
+}
+
+/// Check that `fmu` was built for `setup`: every parameter of the reeving file is an FMU
+/// parameter whose start value equals the set's value (to 1e-12 relative), and the FMU's
+/// `damping_model` is the set's. Errors name the parameter and both values.
+pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result<()> {
+    let md = fmu.model_description();
+    for (p, &v) in setup.reeving.model.parameters.iter().zip(&setup.values) {
+        let start = match md.variable(&p.name).map(|s| &s.kind) {
+            Some(VariableKind::Real { start, .. }) => *start,
+            _ => None,
+        };
+        match start {
+            Some(s) if (s - v).abs() <= 1e-12 * v.abs().max(s.abs()) => {}
+            Some(s) => return Err(AnalysisError::Invalid(format!("{fmu_name}: parameter {} is {s} in the FMU but {v} in {}; build the FMU for this set", p.name, setup.label()))),
+            None => return Err(AnalysisError::Invalid(format!("{fmu_name}: no Real parameter {} of {}; is it the FMU of this reeving file?", p.name, setup.file()))),
+        }
+    }
+    let want = match setup.damping {
+        DampingKind::None => Some(0),
+        DampingKind::Viscous => Some(1),
+        DampingKind::Modal => Some(2),
+        _ => None,
+    };
+    let have = match md.variable("damping_model").map(|s| &s.kind) {
+        Some(VariableKind::Integer { start, .. }) | Some(VariableKind::Enumeration { start, .. }) => *start,
+        _ => None,
+    };
+    if let (Some(w), Some(h)) = (want, have) {
+        if i64::from(h) != w {
+            return Err(AnalysisError::Invalid(format!("{fmu_name}: damping_model {h} in the FMU, but {} uses {} damping ({w})", setup.label(), setup.damping.name())));
+        }
+    }
+    Ok(())
+}
