@@ -241,3 +241,30 @@ fn a_failed_write_leaves_nothing_and_keeps_an_existing_report() {
     assert!(!std::fs::read_to_string(&w2.html).unwrap().contains("not drawn"));
     assert_eq!(entries(dir.path()), vec!["plain-file".to_string(), "review".to_string()]);
 }
+
+#[test]
+fn attachments_are_written_with_the_page_and_bad_names_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("study");
+    let mut r = report();
+    r.attach("summary.json", "{\"a\": 1}\n").attach("record.csv", "time,x\n0,1\n");
+    r.write(&target, &WriteOptions::default()).unwrap();
+    assert_eq!(entries(&target), vec!["figures.json", "index.html", "record.csv", "summary.json"]);
+    assert_eq!(std::fs::read_to_string(target.join("record.csv")).unwrap(), "time,x\n0,1\n");
+    // The attachments are not figures: the page and the JSON dump do not list them.
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(target.join("figures.json")).unwrap()).unwrap();
+    assert!(json.get("attachments").is_none());
+    for bad in ["../escape.csv", "sub/dir.csv", "index.html", "figures.json", "png", ".hidden", "", "record.csv"] {
+        let mut r = report();
+        r.attach("record.csv", "x");
+        if bad != "record.csv" {
+            r.attachments.clear();
+        }
+        r.attach(bad, "y");
+        let other = dir.path().join("other");
+        let e = r.write(&other, &WriteOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("attachment"), "{bad:?}: {e}");
+        assert!(!other.exists(), "{bad:?} left a report");
+    }
+    assert_eq!(entries(dir.path()), vec!["study".to_string()]);
+}
