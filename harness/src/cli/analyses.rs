@@ -302,12 +302,14 @@ pub enum AnalysesCommand {
     /// review, sensitivity and uncertainty; with --rao/--hs/--tp and --threshold also the
     /// sea state's uplift probability and operability map.
     Study {
+        /// The vessel's reeving file (TOML).
         reeving: PathBuf,
         /// A logger export (thesis appendix A format) or a motion record (`hangoff preprocess` output).
         input: PathBuf,
         /// The report directory (index.html, figures.json, summary.json, record.csv).
         #[arg(long)]
         report: PathBuf,
+        /// Parameter set of the reeving file (default: the file's own values).
         #[arg(long)]
         set: Option<String>,
         /// Parameter set of the modal-integrator prediction (default: <set>_modal if the file
@@ -317,6 +319,7 @@ pub enum AnalysesCommand {
         /// Channel map of a logger export (default: <stem>.channels.toml beside it).
         #[arg(long)]
         channels: Option<PathBuf>,
+        /// Skip malformed logger lines (the report says how many) instead of failing.
         #[arg(long)]
         skip_malformed: bool,
         #[command(flatten)]
