@@ -281,6 +281,11 @@ impl LinearModel {
         Ok(())
     }
 
+    /// Half the bearing bore diameter [m]: the lever of the bearing friction force.
+    pub fn bearing_radius(&self) -> f64 {
+        0.5 * self.bore_diameter
+    }
+
     /// Look up a contract output by name.
     pub fn output(&self, name: &str) -> Option<&OutputRow> {
         self.outputs.iter().find(|o| o.name == name)

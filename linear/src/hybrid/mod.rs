@@ -206,6 +206,20 @@ impl HybridModel {
         Ok(HybridModel { n, mass: model.mass.clone(), stiffness_rest: k_rest, damping_rest: d_rest, input_rest: b_rest, forcing, segments, bearings })
     }
 
+    /// The switching model of `model` as it stands: its static forcing (gravity and any
+    /// buoyancy, already in `gravity_force`), its segment stiffnesses, and one bearing per
+    /// sheave contact with `kappa = friction_coefficient * bore_diameter / 2 *
+    /// sin(wrap_angle / 2)` (thesis eq. 7.51 and 7.53).
+    pub fn from_linear(model: &LinearModel) -> Result<Self, LinearError> {
+        let arm = model.friction_coefficient * model.bearing_radius();
+        let bearings = model
+            .sheave_contacts
+            .iter()
+            .map(|c| BearingFriction { dof: c.dof, segments: c.segments, moment_per_tension: arm * (0.5 * c.wrap_angle).sin() })
+            .collect();
+        Self::new(model, model.gravity_force.clone(), &model.segment_stiffness, bearings)
+    }
+
     /// Number of DOFs.
     pub fn n_dof(&self) -> usize {
         self.n

@@ -96,6 +96,7 @@ impl ModalBasis {
         if lambda.iter().any(|l| !l.re.is_finite() || !l.im.is_finite()) {
             return Err(LinearError::Numerical("non-finite eigenvalue of the state matrix".into()));
         }
+        repeated_eigenvalue_bases(a, &lambda, &mut v)?;
         // Unit columns: faer's are not normalised, and the condition check needs them to be.
         for mut col in v.column_iter_mut() {
             let norm = col.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
@@ -110,6 +111,53 @@ impl ModalBasis {
         }
         Ok(ModalBasis { lambda, v, v_inv })
     }
+}
+
+/// Eigenvalues this close (relative) are one repeated eigenvalue.
+const REPEATED: f64 = 1e-7;
+
+/// Give every repeated eigenvalue an orthonormal eigenvector basis.
+///
+/// Identical cables give exactly repeated eigenvalues (the sheave modes of one cable are
+/// those of the next). A non-symmetric eigensolver returns nearly parallel eigenvectors for
+/// them, so the basis would be numerically singular although the eigenvalue is semi-simple;
+/// the null space of `A - lambda I` from an SVD is a well-conditioned basis of it.
+fn repeated_eigenvalue_bases(a: &DMatrix<f64>, lambda: &[Complex64], v: &mut DMatrix<Complex64>) -> Result<(), LinearError> {
+    let m = lambda.len();
+    let mut done = vec![false; m];
+    for i in 0..m {
+        if done[i] {
+            continue;
+        }
+        let close = |j: usize| (lambda[j] - lambda[i]).norm() <= REPEATED * lambda[i].norm().max(1e-300);
+        let cluster: Vec<usize> = (i..m).filter(|&j| !done[j] && close(j)).collect();
+        for &j in &cluster {
+            done[j] = true;
+        }
+        if cluster.len() < 2 {
+            continue;
+        }
+        let mean = cluster.iter().map(|&j| lambda[j]).sum::<Complex64>() / cluster.len() as f64;
+        let shifted = DMatrix::from_fn(m, m, |r, c| Complex64::new(a[(r, c)], 0.0) - if r == c { mean } else { Complex64::new(0.0, 0.0) });
+        let svd = shifted.svd(false, true);
+        let v_t = svd.v_t.ok_or_else(|| LinearError::Numerical("SVD of a repeated eigenvalue's shifted matrix".into()))?;
+        // The null space: the right singular vectors of the c smallest singular values.
+        let sigma = &svd.singular_values;
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&p, &q| sigma[p].total_cmp(&sigma[q]));
+        let scale = sigma.max().max(1e-300);
+        let c = cluster.len();
+        if sigma[order[c - 1]] > 1e-6 * scale {
+            return Err(defective());
+        }
+        for (k, &j) in cluster.iter().enumerate() {
+            let row = order[k];
+            for r in 0..m {
+                v[(r, j)] = v_t[(row, r)].conj();
+            }
+        }
+    }
+    Ok(())
 }
 
 fn defective() -> LinearError {

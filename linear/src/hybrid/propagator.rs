@@ -27,6 +27,7 @@ pub struct HybridPropagator {
     cache: HashMap<Pattern, Arc<PatternSystem>>,
     events: Vec<Event>,
     peak: (f64, usize),
+    patterns_built: usize,
 }
 
 impl HybridPropagator {
@@ -44,6 +45,7 @@ impl HybridPropagator {
             cache: HashMap::new(),
             events: Vec::new(),
             peak: (f64::NAN, 0),
+            patterns_built: 0,
         })
     }
 
@@ -111,6 +113,12 @@ impl HybridPropagator {
         self.peak
     }
 
+    /// How many pattern systems have been decomposed so far (each new combination of
+    /// switch states costs one eigendecomposition; this is what a run's time depends on).
+    pub fn patterns_built(&self) -> usize {
+        self.patterns_built
+    }
+
     /// Every segment's tension [N] now (0 for a slack one).
     pub fn tensions(&self, u: &[f64; N_U]) -> Vec<f64> {
         let uv = DVector::from_column_slice(u);
@@ -135,6 +143,7 @@ impl HybridPropagator {
             self.cache.clear();
         }
         let sys = Arc::new(PatternSystem::build(&self.model, pattern, &self.options)?);
+        self.patterns_built += 1;
         self.cache.insert(pattern.clone(), sys.clone());
         Ok(sys)
     }

@@ -1,0 +1,73 @@
+//! The slack/friction model on an Audacia-sized synthetic model (45 DOFs, 48 segments,
+//! thesis table 7.15 modal damping): a 3-hour record at 1 s steps in a seaway violent
+//! enough to slacken the ropes repeatedly, with slack only and with slack and friction.
+//! Prints wall time, switches and slack events. Not a criterion bench: one run of a
+//! 3-hour record is the figure of interest.
+//!
+//! `cargo bench -p hangoff-linear --bench hybrid` runs one minute of record by default:
+//! the 3-hour record (`HANGOFF_BENCH_HOURS=3`) is far beyond reach of this method on a
+//! model of this size (docs/performance.md). `HANGOFF_BENCH_TRACE=1` prints every step,
+//! `HANGOFF_BENCH_PEAK_TOL` sets the peak tolerance [N].
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::synthetic::{chain_model, thesis_table_7_15_damping, ChainSpec};
+use hangoff_linear::{static_equilibrium, DampingModel};
+use nalgebra::DVector;
+
+const H: f64 = 1.0;
+
+fn main() {
+    let hours: f64 = std::env::var("HANGOFF_BENCH_HOURS").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0 / 60.0);
+    let steps = (hours * 3600.0 / H) as usize;
+    let spec = ChainSpec::default();
+    let mut model = chain_model(&spec);
+    model.damping = DampingModel::Modal(thesis_table_7_15_damping());
+    model.friction_coefficient = 0.0011;
+    model.bore_diameter = 0.25;
+    let hm = Arc::new(HybridModel::from_linear(&model).unwrap());
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    // Pitch of 6 degrees at 7 s plus 2 degrees at 11 s: pitch accelerations up to 0.1
+    // rad/s2 unload the ropes by more than their static tension.
+    let u = |t: f64| {
+        let mut u = [0.0; 9];
+        for (a, w) in [(6f64.to_radians(), 2.0 * std::f64::consts::PI / 7.0), (2f64.to_radians(), 2.0 * std::f64::consts::PI / 11.0)] {
+            u[2] += a * (w * t).sin();
+            u[5] += a * w * (w * t).cos();
+            u[8] -= a * w * w * (w * t).sin();
+        }
+        u
+    };
+    for friction in [false, true] {
+        let options = HybridOptions { slack: true, friction, peak_tolerance: std::env::var("HANGOFF_BENCH_PEAK_TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(100.0), ..Default::default() };
+        let mut p = HybridPropagator::new(hm.clone(), options).unwrap();
+        p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+        let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
+        let start = Instant::now();
+        for i in 0..steps {
+            let t = i as f64 * H;
+            let (a, b) = (u(t), u(t + H));
+            let du: [f64; 9] = std::array::from_fn(|c| (b[c] - a[c]) / H);
+            let t0 = Instant::now();
+            p.step(&a, &du, H).unwrap();
+            if std::env::var("HANGOFF_BENCH_TRACE").is_ok() {
+                eprintln!("step {i}: {:.1} ms, {} events, {} patterns, slack {}", t0.elapsed().as_secs_f64() * 1e3, p.last_events().len(), p.patterns_built(), p.pattern().n_slack());
+            }
+            switches += p.last_events().len();
+            slack_events += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
+            peak = peak.max(p.last_peak_tension().0);
+        }
+        let wall = start.elapsed().as_secs_f64();
+        println!(
+            "slack{}: {hours} h at {H} s steps: {:.1} ms ({:.0}x real time, {:.2} us/step), {switches} switches, {slack_events} segments went slack, {} patterns decomposed, peak tension {:.0} kN",
+            if friction { " + friction" } else { "" },
+            wall * 1e3,
+            hours * 3600.0 / wall,
+            wall * 1e6 / steps as f64,
+            p.patterns_built(),
+            peak / 1e3
+        );
+    }
+}
