@@ -254,4 +254,25 @@ mod tests {
         let e = ModalBasis::new(&free).unwrap_err().to_string();
         assert!(e.contains("defective"), "{e}");
     }
+
+    #[test]
+    fn two_identical_oscillators_get_a_well_conditioned_basis() {
+        // Two uncoupled copies of x'' + 0.2 x' + 4 x = 0, mixed by an orthogonal change of
+        // coordinates so the repeated eigenvalues are not handed over already separated.
+        let one = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.2]);
+        let mut a = DMatrix::zeros(4, 4);
+        a.view_mut((0, 0), (2, 2)).copy_from(&one);
+        a.view_mut((2, 2), (2, 2)).copy_from(&one);
+        let (c, s) = (0.6f64, 0.8f64);
+        let r = DMatrix::from_row_slice(4, 4, &[c, 0.0, -s, 0.0, 0.0, c, 0.0, -s, s, 0.0, c, 0.0, 0.0, s, 0.0, c]);
+        let a = &r * a * r.transpose();
+        let b = ModalBasis::new(&a).unwrap();
+        let back = &b.v * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(b.lambda.clone())) * &b.v_inv;
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!((back[(i, j)].re - a[(i, j)]).abs() < 1e-12 && back[(i, j)].im.abs() < 1e-12, "{back}");
+            }
+        }
+        assert!(one_norm(&b.v) * one_norm(&b.v_inv) < 1e3);
+    }
 }
