@@ -41,7 +41,7 @@ fn main() {
         u
     };
     for friction in [false, true] {
-        let options = HybridOptions { slack: true, friction, peak_tolerance: std::env::var("HANGOFF_BENCH_PEAK_TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(100.0), ..Default::default() };
+        let options = HybridOptions { slack: true, friction, max_events_per_step: std::env::var("HANGOFF_BENCH_MAX_EVENTS").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000), peak_tolerance: std::env::var("HANGOFF_BENCH_PEAK_TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(100.0), ..Default::default() };
         let mut p = HybridPropagator::new(hm.clone(), options).unwrap();
         p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
         let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);

@@ -54,12 +54,13 @@ impl ModalBasis {
         let mut s_re = Diag::<f64>::zeros(m);
         let mut s_im = Diag::<f64>::zeros(m);
         let mut u = Mat::<f64>::zeros(m, m);
+        let params = unblocked_params();
         let mut buf = MemBuffer::new(evd::evd_scratch::<f64>(
             m,
             ComputeEigenvectors::No,
             ComputeEigenvectors::Yes,
             Par::Seq,
-            Default::default(),
+            params,
         ));
         evd::evd_real(
             fa.as_ref(),
@@ -69,7 +70,7 @@ impl ModalBasis {
             Some(u.as_mut()),
             Par::Seq,
             MemStack::new(&mut buf),
-            Default::default(),
+            params,
         )
         .map_err(|e| LinearError::Numerical(format!("eigendecomposition of the state matrix: {e:?}")))?;
         // faer returns a conjugate pair as two adjacent real columns (re, im).
@@ -158,6 +159,16 @@ fn repeated_eigenvalue_bases(a: &DMatrix<f64>, lambda: &[Complex64], v: &mut DMa
         }
     }
     Ok(())
+}
+
+/// faer's eigensolver with the unblocked double-shift QR for every size we meet: its
+/// multishift QR with aggressive early deflation (the default from 75 rows) was seen to
+/// spend minutes reordering the Schur form of a hang-off state matrix with many equal
+/// eigenvalue pairs (identical cables), where the unblocked sweep takes milliseconds.
+fn unblocked_params() -> faer::Spec<evd::EvdParams, f64> {
+    let mut params = <evd::EvdParams as faer::Auto<f64>>::auto();
+    params.schur.blocking_threshold = usize::MAX;
+    params.into()
 }
 
 fn defective() -> LinearError {
