@@ -25,7 +25,8 @@
 //! far each guard can move over a sub-interval, bisecting only where a bound cannot rule a
 //! switch out, and locates the switch by bracketing to `time_tolerance`. So results do not
 //! depend on the communication step beyond that tolerance, and a switch (or a snap-load
-//! peak, tracked the same way) between communication points is never missed.
+//! peak, tracked the same way) between communication points is not missed unless it
+//! comes and goes within 64 tolerances of another switch.
 //!
 //! A stinger with every rope slack falls freely (its DOF keeps only the gravity pendulum
 //! stiffness and the damping) until the ropes take load again; no special case is needed.

@@ -107,7 +107,7 @@ impl ModalBasis {
         }
         let v_inv = v.clone().try_inverse().ok_or_else(defective)?;
         let cond = one_norm(&v) * one_norm(&v_inv);
-        if !(cond <= MAX_BASIS_CONDITION) {
+        if cond.is_nan() || cond > MAX_BASIS_CONDITION {
             return Err(defective());
         }
         Ok(ModalBasis { lambda, v, v_inv })

@@ -294,7 +294,7 @@ impl PatternSystem {
 
     /// Write the free DOFs' q and qd from modal coordinates (stuck DOFs are left as they are;
     /// their qd is 0).
-    pub fn from_modal(&self, z: &[Complex64], q: &mut DVector<f64>, qd: &mut DVector<f64>) {
+    pub fn write_state(&self, z: &[Complex64], q: &mut DVector<f64>, qd: &mut DVector<f64>) {
         let nf = self.free.len();
         for r in 0..2 * nf {
             let v: f64 = (0..2 * nf).map(|c| (self.basis.v[(r, c)] * z[c]).re).sum();

@@ -72,18 +72,7 @@ impl HybridPropagator {
                 self.pattern.bearings[i] = if v == 0.0 { Bearing::Stuck } else { Bearing::Slipping(if v > 0.0 { 1 } else { -1 }) };
             }
         }
-        self.peak = (self.max_tension(u).0, 0);
-        Ok(())
-    }
-
-    /// Restore a state together with its switch states exactly (snapshots).
-    pub fn restore(&mut self, q: DVector<f64>, qd: DVector<f64>, pattern: Pattern) -> Result<(), LinearError> {
-        if q.len() != self.model.n || qd.len() != self.model.n || pattern.slack.len() != self.pattern.slack.len() || pattern.bearings.len() != self.pattern.bearings.len() {
-            return Err(LinearError::Snapshot("state or pattern does not fit this model".into()));
-        }
-        self.q = q;
-        self.qd = qd;
-        self.pattern = pattern;
+        self.peak = self.max_tension(u);
         Ok(())
     }
 
@@ -176,7 +165,7 @@ impl HybridPropagator {
             }
             let mut z = vec![Complex64::new(0.0, 0.0); sys.basis.lambda.len()];
             iv.z_at(t_end, &mut z);
-            sys.from_modal(&z, &mut self.q, &mut self.qd);
+            sys.write_state(&z, &mut self.q, &mut self.qd);
             let Some((te, row)) = hit else { break };
             t += te;
             if self.events.len() >= self.options.max_events_per_step {
@@ -213,7 +202,7 @@ impl HybridPropagator {
                 let mut trial = self.pattern.clone();
                 trial.bearings[i] = Bearing::Stuck;
                 let sys = self.system(&trial)?;
-                let (w0, _) = sys.extended_input(u, u, &self.q);
+                let (w0, _) = sys.extended_input(u, &[0.0; N_U], &self.q);
                 let mut limits = [0.0; 2];
                 for row in &sys.rows[..sys.n_guards] {
                     if let RowKind::StickLimit(b, sign) = row.kind {

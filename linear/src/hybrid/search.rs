@@ -14,7 +14,8 @@
 //! positive holds no switch; any other is halved, down to the time tolerance. A guard
 //! found negative at a sub-interval's end is bracketed and its zero found by the Illinois
 //! method. The bound is rigorous, so a switch is missed only when a guard dips below zero
-//! and comes back within one tolerance.
+//! and comes back inside the final bracket of another guard's switch (at most
+//! `BRACKET_TOLERANCES` time tolerances long).
 
 use nalgebra::DVector;
 use num_complex::Complex64;
@@ -127,20 +128,11 @@ impl<'a> Interval<'a> {
         let mut zb = vec![Complex64::new(0.0, 0.0); m];
         self.z_at(horizon, &mut zb);
         let vb = self.values(0..ng, &zb, horizon);
-        self.search(0.0, &self.z0.clone(), &va, horizon, zb, vb, tol)
+        self.search(0.0, &self.z0, &va, horizon, &vb, tol)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn search(
-        &self,
-        ta: f64,
-        za: &[Complex64],
-        va: &[f64],
-        tb: f64,
-        zb: Vec<Complex64>,
-        vb: Vec<f64>,
-        tol: f64,
-    ) -> Option<(f64, usize)> {
+    /// `za`, `va`: modal state and guard values at `ta`; `vb`: guard values at `tb`.
+    fn search(&self, ta: f64, za: &[Complex64], va: &[f64], tb: f64, vb: &[f64], tol: f64) -> Option<(f64, usize)> {
         let ng = self.sys.n_guards;
         let delta = tb - ta;
         let dev = self.deviation(za, ta, delta);
@@ -161,10 +153,10 @@ impl<'a> Interval<'a> {
         let mut zm = vec![Complex64::new(0.0, 0.0); za.len()];
         self.z_at(mid, &mut zm);
         let vm = self.values(0..ng, &zm, mid);
-        if let Some(hit) = self.search(ta, za, va, mid, zm.clone(), vm.clone(), tol) {
+        if let Some(hit) = self.search(ta, za, va, mid, &vm, tol) {
             return Some(hit);
         }
-        self.search(mid, &zm, &vm, tb, zb, vb, tol)
+        self.search(mid, &zm, &vm, tb, vb, tol)
     }
 
     /// Illinois iteration for the zero of row i between a (not crossed) and b (crossed);
