@@ -76,6 +76,42 @@ impl HybridPropagator {
         Ok(())
     }
 
+    /// Put back a state exactly as [`HybridPropagator::q`], [`HybridPropagator::qd`] and
+    /// [`HybridPropagator::pattern`] gave it (a saved state): unlike
+    /// [`HybridPropagator::set_state`] the switch states are taken as given, not re-derived
+    /// (right after a switch a guard may sit within the time tolerance of zero). The
+    /// pattern must fit the model and the options (no slack segment without `slack`,
+    /// bearings only with `friction`); the last step's events and peak are forgotten.
+    pub fn restore_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, pattern: Pattern) -> Result<(), LinearError> {
+        let n = self.model.n;
+        if q.len() != n || qd.len() != n {
+            return Err(LinearError::Dimension(format!("state of {}/{} entries for {n} DOFs", q.len(), qd.len())));
+        }
+        crate::finite("q", q.as_slice())?;
+        crate::finite("qd", qd.as_slice())?;
+        let n_bearings = if self.options.friction { self.model.bearings.len() } else { 0 };
+        if pattern.slack.len() != self.model.segments.len() || pattern.bearings.len() != n_bearings {
+            return Err(LinearError::Dimension(format!(
+                "a pattern of {} segments and {} bearings for {} segments and {n_bearings} bearings",
+                pattern.slack.len(),
+                pattern.bearings.len(),
+                self.model.segments.len()
+            )));
+        }
+        if !self.options.slack && pattern.slack.iter().any(|&s| s) {
+            return Err(LinearError::Numerical("a slack segment in a pattern with the slack option off".into()));
+        }
+        if pattern.bearings.iter().any(|b| matches!(b, Bearing::Slipping(s) if s.abs() != 1)) {
+            return Err(LinearError::Numerical("a slipping bearing with a direction other than +1 or -1".into()));
+        }
+        self.q = q.clone();
+        self.qd = qd.clone();
+        self.pattern = pattern;
+        self.events.clear();
+        self.peak = (f64::NAN, 0);
+        Ok(())
+    }
+
     pub fn q(&self) -> &DVector<f64> {
         &self.q
     }
