@@ -14,6 +14,8 @@ pub enum Causality {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
     Fixed,
+    /// Integer outputs (FMI 2.0 allows no continuous Integer).
+    Discrete,
     Continuous,
 }
 

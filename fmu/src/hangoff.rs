@@ -38,9 +38,10 @@
 use std::marker::PhantomData;
 use std::ops::Range;
 
+use hangoff_linear::hybrid::{Bearing, HybridModel, HybridOptions, HybridPropagator, Pattern};
 use hangoff_linear::propagate::{Integrator, Propagator};
 use hangoff_linear::{LinearModel, OutputRow};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use crate::descriptors::{Parameter, Variable};
 use crate::fmi2::{CoSimModel, Experiment, ModelError};
@@ -52,6 +53,10 @@ pub const VR_OUTPUTS: u32 = 100;
 pub const VR_PARAMETERS: u32 = 1000;
 pub const VR_DAMPING_MODEL: u32 = 2000;
 pub const VR_INTEGRATOR: u32 = 2001;
+pub const VR_SLACK: u32 = 2002;
+pub const VR_FRICTION: u32 = 2003;
+pub const VR_EVENT_TOLERANCE: u32 = 2004;
+pub const VR_PEAK_TOLERANCE: u32 = 2005;
 
 /// The generated items of one vessel (docs/generated-code.md), gathered for the runtime.
 #[derive(Clone, Copy)]
@@ -81,9 +86,89 @@ enum Role {
     /// Index into the propagator's output vector (contract rows, then phi).
     Output(usize),
     MinTension,
+    PeakTension,
+    SlackSegments,
+    AnySlack,
     Parameter(usize),
     DampingModel,
     Integrator,
+    Slack,
+    Friction,
+    EventTolerance,
+    PeakTolerance,
+}
+
+/// The switching-model options (parameters `slack`, `friction`, `event_tolerance`,
+/// `peak_tolerance`); both switches 0 is the linear model.
+#[derive(Debug, Clone, Copy)]
+struct Switching {
+    slack: i32,
+    friction: i32,
+    event_tolerance: f64,
+    peak_tolerance: f64,
+}
+
+impl Switching {
+    const DEFAULT: Switching = Switching { slack: 0, friction: 0, event_tolerance: 1e-6, peak_tolerance: 100.0 };
+
+    fn on(&self) -> bool {
+        self.slack != 0 || self.friction != 0
+    }
+
+    fn same(&self, o: &Switching) -> bool {
+        self.slack == o.slack
+            && self.friction == o.friction
+            && self.event_tolerance.to_bits() == o.event_tolerance.to_bits()
+            && self.peak_tolerance.to_bits() == o.peak_tolerance.to_bits()
+    }
+
+    fn options(&self) -> HybridOptions {
+        HybridOptions {
+            slack: self.slack != 0,
+            friction: self.friction != 0,
+            time_tolerance: self.event_tolerance,
+            peak_tolerance: self.peak_tolerance,
+            ..HybridOptions::default()
+        }
+    }
+
+    /// The same checks as at fmi2SetInteger/fmi2SetReal (for a restored state).
+    fn check(&self) -> Result<(), String> {
+        for (name, v) in [("slack", self.slack), ("friction", self.friction)] {
+            check_switch(v).map_err(|e| format!("{name} = {v}: {e}"))?;
+        }
+        for (name, v) in [("event_tolerance", self.event_tolerance), ("peak_tolerance", self.peak_tolerance)] {
+            check_tolerance(v).map_err(|e| format!("{name} = {v}: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+fn check_switch(v: i32) -> Result<(), String> {
+    if v == 0 || v == 1 {
+        Ok(())
+    } else {
+        Err("must be 0 (off) or 1 (on)".into())
+    }
+}
+
+fn check_tolerance(v: f64) -> Result<(), String> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err("must be positive and finite".into())
+    }
+}
+
+/// The switching model (slack or friction on) and how the contract rows follow from its
+/// segment tensions.
+struct Hybrid {
+    propagator: HybridPropagator,
+    /// Per contract row (load cells, total_force): `sum coef * T_seg` over the effective
+    /// segment tensions (a load cell is its dead-end segment, total_force the parts sum).
+    rows: Vec<Vec<(usize, f64)>>,
+    /// peak_tension at the current communication point.
+    peak: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,8 +187,12 @@ struct Numerics {
     params: Vec<f64>,
     damping_model: i32,
     integrator_choice: i32,
+    switching: Switching,
     model: LinearModel,
-    propagator: Propagator,
+    /// The linear propagator (slack and friction off) ...
+    propagator: Option<Propagator>,
+    /// ... or the switching model (either on).
+    hybrid: Option<Box<Hybrid>>,
     /// Rows given to the propagator: the contract outputs, `phi`, then every segment.
     n_outputs: usize,
     out: Vec<f64>,
@@ -115,6 +204,9 @@ pub struct HangoffModel<S: VesselSpec> {
     params: Vec<f64>,
     damping_model: i32,
     integrator: i32,
+    switching: Switching,
+    /// slack_segments at the point the outputs were computed for.
+    n_slack: i32,
     /// Input values at the current communication point (SI, model.md order).
     u: [f64; N_INPUTS],
     /// Input slopes [unit/s] for the next step (see the module docs for the rule).
@@ -123,8 +215,9 @@ pub struct HangoffModel<S: VesselSpec> {
     slope_set: [bool; N_INPUTS],
     phase: Phase,
     numerics: Option<Numerics>,
-    /// Output values by propagator row (contract rows, then phi), then min_tension; the
-    /// rows are valid when `rows_fresh`, min_tension when `min_fresh`. Outputs are computed
+    /// Output values by propagator row (contract rows, then phi), then min_tension and
+    /// peak_tension; the rows are valid when `rows_fresh`, min_tension, peak_tension and
+    /// `n_slack` when `min_fresh`. Outputs are computed
     /// when read (fmi2GetReal), only those asked for, and kept until the next step or set.
     values: Vec<f64>,
     rows_fresh: bool,
@@ -154,9 +247,16 @@ impl<S: VesselSpec> HangoffModel<S> {
                 vr if (vr as usize) < N_INPUTS => Role::Input(vr as usize),
                 vr if (VR_OUTPUTS..VR_OUTPUTS + n_rows as u32 + 1).contains(&vr) => Role::Output((vr - VR_OUTPUTS) as usize),
                 vr if vr == VR_OUTPUTS + n_rows as u32 + 1 => Role::MinTension,
+                vr if vr == VR_OUTPUTS + n_rows as u32 + 2 => Role::PeakTension,
+                vr if vr == VR_OUTPUTS + n_rows as u32 + 3 => Role::SlackSegments,
+                vr if vr == VR_OUTPUTS + n_rows as u32 + 4 => Role::AnySlack,
                 vr if (VR_PARAMETERS..VR_PARAMETERS + spec.parameters.len() as u32).contains(&vr) => Role::Parameter((vr - VR_PARAMETERS) as usize),
                 VR_DAMPING_MODEL => Role::DampingModel,
                 VR_INTEGRATOR => Role::Integrator,
+                VR_SLACK => Role::Slack,
+                VR_FRICTION => Role::Friction,
+                VR_EVENT_TOLERANCE => Role::EventTolerance,
+                VR_PEAK_TOLERANCE => Role::PeakTolerance,
                 vr => panic!("variable {} has value reference {vr}, outside the layout of docs/generated-code.md", v.name),
             })
             .collect()
@@ -198,10 +298,11 @@ impl<S: VesselSpec> HangoffModel<S> {
     }
 
     /// Whether the present numerics were built from exactly these values.
-    fn numerics_match(&self, params: &[f64], damping_model: i32, integrator: i32) -> bool {
+    fn numerics_match(&self, params: &[f64], damping_model: i32, integrator: i32, switching: &Switching) -> bool {
         self.numerics.as_ref().is_some_and(|n| {
             n.damping_model == damping_model
                 && n.integrator_choice == integrator
+                && n.switching.same(switching)
                 && n.params.len() == params.len()
                 && n.params
                     .iter()
@@ -215,9 +316,25 @@ impl<S: VesselSpec> HangoffModel<S> {
         params: &[f64],
         damping_model: i32,
         integrator_choice: i32,
+        switching: Switching,
     ) -> Result<Numerics, String> {
         let spec = Self::spec();
         let model = (spec.linear_model)(params, damping_model);
+        if switching.on() {
+            let hybrid = build_hybrid(&model, spec.output_names, &switching)?;
+            let n_outputs = model.outputs.len() + 1;
+            return Ok(Numerics {
+                params: params.to_vec(),
+                damping_model,
+                integrator_choice,
+                switching,
+                model,
+                propagator: None,
+                hybrid: Some(Box::new(hybrid)),
+                n_outputs,
+                out: Vec::new(),
+            });
+        }
         let n_dof = model.n_dof();
         let mut rows: Vec<OutputRow> = model.outputs.clone();
         let mut phi = OutputRow::zeros("phi", n_dof);
@@ -237,8 +354,10 @@ impl<S: VesselSpec> HangoffModel<S> {
             params: params.to_vec(),
             damping_model,
             integrator_choice,
+            switching,
             model,
-            propagator,
+            propagator: Some(propagator),
+            hybrid: None,
             n_outputs,
             out,
         })
@@ -246,12 +365,13 @@ impl<S: VesselSpec> HangoffModel<S> {
 
     /// The numerics for the current parameters, reusing the present ones when they match.
     fn ensure_numerics(&mut self) -> Result<&mut Numerics, String> {
-        if !self.numerics_match(&self.params, self.damping_model, self.integrator) {
+        if !self.numerics_match(&self.params, self.damping_model, self.integrator, &self.switching) {
             self.check_parameters()?;
             self.numerics = Some(Self::build_numerics(
                 &self.params,
                 self.damping_model,
                 self.integrator,
+                self.switching,
             )?);
         }
         Ok(self.numerics.as_mut().expect("built above"))
@@ -265,9 +385,9 @@ impl<S: VesselSpec> HangoffModel<S> {
         let q = hangoff_linear::statics::static_equilibrium(&n.model, &u)
             .map_err(|e| format!("no static equilibrium: {}", linear_error(e)))?;
         let qd = DVector::zeros(q.len());
-        n.propagator
-            .set_physical_state(&q, &qd)
-            .map_err(linear_error)?;
+        let u0 = self.u;
+        let n = self.numerics.as_mut().expect("built above");
+        n.set_state(&q, &qd, &u0)?;
         self.invalidate();
         Ok(())
     }
@@ -285,9 +405,22 @@ impl<S: VesselSpec> HangoffModel<S> {
 
     /// The physical state (q [rad], qd [rad/s]) after initialisation.
     pub fn state(&self) -> Option<(DVector<f64>, DVector<f64>)> {
-        self.numerics
-            .as_ref()
-            .map(|n| n.propagator.physical_state())
+        self.numerics.as_ref().map(|n| match (&n.propagator, &n.hybrid) {
+            (Some(p), _) => p.physical_state(),
+            (None, Some(h)) => (h.propagator.q().clone(), h.propagator.qd().clone()),
+            (None, None) => unreachable!("numerics have a propagator"),
+        })
+    }
+
+    /// The switching model's pattern (which segments are slack, what each bearing does)
+    /// when slack or friction is on and the model is initialised.
+    pub fn pattern(&self) -> Option<&Pattern> {
+        self.numerics.as_ref()?.hybrid.as_ref().map(|h| h.propagator.pattern())
+    }
+
+    /// The switches of the last step (times from the step's start) with slack or friction on.
+    pub fn last_events(&self) -> Option<&[hangoff_linear::hybrid::Event]> {
+        self.numerics.as_ref()?.hybrid.as_ref().map(|h| h.propagator.last_events())
     }
 
     /// Replace the physical state (after initialisation), e.g. to start a free-vibration
@@ -305,9 +438,7 @@ impl<S: VesselSpec> HangoffModel<S> {
                 qd.len()
             ));
         }
-        n.propagator
-            .set_physical_state(q, qd)
-            .map_err(linear_error)?;
+        n.set_state(q, qd, &self.u)?;
         self.invalidate();
         Ok(())
     }
@@ -337,18 +468,28 @@ impl<S: VesselSpec> HangoffModel<S> {
         if !(rows || min) {
             return;
         }
-        self.values.resize(n.n_outputs + 1, 0.0);
+        self.values.resize(n.n_outputs + 2, 0.0);
+        if let Some(h) = &n.hybrid {
+            // Everything at once from the effective (slack: zero) segment tensions.
+            self.n_slack = h.values(&self.u, &mut self.values);
+            self.rows_fresh = true;
+            self.min_fresh = true;
+            return;
+        }
+        let p = n.propagator.as_ref().expect("linear numerics");
         let segments = n.n_outputs..n.out.len();
         if min {
             // The segment rows share blocks with the contract rows: evaluate all at once.
-            let m = n.propagator.min_output(&self.u, &mut n.out, segments);
+            let m = p.min_output(&self.u, &mut n.out, segments.clone());
             self.values[..n.n_outputs].copy_from_slice(&n.out[..n.n_outputs]);
             self.values[n.n_outputs] = m;
+            // The linear path tracks no peak between points: the largest tension now.
+            self.values[n.n_outputs + 1] = n.out[segments].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            self.n_slack = 0;
             self.rows_fresh = true;
             self.min_fresh = true;
         } else {
-            n.propagator
-                .outputs_range(&self.u, 0..n.n_outputs, &mut self.values[..n.n_outputs]);
+            p.outputs_range(&self.u, 0..n.n_outputs, &mut self.values[..n.n_outputs]);
             self.rows_fresh = true;
         }
     }
@@ -376,7 +517,8 @@ impl<S: VesselSpec> HangoffModel<S> {
         let last = first.checked_add(n.checked_sub(1)?)?;
         let at = |r: &Role| match *r {
             Role::Output(j) => Some(j),
-            Role::MinTension => self.values.len().checked_sub(1),
+            Role::MinTension => self.values.len().checked_sub(2),
+            Role::PeakTension => self.values.len().checked_sub(1),
             _ => None,
         };
         let (j, l) = (at(self.roles.get(first)?)?, at(self.roles.get(last)?)?);
@@ -392,7 +534,8 @@ impl<S: VesselSpec> HangoffModel<S> {
             .zip(&self.roles)
             .find(|(_, r)| match r {
                 Role::Output(j) => *j == k,
-                Role::MinTension => k == self.values.len() - 1,
+                Role::MinTension => k + 2 == self.values.len(),
+                Role::PeakTension => k + 1 == self.values.len(),
                 _ => false,
             });
         ModelError::discard(format!(
@@ -402,6 +545,125 @@ impl<S: VesselSpec> HangoffModel<S> {
             slopes
         ))
     }
+}
+
+impl<S: VesselSpec> HangoffModel<S> {
+    /// [`CoSimModel::do_step`] with the switching model: on failure (a defective state
+    /// matrix, chattering, ...) the state is put back as it was before the step, so the
+    /// instance stays at its communication point.
+    fn hybrid_step(&mut self, slopes: [f64; N_INPUTS], h: f64) -> Result<(), ModelError> {
+        let n = self.numerics.as_mut().ok_or_else(|| ModelError::error("the model is not initialised"))?;
+        let hy = n.hybrid.as_mut().expect("switching numerics");
+        let before = (hy.propagator.q().clone(), hy.propagator.qd().clone(), hy.propagator.pattern().clone());
+        if let Err(e) = hy.propagator.step(&self.u, &slopes, h) {
+            hy.propagator
+                .restore_state(&before.0, &before.1, before.2)
+                .expect("a state of this propagator restores");
+            return Err(ModelError::error(format!(
+                "the switching model (slack = {}, friction = {}) failed in the step of {h} s from the inputs {:?}: {}",
+                self.switching.slack,
+                self.switching.friction,
+                self.u,
+                linear_error(e)
+            )));
+        }
+        for (u, s) in self.u.iter_mut().zip(&slopes) {
+            *u += s * h;
+        }
+        self.du = slopes;
+        self.value_set = [false; N_INPUTS];
+        self.slope_set = [false; N_INPUTS];
+        // The peak over the step, and never below a tension at its end (the search finds
+        // the peak to peak_tolerance).
+        let now = hy.propagator.tensions(&self.u).into_iter().fold(f64::NEG_INFINITY, f64::max);
+        hy.peak = hy.propagator.last_peak_tension().0.max(now);
+        self.invalidate();
+        self.compute_all_values();
+        if let Some(k) = self.values.iter().position(|v| !v.is_finite()) {
+            return Err(self.non_finite_output(k, &slopes));
+        }
+        Ok(())
+    }
+}
+
+impl Numerics {
+    /// Put the propagator at (q, qd) with the inputs `u` (the switching model re-derives
+    /// its pattern from the state, and its peak_tension is the largest tension now).
+    fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, u: &[f64; N_INPUTS]) -> Result<(), String> {
+        if let Some(p) = self.propagator.as_mut() {
+            return p.set_physical_state(q, qd).map_err(linear_error);
+        }
+        let h = self.hybrid.as_mut().expect("numerics have a propagator");
+        h.propagator.set_state(q, qd, u).map_err(linear_error)?;
+        h.peak = h.propagator.tensions(u).into_iter().fold(f64::NEG_INFINITY, f64::max);
+        Ok(())
+    }
+}
+
+impl Hybrid {
+    /// Write the outputs by propagator row (contract rows, phi), then min_tension and
+    /// peak_tension into `values`; returns the number of slack segments.
+    fn values(&self, u: &[f64; N_INPUTS], values: &mut [f64]) -> i32 {
+        let t = self.propagator.tensions(u);
+        let n_rows = self.rows.len();
+        for (v, row) in values.iter_mut().zip(&self.rows) {
+            *v = row.iter().map(|&(seg, c)| c * t[seg]).sum();
+        }
+        values[n_rows] = self.propagator.q()[0];
+        values[n_rows + 1] = t.iter().copied().fold(f64::INFINITY, f64::min);
+        values[n_rows + 2] = self.peak;
+        self.propagator.pattern().n_slack() as i32
+    }
+}
+
+/// Whether two rows have the same coefficients (to rounding of their assembly).
+fn same_row(a: &OutputRow, b: &OutputRow) -> bool {
+    let scale = a.q.amax().max(a.qd.amax()).max(a.u.amax()).max(f64::MIN_POSITIVE);
+    let tol = 1e-12 * scale;
+    let close = |x: &DVector<f64>, y: &DVector<f64>| x.len() == y.len() && x.iter().zip(y.iter()).all(|(p, q)| (p - q).abs() <= tol);
+    close(&a.q, &b.q) && close(&a.qd, &b.qd) && close(&a.u, &b.u)
+}
+
+fn row_vector(r: &OutputRow) -> DVector<f64> {
+    DVector::from_iterator(r.q.len() * 2 + r.u.len(), r.q.iter().chain(r.qd.iter()).chain(r.u.iter()).copied())
+}
+
+/// The switching model of `model` and the map of each contract row onto the segments: a
+/// load-cell row is the tension row of its dead-end segment; any other row (total_force)
+/// must be a whole-number combination of the load-cell rows (the parts of each cable).
+fn build_hybrid(model: &LinearModel, output_names: &[&str], switching: &Switching) -> Result<Hybrid, String> {
+    let what = "the switching model (slack/friction)";
+    let hm = HybridModel::from_linear(model).map_err(|e| format!("cannot build {what}: {}", linear_error(e)))?;
+    let propagator = HybridPropagator::new(std::sync::Arc::new(hm), switching.options())
+        .map_err(|e| format!("cannot build {what}: {}", linear_error(e)))?;
+    let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; model.outputs.len()];
+    let mut cells = Vec::new();
+    for (j, row) in model.outputs.iter().enumerate() {
+        if let Some(s) = model.segments.iter().position(|seg| same_row(row, seg)) {
+            rows[j] = Some(vec![(s, 1.0)]);
+            cells.push((j, s));
+        }
+    }
+    for j in 0..model.outputs.len() {
+        if rows[j].is_some() {
+            continue;
+        }
+        let name = output_names.get(j).copied().unwrap_or("?");
+        let target = row_vector(&model.outputs[j]);
+        let fail = || format!("cannot build {what}: output {name} is neither a rope segment's tension nor a sum of load-cell tensions");
+        if cells.is_empty() {
+            return Err(fail());
+        }
+        let a = DMatrix::from_columns(&cells.iter().map(|&(c, _)| row_vector(&model.outputs[c])).collect::<Vec<_>>());
+        let x = a.clone().svd(true, true).solve(&target, 1e-14).map_err(|_| fail())?;
+        let parts: Vec<f64> = x.iter().map(|v| v.round()).collect();
+        let back = &a * DVector::from_column_slice(&parts);
+        if (&back - &target).amax() > 1e-9 * target.amax().max(f64::MIN_POSITIVE) {
+            return Err(fail());
+        }
+        rows[j] = Some(cells.iter().zip(&parts).filter(|(_, &p)| p != 0.0).map(|(&(_, s), &p)| (s, p)).collect());
+    }
+    Ok(Hybrid { propagator, rows: rows.into_iter().map(|r| r.expect("every row mapped")).collect(), peak: f64::NAN })
 }
 
 /// Whether every value is finite (branch-free: it vectorises).
@@ -477,7 +739,38 @@ impl<'a> Cursor<'a> {
     }
 }
 
-const SNAPSHOT_VERSION: u8 = 1;
+/// 2: the switching options and the switching model's state (q, qd, pattern, peak).
+const SNAPSHOT_VERSION: u8 = 2;
+
+/// The propagator part of a saved state.
+enum Saved {
+    Linear(Vec<f64>),
+    /// q, qd, pattern, peak_tension.
+    Hybrid(DVector<f64>, DVector<f64>, Pattern, f64),
+}
+
+impl Numerics {
+    /// Put a saved propagator state back; on failure nothing changes.
+    fn restore(&mut self, state: Saved) -> Result<(), String> {
+        match (state, self.propagator.as_mut(), self.hybrid.as_mut()) {
+            (Saved::Linear(s), Some(p), _) => {
+                let old = p.snapshot();
+                if let Err(e) = p.restore(&s) {
+                    p.restore(&old).expect("a snapshot of this propagator restores");
+                    return Err(linear_error(e));
+                }
+                Ok(())
+            }
+            (Saved::Hybrid(q, qd, pattern, peak), None, Some(h)) => {
+                // restore_state checks everything before it changes anything.
+                h.propagator.restore_state(&q, &qd, pattern).map_err(linear_error)?;
+                h.peak = peak;
+                Ok(())
+            }
+            _ => Err("the saved state is of another propagator kind".into()),
+        }
+    }
+}
 
 impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     const GUID: &'static str = S::SPEC.guid;
@@ -495,6 +788,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             params: spec.parameters.iter().map(|p| p.start).collect(),
             damping_model: spec.default_damping_model,
             integrator: 0,
+            switching: Switching::DEFAULT,
+            n_slack: 0,
             u: std::array::from_fn(|i| {
                 spec.variables
                     .iter()
@@ -526,7 +821,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     fn request_output(&mut self, var: usize) {
         match self.roles[var] {
             Role::Output(_) => self.want_rows = true,
-            Role::MinTension => self.want_min = true,
+            Role::MinTension | Role::PeakTension | Role::SlackSegments | Role::AnySlack => self.want_min = true,
             _ => {}
         }
     }
@@ -562,10 +857,14 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::Input(i) => self.u[i],
             Role::Output(j) => self.values[j],
-            Role::MinTension => *self.values.last().expect("outputs computed"),
+            Role::MinTension => self.values[self.values.len() - 2],
+            Role::PeakTension => self.values[self.values.len() - 1],
             Role::Parameter(i) => self.params[i],
             Role::DampingModel => self.damping_model as f64,
             Role::Integrator => self.integrator as f64,
+            Role::EventTolerance => self.switching.event_tolerance,
+            Role::PeakTolerance => self.switching.peak_tolerance,
+            r => unreachable!("{r:?} is not a Real variable"),
         }
     }
 
@@ -573,15 +872,19 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::DampingModel => self.damping_model,
             Role::Integrator => self.integrator,
+            Role::Slack => self.switching.slack,
+            Role::Friction => self.switching.friction,
+            Role::SlackSegments => self.n_slack,
+            Role::AnySlack => (self.n_slack > 0) as i32,
             r => unreachable!("{r:?} is not an Integer variable"),
         }
     }
 
-    fn check_real(&self, _var: usize, value: f64) -> Result<(), String> {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            Err("must be finite".into())
+    fn check_real(&self, var: usize, value: f64) -> Result<(), String> {
+        match self.roles.get(var) {
+            Some(Role::EventTolerance | Role::PeakTolerance) => check_tolerance(value),
+            _ if value.is_finite() => Ok(()),
+            _ => Err("must be finite".into()),
         }
     }
 
@@ -592,6 +895,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                 self.value_set[i] = true;
             }
             Role::Parameter(i) => self.params[i] = value,
+            Role::EventTolerance => self.switching.event_tolerance = value,
+            Role::PeakTolerance => self.switching.peak_tolerance = value,
             r => unreachable!("{r:?} cannot be set as Real"),
         }
         self.invalidate();
@@ -619,6 +924,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                     Err("must be 0 (automatic), 1 (direct) or 2 (modal)".into())
                 }
             }
+            Role::Slack | Role::Friction => check_switch(value),
             r => Err(format!("{r:?} is not an Integer variable")),
         }
     }
@@ -627,6 +933,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::DampingModel => self.damping_model = value,
             Role::Integrator => self.integrator = value,
+            Role::Slack => self.switching.slack = value,
+            Role::Friction => self.switching.friction = value,
             r => unreachable!("{r:?} cannot be set as Integer"),
         }
         self.invalidate();
@@ -674,9 +982,10 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             self.roles.get(first),
             n.checked_sub(1).and_then(|k| self.roles.get(first + k)),
         ) {
-            // A run of outputs in value-reference order: min_tension can only be its last.
+            // A run of Real outputs in value-reference order: min_tension and peak_tension
+            // can only be its last ones.
             (Some(Role::Output(_)), Some(Role::Output(_))) => self.want_rows = true,
-            (Some(Role::Output(_)), Some(Role::MinTension)) => {
+            (Some(Role::Output(_)), Some(Role::MinTension | Role::PeakTension)) => {
                 (self.want_rows, self.want_min) = (true, true)
             }
             _ => (0..n).for_each(|k| self.request_output(first + k)),
@@ -708,11 +1017,15 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let slopes = self.step_slopes();
+        if self.numerics.as_ref().is_some_and(|n| n.hybrid.is_some()) {
+            return self.hybrid_step(slopes, h);
+        }
         let n = self
             .numerics
             .as_mut()
             .ok_or_else(|| ModelError::error("the model is not initialised"))?;
-        n.propagator.step(&self.u, &slopes, h).map_err(|e| {
+        let p = n.propagator.as_mut().expect("linear numerics");
+        p.step(&self.u, &slopes, h).map_err(|e| {
             ModelError::error(format!("the propagator failed: {}", linear_error(e)))
         })?;
         for (u, s) in self.u.iter_mut().zip(&slopes) {
@@ -724,7 +1037,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         // Outputs are computed when read; here only a finiteness check: with finite inputs
         // the exact propagation stays finite unless the numbers overflow. The bound check
         // is exact in one direction (every row finite); when it cannot tell, evaluate.
-        let surely_finite = n.propagator.outputs_surely_finite(&self.u);
+        let surely_finite = p.outputs_surely_finite(&self.u);
         self.invalidate();
         if !surely_finite {
             self.compute_all_values();
@@ -742,15 +1055,36 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         b.f64s(&self.params);
         b.i32(self.damping_model);
         b.i32(self.integrator);
+        b.i32(self.switching.slack);
+        b.i32(self.switching.friction);
+        b.f64s(&[self.switching.event_tolerance, self.switching.peak_tolerance]);
         b.f64s(&self.u);
         b.f64s(&self.du);
         b.flags(&self.value_set);
         b.flags(&self.slope_set);
         match (&self.numerics, self.phase) {
-            (Some(n), Phase::Running) => {
-                b.0.push(1);
-                b.f64s(&n.propagator.snapshot());
-            }
+            (Some(n), Phase::Running) => match (&n.propagator, &n.hybrid) {
+                (Some(p), _) => {
+                    b.0.push(1);
+                    b.f64s(&p.snapshot());
+                }
+                (None, Some(h)) => {
+                    b.0.push(2);
+                    let p = &h.propagator;
+                    b.f64s(p.q().as_slice());
+                    b.f64s(p.qd().as_slice());
+                    let pattern = p.pattern();
+                    b.0.extend_from_slice(&(pattern.slack.len() as u32).to_le_bytes());
+                    b.flags(&pattern.slack);
+                    b.0.extend_from_slice(&(pattern.bearings.len() as u32).to_le_bytes());
+                    b.0.extend(pattern.bearings.iter().map(|br| match br {
+                        Bearing::Stuck => 0u8,
+                        Bearing::Slipping(s) => *s as u8,
+                    }));
+                    b.f64s(&[h.peak]);
+                }
+                (None, None) => unreachable!("numerics have a propagator"),
+            },
             _ => b.0.push(0),
         }
         b.0
@@ -780,6 +1114,14 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         }
         let damping_model = c.i32()?;
         let integrator = c.i32()?;
+        let slack = c.i32()?;
+        let friction = c.i32()?;
+        let tolerances = c.f64s()?;
+        let [event_tolerance, peak_tolerance] = tolerances[..] else {
+            return Err("the state's tolerances have the wrong length".into());
+        };
+        let switching = Switching { slack, friction, event_tolerance, peak_tolerance };
+        switching.check()?;
         let u = c.f64s()?;
         let du = c.f64s()?;
         if u.len() != N_INPUTS || du.len() != N_INPUTS {
@@ -787,8 +1129,32 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         }
         let value_set = c.flags::<N_INPUTS>()?;
         let slope_set = c.flags::<N_INPUTS>()?;
-        let has_state = c.take(1)?[0] != 0;
-        let prop_state = if has_state { Some(c.f64s()?) } else { None };
+        let prop_state = match c.take(1)?[0] {
+            0 => None,
+            1 if !switching.on() => Some(Saved::Linear(c.f64s()?)),
+            2 if switching.on() => {
+                let q = DVector::from_vec(c.f64s()?);
+                let qd = DVector::from_vec(c.f64s()?);
+                let n_seg = c.u32()? as usize;
+                let slack = c.take(n_seg)?.iter().map(|&b| b != 0).collect();
+                let n_b = c.u32()? as usize;
+                let bearings = c
+                    .take(n_b)?
+                    .iter()
+                    .map(|&b| match b as i8 {
+                        0 => Ok(Bearing::Stuck),
+                        s @ (1 | -1) => Ok(Bearing::Slipping(s)),
+                        s => Err(format!("invalid bearing state {s}")),
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                let peak = c.f64s()?;
+                let [peak] = peak[..] else {
+                    return Err("the state's peak tension has the wrong length".into());
+                };
+                Some(Saved::Hybrid(q, qd, Pattern { slack, bearings }, peak))
+            }
+            k => return Err(format!("invalid propagator state kind {k} for slack = {slack}, friction = {friction}")),
+        };
         if c.at != bytes.len() {
             return Err(format!(
                 "{} unexpected bytes at the end of the model state",
@@ -796,26 +1162,21 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             ));
         }
         // Restore the propagator first, so that a failure leaves `self` unchanged.
-        if let Some(state) = &prop_state {
-            if self.numerics_match(&params, damping_model, integrator) {
+        if let Some(state) = prop_state {
+            if self.numerics_match(&params, damping_model, integrator, &switching) {
                 let n = self.numerics.as_mut().expect("matched");
-                let old = n.propagator.snapshot();
-                if let Err(e) = n.propagator.restore(state) {
-                    n.propagator
-                        .restore(&old)
-                        .expect("a snapshot of this propagator restores");
-                    return Err(linear_error(e));
-                }
+                n.restore(state)?;
             } else {
                 Self::check_parameter_values(&params)?;
-                let mut n = Self::build_numerics(&params, damping_model, integrator)?;
-                n.propagator.restore(state).map_err(linear_error)?;
+                let mut n = Self::build_numerics(&params, damping_model, integrator, switching)?;
+                n.restore(state)?;
                 self.numerics = Some(n);
             }
         }
         self.params = params;
         self.damping_model = damping_model;
         self.integrator = integrator;
+        self.switching = switching;
         self.u = u.try_into().expect("length checked");
         self.du = du.try_into().expect("length checked");
         self.value_set = value_set;
@@ -865,7 +1226,7 @@ mod tests {
         Fmu::variables()
             .iter()
             .enumerate()
-            .filter(|(_, v)| v.causality == crate::descriptors::Causality::Output)
+            .filter(|(_, v)| v.causality == crate::descriptors::Causality::Output && v.var_type == crate::descriptors::VarType::Real)
             .map(|(i, _)| i)
             .collect()
     }

@@ -188,7 +188,8 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
         "{}",
         s.last()
     );
-    // Reading a run past the outputs.
+    // Reading a run past the Real outputs: the next value reference is the Integer
+    // output slack_segments.
     let last = *outs.last().unwrap();
     let past: Vec<u32> = (outs[0]..=last + 1).collect();
     let mut v = vec![0.0; past.len()];
@@ -198,7 +199,7 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
     );
     assert!(
         s.last().contains(&format!(
-            "fmi2GetReal: unknown value reference {}",
+            "fmi2GetReal: variable slack_segments (vr {}) is of type Integer, not Real",
             last + 1
         )),
         "{}",
@@ -210,7 +211,8 @@ fn contiguous_runs_refuse_what_single_values_refuse() {
     assert_eq!(s.step(1.0), Status::Ok);
     let got = s.get_many(&outs);
     assert!(got.iter().all(|v| v.is_finite()));
-    assert_eq!(got.len(), generated::OUTPUT_NAMES.len() + 2);
+    // The rows, phi, min_tension and peak_tension.
+    assert_eq!(got.len(), generated::OUTPUT_NAMES.len() + 3);
 }
 
 /// Before initialisation outputs cannot be read, as one run or one by one; inputs can,

@@ -130,6 +130,7 @@ fn variables_match_the_compiled_table() {
         let variability = match v.variability {
             Variability::Fixed => "fixed",
             Variability::Continuous => "continuous",
+            Variability::Discrete => "discrete",
         };
         assert_eq!(sv.attrs["variability"], variability, "{}", v.name);
         let type_name = match v.var_type {

@@ -91,13 +91,21 @@ fn constant_inputs_stay_exactly_at_the_static_equilibrium() {
                     y0[k]
                 );
             }
-            assert!(rel(y0[outs.len() - 2], q[0], q[0]) < 1e-12, "phi");
+            // The Real outputs end with phi, min_tension, peak_tension.
+            assert!(rel(y0[outs.len() - 3], q[0], q[0]) < 1e-12, "phi");
             let min_t = lm
                 .segments
                 .iter()
                 .map(|r| r.eval(&q, &qd, &u))
                 .fold(f64::INFINITY, f64::min);
-            assert!(rel(y0[outs.len() - 1], min_t, min_t) < 1e-9, "min_tension");
+            assert!(rel(y0[outs.len() - 2], min_t, min_t) < 1e-9, "min_tension");
+            // The linear path: the largest segment tension at the point.
+            let max_t = lm
+                .segments
+                .iter()
+                .map(|r| r.eval(&q, &qd, &u))
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!(rel(y0[outs.len() - 1], max_t, max_t) < 1e-9, "peak_tension");
             assert!(min_t > 0.0, "every rope is in tension at rest");
             for _ in 0..100 {
                 assert_eq!(s.step(1.0), Status::Ok);

@@ -265,7 +265,11 @@ impl Reeving {
                     "output" => "Output",
                     _ => "Parameter",
                 },
-                variability: if v.variability == "fixed" { "Fixed" } else { "Continuous" },
+                variability: match v.variability {
+                    "fixed" => "Fixed",
+                    "discrete" => "Discrete",
+                    _ => "Continuous",
+                },
                 var_type: if v.var_type == "Integer" { "Integer" } else { "Real" },
                 start: v.start.as_ref().map_or("None".into(), |s| format!("Some({s}_f64)")),
                 unit_lit: lit(&v.unit),

@@ -13,6 +13,14 @@ pub const VR_OUTPUTS: u32 = 100;
 pub const VR_PARAMETERS: u32 = 1000;
 pub const VR_DAMPING_MODEL: u32 = 2000;
 pub const VR_INTEGRATOR: u32 = 2001;
+/// The switching-model options of issue 7 (docs/hybrid.md), next to the other selectors.
+pub const VR_SLACK: u32 = 2002;
+pub const VR_FRICTION: u32 = 2003;
+pub const VR_EVENT_TOLERANCE: u32 = 2004;
+pub const VR_PEAK_TOLERANCE: u32 = 2005;
+/// Default of `event_tolerance` [s] and `peak_tolerance` [N] (`HybridOptions::default`).
+pub const DEFAULT_EVENT_TOLERANCE: f64 = 1e-6;
+pub const DEFAULT_PEAK_TOLERANCE: f64 = 100.0;
 
 const INPUT_DESCRIPTIONS: [&str; 9] = [
     "surge of the ship's centre of gravity (x forward)",
@@ -32,7 +40,7 @@ pub struct FmiVariable {
     pub vr: u32,
     /// "input", "output" or "parameter".
     pub causality: &'static str,
-    /// "continuous" or "fixed".
+    /// "continuous", "discrete" (Integer outputs) or "fixed".
     pub variability: &'static str,
     /// "Real" or "Integer".
     pub var_type: &'static str,
@@ -73,7 +81,19 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         model.cables.iter().filter(|c| c.load_cell.is_some()).map(|c| format!("{} x load_cell_{}", c.parts(), c.name)).collect();
     push("total_force".into(), vr, "output", "continuous", "Real", None, "N", format!("total hang-off force as the logger reports it: {}", parts.join(" + ")));
     push("phi".into(), vr + 1, "output", "continuous", "Real", None, "rad", "stinger rotation about +y (absolute)".into());
-    push("min_tension".into(), vr + 2, "output", "continuous", "Real", None, "N", "smallest tension of all rope segments".into());
+    push("min_tension".into(), vr + 2, "output", "continuous", "Real", None, "N", "smallest tension of all rope segments (0 for a slack one when slack = 1)".into());
+    push(
+        "peak_tension".into(),
+        vr + 3,
+        "output",
+        "continuous",
+        "Real",
+        None,
+        "N",
+        "largest rope segment tension since the previous communication point (slack or friction on); the largest at this communication point otherwise".into(),
+    );
+    push("slack_segments".into(), vr + 4, "output", "discrete", "Integer", None, "", "number of slack rope segments now (0 unless slack = 1)".into());
+    push("any_slack".into(), vr + 5, "output", "discrete", "Integer", None, "", "1 when any rope segment is slack now, else 0".into());
     for (i, p) in model.parameters.iter().enumerate() {
         let description = if p.description.is_empty() { format!("parameter {}", p.name) } else { p.description.clone() };
         push(p.name.clone(), VR_PARAMETERS + i as u32, "parameter", "fixed", "Real", Some(crate::poly::format_number(values[i])), &p.unit, description);
@@ -99,6 +119,46 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         Some("0".into()),
         "",
         "0 = automatic (modal when the damping is classical), 1 = direct (physical DOFs), 2 = modal".into(),
+    );
+    push(
+        "slack".into(),
+        VR_SLACK,
+        "parameter",
+        "fixed",
+        "Integer",
+        Some("0".into()),
+        "",
+        "slack ropes: 0 = off (linear model, ropes may push), 1 = on (a segment carries max(0, k du); switching model of docs/hybrid.md)".into(),
+    );
+    push(
+        "friction".into(),
+        VR_FRICTION,
+        "parameter",
+        "fixed",
+        "Integer",
+        Some("0".into()),
+        "",
+        "Coulomb bearing friction with sticking: 0 = off, 1 = on (friction_coefficient, bore_diameter; switching model of docs/hybrid.md)".into(),
+    );
+    push(
+        "event_tolerance".into(),
+        VR_EVENT_TOLERANCE,
+        "parameter",
+        "fixed",
+        "Real",
+        Some(crate::poly::format_number(DEFAULT_EVENT_TOLERANCE)),
+        "s",
+        "time to which each switch (slack, taut, stick, slip) is located when slack or friction is on (positive)".into(),
+    );
+    push(
+        "peak_tolerance".into(),
+        VR_PEAK_TOLERANCE,
+        "parameter",
+        "fixed",
+        "Real",
+        Some(crate::poly::format_number(DEFAULT_PEAK_TOLERANCE)),
+        "N",
+        "accuracy of peak_tension between communication points when slack or friction is on (positive)".into(),
     );
     v
 }

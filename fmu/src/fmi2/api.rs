@@ -588,10 +588,26 @@ pub unsafe fn get_integer<M: CoSimModel>(
     const F: &str = "fmi2GetInteger";
     unsafe {
         call::<M>(c, F, state::GET_VALUES, |inst| {
-            match get_args(inst, F, vr, nvr, value) {
-                Ok((vrs, out)) => get_values(inst, F, vrs, out, VarType::Integer, M::get_integer),
-                Err(s) => s,
+            let (vrs, out) = match get_args(inst, F, vr, nvr, value) {
+                Ok(a) => a,
+                Err(s) => return s,
+            };
+            // Integer outputs are brought up to date like Real ones (fmi2GetReal).
+            let mut wants_output = false;
+            for &r in vrs {
+                if let Some(i) = inst.lookup(r) {
+                    if inst.variable(i).causality == Causality::Output {
+                        inst.model.request_output(i);
+                        wants_output = true;
+                    }
+                }
             }
+            if wants_output {
+                if let Err(s) = update_outputs(inst, F) {
+                    return s;
+                }
+            }
+            get_values(inst, F, vrs, out, VarType::Integer, M::get_integer)
         })
     }
 }

@@ -44,11 +44,12 @@ pub fn damping(name: &str) -> i32 {
         .unwrap_or_else(|| panic!("no damping model {name}")) as i32
 }
 
-/// The value references of all outputs, in table order.
+/// The value references of all Real outputs, in table order (the Integer ones,
+/// `slack_segments` and `any_slack`, follow them).
 pub fn output_vrs() -> Vec<u32> {
     generated::VARIABLES
         .iter()
-        .filter(|v| v.causality == Causality::Output)
+        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
         .map(|v| v.vr)
         .collect()
 }
@@ -56,7 +57,7 @@ pub fn output_vrs() -> Vec<u32> {
 pub fn output_names() -> Vec<&'static str> {
     generated::VARIABLES
         .iter()
-        .filter(|v| v.causality == Causality::Output)
+        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
         .map(|v| v.name)
         .collect()
 }
