@@ -1,0 +1,424 @@
+//! The slack and friction options of the FMU (issue 7, docs/fmu.md) through the exported C
+//! functions of a packaged FMU of the paper reeving with damping
+//! (`generator/tests/data/paper_slack.toml`), driven by a heave motion violent enough
+//! (accelerations above g) to slacken its rope again and again:
+//! - the outputs against the library's switching model (`hangoff_linear::hybrid`) run on
+//!   the generator's interpreted model with the same inputs: the same pattern, a load cell
+//!   of exactly 0 while its segment is slack, the same tensions;
+//! - `any_slack`/`slack_segments`/`min_tension` consistent; `peak_tension` above every
+//!   communication-point tension of its step, also of a finer run;
+//! - 1 s and 0.1 s communication steps give the same state at common points;
+//! - saved states round-trip bit for bit through serialisation into another instance;
+//! - bad option values are refused with the variable named; without damping the
+//!   switching model's refusal of a defective state matrix is an fmi2Error with its
+//!   message; fmpy validates the FMU.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::{Arc, OnceLock};
+
+use hangoff::fmi::{Fmu, Instance};
+use hangoff::package::{build_fmu, PackageOptions};
+use hangoff_generator::Reeving;
+use hangoff_linear::hybrid::{HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::statics::static_equilibrium;
+use hangoff_tests::{python, workspace_root};
+use nalgebra::DVector;
+
+fn reeving_path() -> PathBuf {
+    workspace_root().join("generator").join("tests").join("data").join("paper_slack.toml")
+}
+
+struct Built {
+    _dir: tempfile::TempDir,
+    fmu: PathBuf,
+}
+
+fn built() -> &'static Built {
+    static BUILT: OnceLock<Built> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let output = dir.path().join("paper_slack.fmu");
+        let opts = PackageOptions {
+            reeving: reeving_path(),
+            set: None,
+            output: output.clone(),
+            workspace: Some(workspace_root()),
+            verbose: false,
+        };
+        build_fmu(&opts).unwrap_or_else(|e| panic!("building the FMU of paper_slack.toml: {e:#}"));
+        Built { _dir: dir, fmu: output }
+    })
+}
+
+fn fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| Fmu::open(&built().fmu).unwrap())
+}
+
+/// Heave amplitude [m] and frequency [rad/s]: peak acceleration 12.5 m/s2 > g.
+const AMP: f64 = 2.0;
+const W: f64 = 2.5;
+
+/// The inputs at integer second k (heave, its rate and acceleration of a sine).
+fn sample(k: f64) -> [f64; 9] {
+    let (s, c) = (W * k).sin_cos();
+    [0.0, AMP * s, 0.0, 0.0, AMP * W * c, 0.0, 0.0, -AMP * W * W * s, 0.0]
+}
+
+/// The motion: every input linear between integer seconds through `sample` (so every
+/// communication step that divides 1 s sees exactly the same inputs). Value and slope at t.
+fn inputs(t: f64) -> ([f64; 9], [f64; 9]) {
+    let k = (t + 1e-9).floor();
+    let (a, b) = (sample(k), sample(k + 1.0));
+    let slope: [f64; 9] = std::array::from_fn(|i| b[i] - a[i]);
+    (std::array::from_fn(|i| a[i] + slope[i] * (t - k)), slope)
+}
+
+const INPUT_VRS: [u32; 9] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
+
+/// The outputs at one communication point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Point {
+    t: f64,
+    load_cell: f64,
+    total_force: f64,
+    phi: f64,
+    min_tension: f64,
+    peak_tension: f64,
+    slack_segments: i32,
+    any_slack: i32,
+}
+
+fn vr(name: &str) -> u32 {
+    fmu().model_description().variable(name).unwrap_or_else(|| panic!("no variable {name}")).value_reference
+}
+
+fn read(inst: &mut Instance<'_>, t: f64) -> Point {
+    let names = ["load_cell_main", "total_force", "phi", "min_tension", "peak_tension"];
+    let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+    let r = inst.get_reals(&vrs).unwrap();
+    let i = inst.get_integers(&[vr("slack_segments"), vr("any_slack")]).unwrap();
+    Point { t, load_cell: r[0], total_force: r[1], phi: r[2], min_tension: r[3], peak_tension: r[4], slack_segments: i[0], any_slack: i[1] }
+}
+
+/// An instance at the start with the given Integer and Real parameters set.
+fn started<'a>(name: &str, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Instance<'a> {
+    let mut inst = fmu().instantiate(name, false, true).unwrap();
+    inst.setup_experiment(None, 0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    for &(n, v) in ints {
+        inst.set_integer(n, v).unwrap();
+    }
+    for &(n, v) in reals {
+        inst.set_real(n, v).unwrap();
+    }
+    inst.exit_initialization_mode().unwrap();
+    inst
+}
+
+/// Set the inputs of time t (value and slope) and step by h.
+fn step(inst: &mut Instance<'_>, t: f64, h: f64) -> Result<(), hangoff::fmi::FmiError> {
+    let (u, s) = inputs(t);
+    inst.set_reals(&INPUT_VRS, &u)?;
+    inst.set_real_input_derivatives(&INPUT_VRS, &[1; 9], &s)?;
+    inst.do_step(t, h, true)
+}
+
+/// The points of a run with slack on at communication step 1/n s for `seconds`.
+fn run(n: usize, seconds: usize) -> Vec<Point> {
+    let mut inst = started("slack", &[("slack", 1)], &[]);
+    let h = 1.0 / n as f64;
+    let mut points = vec![read(&mut inst, 0.0)];
+    for i in 0..n * seconds {
+        let t = i as f64 / n as f64;
+        step(&mut inst, t, h).unwrap();
+        points.push(read(&mut inst, (i + 1) as f64 / n as f64));
+    }
+    points
+}
+
+fn coarse() -> &'static [Point] {
+    static P: OnceLock<Vec<Point>> = OnceLock::new();
+    P.get_or_init(|| run(1, 30))
+}
+
+fn fine() -> &'static [Point] {
+    static P: OnceLock<Vec<Point>> = OnceLock::new();
+    P.get_or_init(|| run(10, 30))
+}
+
+/// The library's switching model on the interpreted model, driven like the FMU at 1 s:
+/// per integer second, (pattern's slack flags, segment tensions, phi).
+fn reference() -> Vec<(Vec<bool>, Vec<f64>, f64)> {
+    let r = Reeving::load(&reeving_path()).unwrap();
+    let p = r.model.parameter_values(None);
+    let m = r.linear_model_with(&p, r.model.damping_for(None));
+    let q = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
+    let mut hp = HybridPropagator::new(Arc::new(HybridModel::from_linear(&m).unwrap()), HybridOptions::default()).unwrap();
+    hp.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
+    let mut out = vec![(hp.pattern().slack.clone(), hp.tensions(&[0.0; 9]), hp.q()[0])];
+    for k in 0..30 {
+        let (u, s) = inputs(k as f64);
+        hp.step(&u, &s, 1.0).unwrap();
+        let (u1, _) = inputs(k as f64 + 1.0);
+        out.push((hp.pattern().slack.clone(), hp.tensions(&u1), hp.q()[0]));
+    }
+    out
+}
+
+#[test]
+fn slack_outputs_follow_the_switching_model() {
+    let pts = coarse();
+    let reference = reference();
+    // The rope goes slack and taut again, more than once.
+    let slack_points = pts.iter().filter(|p| p.any_slack == 1).count();
+    let taut_again = pts.windows(2).filter(|w| w[0].any_slack == 1 && w[1].any_slack == 0).count();
+    assert!(slack_points >= 3 && taut_again >= 2, "{pts:#?}");
+    let n_seg = reference[0].0.len();
+    let dead_end = n_seg - 1; // the load cell sits at the dead end, the cable's last segment
+    let scale = pts.iter().map(|p| p.peak_tension).fold(0.0, f64::max);
+    for (p, (slack, tensions, phi)) in pts.iter().zip(&reference) {
+        let n_slack = slack.iter().filter(|&&s| s).count() as i32;
+        assert_eq!(p.slack_segments, n_slack, "t = {}: {p:?}, reference {slack:?}", p.t);
+        assert_eq!(p.any_slack, (n_slack > 0) as i32, "{p:?}");
+        if slack[dead_end] {
+            assert_eq!(p.load_cell.to_bits(), 0.0f64.to_bits(), "a slack load-cell segment reads exactly 0: {p:?}");
+        } else {
+            assert!(p.load_cell > 0.0, "{p:?}");
+        }
+        // The same numbers as the library, to the rounding of generated vs interpreted
+        // coefficients carried through the located switches.
+        assert!((p.load_cell - tensions[dead_end]).abs() <= 1e-6 * scale, "t = {}: {} vs {}", p.t, p.load_cell, tensions[dead_end]);
+        let min = tensions.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((p.min_tension - min).abs() <= 1e-6 * scale, "{p:?} vs {min}");
+        assert!((p.phi - phi).abs() <= 1e-9, "{p:?} vs {phi}");
+        // min_tension never negative with slack on, 0 while a segment is slack.
+        assert!(p.min_tension >= 0.0 && (n_slack == 0 || p.min_tension == 0.0), "{p:?}");
+        // One cable in two parts (total_force = 2 x load_cell_main), on the effective
+        // load-cell tension.
+        assert_eq!(p.total_force, 2.0 * p.load_cell, "{p:?}");
+    }
+}
+
+#[test]
+fn peak_tension_covers_every_communication_point_tension() {
+    let (c, f) = (coarse(), fine());
+    for w in f.windows(2) {
+        // The largest tension over a step is at least the tensions at both its ends.
+        let (a, b) = (w[0], w[1]);
+        assert!(b.peak_tension >= a.load_cell && b.peak_tension >= b.load_cell, "{a:?} {b:?}");
+    }
+    // A 1 s step's peak holds every 0.1 s point in it, to peak_tolerance (100 N), and is
+    // the largest of the 0.1 s steps' peaks to that tolerance (both are found to it).
+    let mut snap = 0.0f64;
+    for k in 0..30 {
+        let inside = &f[10 * k..=10 * (k + 1)];
+        let most = inside.iter().map(|p| p.load_cell).fold(0.0, f64::max);
+        let peak_fine = inside[1..].iter().map(|p| p.peak_tension).fold(0.0, f64::max);
+        let peak = c[k + 1].peak_tension;
+        assert!(peak >= most - 100.0, "second {k}: peak {peak}, a 0.1 s point {most}");
+        assert!((peak - peak_fine).abs() <= 200.0, "second {k}: peak {peak} at 1 s, {peak_fine} at 0.1 s");
+        snap = snap.max(peak - c[k].load_cell.max(c[k + 1].load_cell));
+    }
+    // And it matters: some snap load lies between communication points.
+    assert!(snap > 1000.0, "the largest peak above both ends of its step: {snap} N");
+}
+
+#[test]
+fn one_and_a_tenth_second_steps_give_the_same_state() {
+    let (c, f) = (coarse(), fine());
+    let scale = c.iter().map(|p| p.peak_tension).fold(0.0, f64::max);
+    let mut worst = (0.0f64, 0.0f64);
+    for k in 0..=30 {
+        let (a, b) = (c[k], f[10 * k]);
+        assert_eq!(a.t, b.t);
+        assert_eq!((a.slack_segments, a.any_slack), (b.slack_segments, b.any_slack), "t = {k}: {a:?} {b:?}");
+        worst.0 = worst.0.max((a.load_cell - b.load_cell).abs());
+        worst.1 = worst.1.max((a.phi - b.phi).abs());
+    }
+    eprintln!("1 s vs 0.1 s: largest load-cell difference {} N, phi {} rad (largest tension {scale} N)", worst.0, worst.1);
+    // Each switch is located to event_tolerance (1e-6 s) on either run, differently; a
+    // tension moves by at most k v ~ 1e7 N/s times that, some 10 N per switch, and the
+    // differences damp out. Measured: well within 1e-4 of the largest tension.
+    assert!(worst.0 <= 1e-4 * scale, "largest load-cell difference {} N (scale {scale} N)", worst.0);
+    assert!(worst.1 <= 1e-7, "largest phi difference {} rad", worst.1);
+}
+
+#[test]
+fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
+    let mut a = started("a", &[("slack", 1)], &[]);
+    let h = 0.1;
+    let mut i = 0;
+    // Run until some segment is slack.
+    loop {
+        step(&mut a, i as f64 * h, h).unwrap();
+        i += 1;
+        if read(&mut a, 0.0).any_slack == 1 {
+            break;
+        }
+        assert!(i < 300, "the rope never went slack");
+    }
+    let state = a.get_fmu_state().unwrap();
+    let bytes = a.serialize_fmu_state(&state).unwrap();
+    let mut b = started("b", &[("slack", 1)], &[]);
+    let restored = b.deserialize_fmu_state(&bytes).unwrap();
+    b.set_fmu_state(&restored).unwrap();
+    let mut slack_seen = 0;
+    for j in i..i + 80 {
+        let t = j as f64 * h;
+        step(&mut a, t, h).unwrap();
+        step(&mut b, t, h).unwrap();
+        let (pa, pb) = (read(&mut a, t), read(&mut b, t));
+        assert_eq!(format!("{pa:?}"), format!("{pb:?}"));
+        assert_eq!(
+            [pa.load_cell, pa.total_force, pa.phi, pa.min_tension, pa.peak_tension].map(f64::to_bits),
+            [pb.load_cell, pb.total_force, pb.phi, pb.min_tension, pb.peak_tension].map(f64::to_bits)
+        );
+        slack_seen += pa.any_slack;
+    }
+    assert!(slack_seen > 0);
+    // Restoring into the same instance after it went on: the same continuation again.
+    a.set_fmu_state(&state).unwrap();
+    let mut c = started("c", &[], &[]);
+    let restored_c = c.deserialize_fmu_state(&bytes).unwrap();
+    c.set_fmu_state(&restored_c).unwrap();
+    for j in i..i + 30 {
+        let t = j as f64 * h;
+        step(&mut a, t, h).unwrap();
+        step(&mut c, t, h).unwrap();
+        assert_eq!(format!("{:?}", read(&mut a, t)), format!("{:?}", read(&mut c, t)));
+    }
+}
+
+#[test]
+fn options_off_report_no_slack_and_the_linear_peak() {
+    let mut inst = started("off", &[], &[]);
+    for i in 0..40 {
+        step(&mut inst, i as f64 * 0.25, 0.25).unwrap();
+        let p = read(&mut inst, 0.0);
+        assert_eq!((p.slack_segments, p.any_slack), (0, 0));
+        // The linear path: the largest segment tension at the point (>= the load cell).
+        assert!(p.peak_tension >= p.load_cell && p.peak_tension >= p.min_tension, "{p:?}");
+    }
+    // The linear model pushes: its smallest tension goes negative in this seaway.
+    let mut inst = started("off", &[("slack", 0), ("friction", 0)], &[]);
+    let mut most_negative = 0.0f64;
+    for i in 0..100 {
+        step(&mut inst, i as f64 * 0.1, 0.1).unwrap();
+        most_negative = most_negative.min(read(&mut inst, 0.0).min_tension);
+    }
+    assert!(most_negative < -1000.0, "{most_negative}");
+}
+
+#[test]
+fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
+    // Friction alone (no slack): a run with constant inputs stays at its static state
+    // (every bearing stuck); on a mild motion the paper's light sheaves may stick and slip
+    // faster than the event cap allows (the switching model's limit, docs/hybrid.md):
+    // then the step is an fmi2Error naming the chattering, never a panic or NaN.
+    let mut inst = started("friction", &[("friction", 1)], &[("friction_coefficient", 0.01)]);
+    let p0 = read(&mut inst, 0.0);
+    let mut rest = fmu().instantiate("rest", false, true).unwrap();
+    rest.setup_experiment(None, 0.0, None).unwrap();
+    rest.enter_initialization_mode().unwrap();
+    rest.set_integer("friction", 1).unwrap();
+    rest.exit_initialization_mode().unwrap();
+    for i in 0..20 {
+        rest.do_step(i as f64, 1.0, true).unwrap();
+    }
+    let r = read(&mut rest, 20.0);
+    assert!((r.load_cell - p0.load_cell).abs() <= 1e-9 * p0.load_cell, "{r:?} vs {p0:?}");
+    for i in 0..50 {
+        let t = i as f64 * 0.1;
+        let u = [0.0, 0.1 * (W * t).sin(), 0.0, 0.0, 0.1 * W * (W * t).cos(), 0.0, 0.0, -0.1 * W * W * (W * t).sin(), 0.0];
+        inst.set_reals(&INPUT_VRS, &u).unwrap();
+        if let Err(e) = inst.do_step(t, 0.1, true) {
+            let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
+            assert!(
+                logged.iter().any(|m| m.contains("the switching model (slack = 0, friction = 1) failed") && m.contains("(chattering)")),
+                "at t = {t}: {logged:?}"
+            );
+            return;
+        }
+        let p = read(&mut inst, t);
+        assert!(p.load_cell.is_finite() && p.phi.is_finite() && p.slack_segments == 0, "{p:?}");
+    }
+}
+
+#[test]
+fn bad_option_values_are_refused_naming_the_variable() {
+    // An fmi2Error puts the harness's instance into its error state: one instance a case.
+    let fresh = || {
+        let mut inst = fmu().instantiate("bad", false, true).unwrap();
+        inst.setup_experiment(None, 0.0, None).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst
+    };
+    let int_cases = [("slack", 2), ("slack", -1), ("friction", 3)];
+    for (name, v) in int_cases {
+        let mut inst = fresh();
+        let e = inst.set_integer(name, v).unwrap_err();
+        let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
+        assert!(
+            logged.iter().any(|m| m.contains(&format!("fmi2SetInteger: {name} (vr {}) = {v}: must be 0 (off) or 1 (on)", vr(name)))),
+            "{name} = {v}: {logged:?}"
+        );
+    }
+    for (name, v) in [("event_tolerance", 0.0), ("event_tolerance", -1e-6), ("peak_tolerance", -5.0), ("peak_tolerance", 0.0)] {
+        let mut inst = fresh();
+        let e = inst.set_real(name, v).unwrap_err();
+        let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
+        assert!(
+            logged.iter().any(|m| m.contains("fmi2SetReal") && m.contains(&format!("{name} (vr {})", vr(name))) && m.contains("must be positive")),
+            "{name} = {v}: {logged:?}"
+        );
+    }
+    // The defaults, and good values are taken.
+    let mut inst = fresh();
+    assert_eq!(inst.get_integer("slack").unwrap(), 0);
+    assert_eq!(inst.get_real("event_tolerance").unwrap(), 1e-6);
+    assert_eq!(inst.get_real("peak_tolerance").unwrap(), 100.0);
+    inst.set_integer("slack", 1).unwrap();
+    inst.set_real("event_tolerance", 1e-7).unwrap();
+    inst.exit_initialization_mode().unwrap();
+    assert_eq!(inst.get_integer("slack").unwrap(), 1);
+}
+
+#[test]
+fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
+    let md = fmu().model_description();
+    let d = md.variable("damping_model").unwrap().description.clone().unwrap();
+    let none: i32 = d
+        .trim_start_matches("damping model: ")
+        .split(", ")
+        .find_map(|s| s.split_once(" = ").filter(|x| x.1 == "none").map(|x| x.0.parse().unwrap()))
+        .unwrap_or_else(|| panic!("no damping model none in {d}"));
+    let mut inst = started("undamped", &[("slack", 1), ("damping_model", none)], &[]);
+    let h = 0.1;
+    let mut failed = None;
+    for i in 0..300 {
+        let t = i as f64 * h;
+        if let Err(e) = step(&mut inst, t, h) {
+            failed = Some((t, e));
+            break;
+        }
+    }
+    let (t, e) = failed.expect("with no damping a sheave between two slack segments is a defective system");
+    let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
+    assert!(
+        logged.iter().any(|m| m.starts_with("fmi2DoStep: step from t = ")
+            && m.contains("the switching model (slack = 1, friction = 0) failed")
+            && m.contains("the state matrix is defective: some degree of freedom has neither stiffness nor damping")),
+        "at t = {t}: {logged:?}"
+    );
+}
+
+#[test]
+fn fmpy_validates_the_slack_fmu() {
+    let script = workspace_root().join("tests").join("python").join("fmu_run.py");
+    let out = Command::new(python()).arg(&script).args(["validate", built().fmu.to_str().unwrap()]).output().expect("running python");
+    assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_str(String::from_utf8(out.stdout).unwrap().trim()).unwrap();
+    assert_eq!(report["problems"], serde_json::json!([]));
+}
