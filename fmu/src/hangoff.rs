@@ -644,8 +644,8 @@ fn build_hybrid(model: &LinearModel, output_names: &[&str], switching: &Switchin
             cells.push((j, s));
         }
     }
-    for j in 0..model.outputs.len() {
-        if rows[j].is_some() {
+    for (j, slot) in rows.iter_mut().enumerate() {
+        if slot.is_some() {
             continue;
         }
         let name = output_names.get(j).copied().unwrap_or("?");
@@ -661,7 +661,7 @@ fn build_hybrid(model: &LinearModel, output_names: &[&str], switching: &Switchin
         if (&back - &target).amax() > 1e-9 * target.amax().max(f64::MIN_POSITIVE) {
             return Err(fail());
         }
-        rows[j] = Some(cells.iter().zip(&parts).filter(|(_, &p)| p != 0.0).map(|(&(_, s), &p)| (s, p)).collect());
+        *slot = Some(cells.iter().zip(&parts).filter(|(_, &p)| p != 0.0).map(|(&(_, s), &p)| (s, p)).collect());
     }
     Ok(Hybrid { propagator, rows: rows.into_iter().map(|r| r.expect("every row mapped")).collect(), peak: f64::NAN })
 }
@@ -1349,6 +1349,78 @@ mod tests {
         let (q1, _) = wet.state().unwrap();
         assert_eq!(q0, q1);
         assert_eq!(wet.linear_model().unwrap().gravity_force, lm.gravity_force);
+    }
+
+    fn started(ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Fmu {
+        let mut m = Fmu::new();
+        let modal = crate::generated::DAMPING_MODELS.iter().position(|d| *d == "modal").unwrap() as i32;
+        m.set_integer(var("damping_model"), modal);
+        m.set_integer(var("integrator"), 2);
+        for &(n, v) in ints {
+            m.check_integer(var(n), v).unwrap();
+            m.set_integer(var(n), v);
+        }
+        for &(n, v) in reals {
+            m.check_real(var(n), v).unwrap();
+            m.set_real(var(n), v);
+        }
+        m.enter_initialization(&Experiment::default()).unwrap();
+        m.set_real(var("heave"), 0.3);
+        m.exit_initialization().unwrap();
+        m
+    }
+
+    /// With slack and friction off the tolerances change nothing: the same bits as the
+    /// default instance, and no slack reported.
+    #[test]
+    fn options_off_are_the_linear_model_bit_for_bit() {
+        let outs = outputs();
+        let mut a = running(2);
+        let mut b = started(&[("slack", 0), ("friction", 0)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);
+        assert!(b.pattern().is_none());
+        for k in 0..40 {
+            drive(&mut a, k);
+            drive(&mut b, k);
+            a.update_outputs().unwrap();
+            b.update_outputs().unwrap();
+            for &i in &outs {
+                assert_eq!(a.get_real(i).to_bits(), b.get_real(i).to_bits(), "step {k} var {i}");
+            }
+            assert_eq!((b.get_integer(var("slack_segments")), b.get_integer(var("any_slack"))), (0, 0));
+        }
+    }
+
+    /// Audacia with slack on at rest: the switching model starts from the same static
+    /// state with every segment taut, and its outputs (each load cell mapped to its
+    /// segment, total_force to the parts sum) are the linear ones.
+    #[test]
+    fn slack_on_at_rest_gives_the_linear_outputs() {
+        let outs = outputs();
+        let mut lin = running(2);
+        let mut hy = started(&[("slack", 1)], &[]);
+        assert!(hy.pattern().is_some_and(|p| p.n_slack() == 0));
+        for k in 0..3 {
+            lin.update_outputs().unwrap();
+            hy.update_outputs().unwrap();
+            for &i in &outs {
+                let (x, y) = (lin.get_real(i), hy.get_real(i));
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "step {k} {}: linear {x}, switching {y}", Fmu::variables()[i].name);
+            }
+            assert_eq!(hy.get_integer(var("any_slack")), 0);
+            lin.do_step(k as f64, 1.0).unwrap();
+            hy.do_step(k as f64, 1.0).unwrap();
+            assert!(hy.last_events().unwrap().is_empty());
+        }
+    }
+
+    /// Snapshots of version 1 (before the switching options) are refused with a message.
+    #[test]
+    fn snapshots_of_the_previous_version_are_refused() {
+        let a = running(2);
+        let mut snap = a.snapshot();
+        snap[0] = 1;
+        let e = Fmu::new().restore(&snap).unwrap_err();
+        assert!(e.contains("model state version 1 is not 2"), "{e}");
     }
 
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.

@@ -238,10 +238,12 @@ fn one_and_a_tenth_second_steps_give_the_same_state() {
         worst.1 = worst.1.max((a.phi - b.phi).abs());
     }
     eprintln!("1 s vs 0.1 s: largest load-cell difference {} N, phi {} rad (largest tension {scale} N)", worst.0, worst.1);
-    // Each switch is located to event_tolerance (1e-6 s) on either run, differently; a
-    // tension moves by at most k v ~ 1e7 N/s times that, some 10 N per switch, and the
-    // differences damp out. Measured: well within 1e-4 of the largest tension.
-    assert!(worst.0 <= 1e-4 * scale, "largest load-cell difference {} N (scale {scale} N)", worst.0);
+    // Each switch is located to event_tolerance (1e-6 s) on either run, differently. A
+    // slack or taut switch happens at zero elastic elongation, where the tension is
+    // continuous, so locating it dt late changes the state by O(dt^2) (some 1e-5 N for
+    // tension rates of 1e7 N/s^2 over 1e-6 s), and the differences damp out. Measured:
+    // 2e-7 N and 3e-14 rad over 30 s with dozens of switches.
+    assert!(worst.0 <= 1e-6 * scale, "largest load-cell difference {} N (scale {scale} N)", worst.0);
     assert!(worst.1 <= 1e-7, "largest phi difference {} rad", worst.1);
 }
 
