@@ -267,7 +267,8 @@ impl<'a> Run<'a> {
             .iter()
             .map(|n| vr(n))
             .collect();
-        let outputs = md.outputs().map(|v| v.value_reference).collect();
+        // The Real outputs (slack_segments and any_slack are Integer).
+        let outputs = md.outputs().filter(|v| v.base_type() == hangoff::fmi::BaseType::Real).map(|v| v.value_reference).collect();
         let mut inst = fmu.instantiate(name, false, false).unwrap();
         inst.setup_experiment(None, 0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
