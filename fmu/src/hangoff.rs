@@ -10,7 +10,15 @@
 //!   `fmi2ExitInitializationMode`; NaN and infinities are refused when set, range
 //!   violations such as a negative stiffness at `fmi2ExitInitializationMode`);
 //! - vr 2000 `damping_model` (index into the generated `DAMPING_MODELS`), vr 2001
-//!   `integrator` (0 automatic, 1 direct, 2 modal).
+//!   `integrator` (0 automatic, 1 direct, 2 modal), vr 2002/2003 `slack`/`friction`
+//!   (Integer 0/1), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N];
+//! - outputs after `min_tension`: `peak_tension` [N] (Real), `slack_segments` and
+//!   `any_slack` (Integer).
+//!
+//! # Slack and friction (docs/fmu.md)
+//! With both off the linear [`Propagator`] runs as before, bit for bit. With either on,
+//! `hangoff_linear::hybrid::HybridPropagator` replaces it: same static start, same
+//! piecewise-linear inputs, outputs from its effective (slack: zero) segment tensions.
 //!
 //! # Initialisation
 //! `fmi2ExitInitializationMode` builds the linear model for the parameter values, and puts
