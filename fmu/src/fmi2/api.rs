@@ -535,6 +535,25 @@ fn update_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &str) -> Resu
     })
 }
 
+/// Bring the outputs among `vrs` up to date, and only when some are asked for (so that
+/// inputs and parameters can be read back whatever state the outputs are in). Shared by
+/// fmi2GetReal and fmi2GetInteger: Integer outputs are refreshed like Real ones.
+fn update_requested_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &str, vrs: &[fmi2ValueReference]) -> Result<(), Status> {
+    let mut wants_output = false;
+    for &r in vrs {
+        if let Some(i) = inst.lookup(r) {
+            if inst.variable(i).causality == Causality::Output {
+                inst.model.request_output(i);
+                wants_output = true;
+            }
+        }
+    }
+    if wants_output {
+        update_outputs(inst, function)?;
+    }
+    Ok(())
+}
+
 /// `fmi2GetReal`. A run of consecutive outputs (what a master reads every step) takes a
 /// fast path: no per-element lookup, the values copied at once; the same values.
 pub unsafe fn get_real<M: CoSimModel>(
@@ -558,21 +577,8 @@ pub unsafe fn get_real<M: CoSimModel>(
                 inst.model.get_real_outputs(first, out);
                 return Status::Ok;
             }
-            // Bring the outputs up to date only when some are asked for (so that inputs and
-            // parameters can be read back whatever state the outputs are in).
-            let mut wants_output = false;
-            for &r in vrs {
-                if let Some(i) = inst.lookup(r) {
-                    if inst.variable(i).causality == Causality::Output {
-                        inst.model.request_output(i);
-                        wants_output = true;
-                    }
-                }
-            }
-            if wants_output {
-                if let Err(s) = update_outputs(inst, F) {
-                    return s;
-                }
+            if let Err(s) = update_requested_outputs(inst, F, vrs) {
+                return s;
             }
             get_values(inst, F, vrs, out, VarType::Real, M::get_real)
         })
@@ -592,20 +598,8 @@ pub unsafe fn get_integer<M: CoSimModel>(
                 Ok(a) => a,
                 Err(s) => return s,
             };
-            // Integer outputs are brought up to date like Real ones (fmi2GetReal).
-            let mut wants_output = false;
-            for &r in vrs {
-                if let Some(i) = inst.lookup(r) {
-                    if inst.variable(i).causality == Causality::Output {
-                        inst.model.request_output(i);
-                        wants_output = true;
-                    }
-                }
-            }
-            if wants_output {
-                if let Err(s) = update_outputs(inst, F) {
-                    return s;
-                }
+            if let Err(s) = update_requested_outputs(inst, F, vrs) {
+                return s;
             }
             get_values(inst, F, vrs, out, VarType::Integer, M::get_integer)
         })
