@@ -4,8 +4,11 @@
 //!    with the same inputs, that the FMU's `build.rs` makes, so the XML is identical to the
 //!    one compiled in; the GUID is checked in the built binary).
 //! 2. `cargo build --release -p hangoff-fmu` builds the shared library with
-//!    `HANGOFF_REEVING`/`HANGOFF_SET` set, in `<workspace>/target/fmu/<model_identifier>`
-//!    so that one vessel's build never overwrites another's.
+//!    `HANGOFF_REEVING`/`HANGOFF_SET` set, in `<workspace>/target/fmu`. Every vessel shares
+//!    that one target directory, so the dependencies are compiled once and switching
+//!    vessels recompiles only the `hangoff-fmu` crate. A lock file held from the build until
+//!    the library has been read keeps concurrent packagings (several test processes, two
+//!    users) from shipping each other's library; the GUID check below would catch it.
 //! 3. The archive gets `modelDescription.xml`, `binaries/linux64/<model_identifier>.so` and
 //!    `documentation/` (index.html, the equations of motion, the model's assumptions and
 //!    the reeving file itself). It is written to a temporary file beside the target and
@@ -38,8 +41,6 @@ pub struct PackagedFmu {
     pub path: PathBuf,
     pub model_identifier: String,
     pub guid: String,
-    /// The shared library inside the archive, as built.
-    pub binary: PathBuf,
 }
 
 /// The workspace this program was built from (its `fmu/` crate builds the FMUs), unless
@@ -81,7 +82,12 @@ Model assumptions (docs/model.md of the hangoff project)
   configuration (first-order kinematics), keeping the gravity pendulum term.
 - Damping: the chosen `damping_model` (none, viscous per DOF, modal fractions, Rayleigh, or
   rope internal damping), see equations.txt.
-- Not modelled (linear model): slack ropes, sheave bearing friction, buoyancy.
+- Static buoyancy of the submerged parts (water_level, water_density and the displaced
+  volumes of the reeving file) is part of the static forcing; none when the stinger is
+  out of the water.
+- Slack ropes (parameter slack) and Coulomb bearing friction with sticking (parameter
+  friction, friction_coefficient, bore_diameter) are options, off by default; with both
+  off the model is the linear one above. See docs/hybrid.md of the hangoff project.
 
 FMU behaviour
 
@@ -95,7 +101,9 @@ FMU behaviour
   (matrix exponential of the state equations), 2 modal (per-mode exact solution).
 - Outputs: load_cell_<cable> (tension of the segment at each load-cell dead end, N,
   positive in tension), total_force (sum of parts x load-cell tension, as the logger
-  reports it), phi [rad], min_tension (smallest segment tension, N).
+  reports it), phi [rad], min_tension (smallest segment tension, N), peak_tension (largest
+  segment tension since the previous communication point, N), slack_segments (how many
+  segments are slack), any_slack (any segment slack).
 ";
 
 fn html_escape(s: &str) -> String {
@@ -127,8 +135,17 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
             .with_context(|| format!("generating the model of {}", reeving.display()))?;
     let id = sources.model_identifier.clone();
 
-    // 2. The shared library, in this vessel's own target directory.
-    let target_dir = workspace.join("target").join("fmu").join(&id);
+    // 2. The shared library, in the target directory all vessels share (see the module
+    // docs), locked until the library has been read into memory.
+    let target_dir = workspace.join("target").join("fmu");
+    std::fs::create_dir_all(&target_dir)
+        .with_context(|| format!("creating {}", target_dir.display()))?;
+    let lock_path = target_dir.join(".hangoff-package.lock");
+    let build_lock = std::fs::File::create(&lock_path)
+        .with_context(|| format!("creating the lock file {}", lock_path.display()))?;
+    build_lock
+        .lock()
+        .with_context(|| format!("locking {}", lock_path.display()))?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(&cargo);
     cmd.args([
@@ -177,6 +194,8 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
             target_dir.display()
         );
     }
+
+    drop(build_lock);
 
     // 3. The archive, atomically.
     let out_dir = match opts.output.parent() {
@@ -236,6 +255,5 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         path: opts.output.clone(),
         model_identifier: id,
         guid: sources.guid,
-        binary,
     })
 }

@@ -65,3 +65,28 @@ fn a_failed_build_leaves_no_file() {
         }
     }
 }
+
+/// Vessels share one target directory (harness/src/package.rs); packaging two at once from
+/// two threads must still ship each its own library (build_fmu checks the GUID compiled
+/// into the library it read; the archive must hold that library).
+#[test]
+fn concurrent_packagings_ship_their_own_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let build = |file: &'static str| {
+        let output = dir.path().join(file.replace(".toml", ".fmu"));
+        let opts = PackageOptions { reeving: vessel(file), set: None, output: output.clone(), workspace: Some(workspace_root()), verbose: false };
+        move || build_fmu(&opts).unwrap_or_else(|e| panic!("packaging {file}: {e:#}"))
+    };
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(build("audacia.toml"));
+        let b = s.spawn(build("coastal_lay.toml"));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    for packaged in [a, b] {
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&packaged.path).unwrap()).unwrap();
+        let name = format!("binaries/linux64/{}.so", packaged.model_identifier);
+        let mut lib = Vec::new();
+        std::io::Read::read_to_end(&mut zip.by_name(&name).unwrap(), &mut lib).unwrap();
+        assert!(lib.windows(packaged.guid.len()).any(|w| w == packaged.guid.as_bytes()), "{name} carries GUID {}", packaged.guid);
+    }
+}
