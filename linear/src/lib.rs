@@ -30,6 +30,7 @@ mod kernel;
 pub mod modes;
 pub mod parameter;
 pub mod propagate;
+pub mod quasistatic;
 pub mod statics;
 pub mod synthetic;
 

@@ -1,0 +1,235 @@
+//! Slack ropes and bearing friction with *quasi-static sheaves*: the fast switching model.
+//!
+//! The full switching model ([`crate::hybrid`]) keeps every sheave's inertia, so a rope
+//! going slack is 12 segments going slack one after another, microseconds apart, and every
+//! new combination costs an eigendecomposition of the whole system; a stuck/slip cycle of a
+//! light sheave is a fast oscillation of its own. Yet a sheave's spin inertia is some 1e-7
+//! of the stinger's: the sheaves follow the rope. This model takes that limit.
+//!
+//! # The model
+//! Each sheave is in moment balance at every instant (its inertia and damping are carried
+//! along into the stinger's equation by projection on the quasi-static motion, as in a
+//! Guyan reduction, so the stinger sees the same total inertia):
+//!
+//! ```text
+//!     sum_j g_ji T_j + sigma_i kappa_i (T_a + T_b) = 0     (a slipping bearing, sigma = sign alpha_i')
+//!     |sum_j g_ji T_j| <= kappa_i (T_a + T_b)               (a stuck one, alpha_i frozen)
+//! ```
+//!
+//! with the notation of [`crate::hybrid`] (`kappa = fr d_bore/2 sin(wrap/2)`, thesis eq.
+//! 7.51-7.53). Without friction every sheave is free and a rope's tension is the same in
+//! all its segments. Segment elongations depend on the stinger only through the relative
+//! rotation `psi = phi - pitch` (model.md: everything but the stinger is ship-fixed), so in
+//! every combination of switch states each sheave angle and each tension is affine in
+//! psi, and the stinger obeys one linear equation
+//!
+//! ```text
+//!     M* phi'' + D* phi' + K* phi = F*(u)
+//! ```
+//!
+//! solved exactly ([`oscillator`]) between switches.
+//!
+//! # The switches
+//! - A rope goes slack as a whole: with friction proportional to the radial load, a
+//!   bearing next to a segment at zero tension cannot hold any tension difference, so when
+//!   one segment of a rope reaches zero all do. It takes load again when its total
+//!   elongation turns positive, with its sheaves where a frictionless rope would have them.
+//! - A stuck bearing slips when its moment reaches the friction limit; slipping bearings
+//!   stick when psi' changes sign (each slipping sheave turns with `s_i psi'`).
+//!
+//! Every guard is affine in psi, so each is a level of psi. Between the zeros of psi'
+//! (found by bracketing between the inflections of the homogeneous solution, where no zero
+//! can hide) psi is monotone, and the first level crossed on each monotone piece is the
+//! next switch, located to the time tolerance. Tensions are affine in psi in each state, so
+//! the largest tension since the previous communication point is taken at the extremes of
+//! psi: exact, with no tolerance.
+//!
+//! # What it needs of the model
+//! Every DOF but the first is a sheave whose DOF meets only its rope's segments in K (no
+//! sheave terms in the rest of K, f, B; mass and damping may couple DOFs), every segment's
+//! elongation depends on the stinger through phi - pitch only, and no rope damping (segment
+//! tensions without velocity terms). [`QuasiStaticModel::new`] checks all of it and names
+//! what does not hold.
+
+mod oscillator;
+mod propagator;
+mod rope;
+
+pub use propagator::{QuasiStaticPropagator, QuasiStaticState};
+
+use crate::hybrid::HybridModel;
+use crate::LinearError;
+use rope::{Rope, RopeSegment, RopeSheave};
+
+/// Index of pitch [rad] among the inputs, and of its velocity and acceleration.
+const PITCH: usize = 2;
+const PITCH_VEL: usize = 5;
+
+/// The stinger's own terms and the ropes, built from a [`HybridModel`].
+#[derive(Debug, Clone)]
+pub struct QuasiStaticModel {
+    /// Stinger inertia, damping and stiffness without any rope [SI, per rad].
+    pub(crate) m0: f64,
+    pub(crate) d0: f64,
+    pub(crate) k0: f64,
+    /// Static forcing [N m] and input row (nine inputs) of the stinger without ropes.
+    pub(crate) f0: f64,
+    pub(crate) b0: [f64; 9],
+    pub(crate) ropes: Vec<Rope>,
+    /// Mass and damping (without rope damping) of all DOFs, for the projection onto the
+    /// stinger when they are not diagonal; `None` when they are (the sums per rope do).
+    pub(crate) coupled: Option<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>)>,
+    pub(crate) n_dof: usize,
+    pub(crate) n_segments: usize,
+}
+
+impl QuasiStaticModel {
+    /// The quasi-static-sheave form of `model` (checks the conditions in the module docs).
+    pub fn new(model: &HybridModel) -> Result<Self, LinearError> {
+        let n = model.n;
+        let unsupported = |what: String| Err(LinearError::InvalidValue { name: "quasi-static sheaves".into(), value: f64::NAN, reason: what });
+        let scale = |m: &nalgebra::DMatrix<f64>| m.abs().max().max(f64::MIN_POSITIVE);
+        // Sheave DOFs meet nothing but rope segments in K (mass and damping may couple them:
+        // they are carried along by projection, below).
+        let k_tiny = 1e-12 * scale(&model.stiffness_rest);
+        for i in 1..n {
+            if let Some(j) = (0..n).find(|&j| model.stiffness_rest[(i, j)].abs() > k_tiny) {
+                return unsupported(format!("the stiffness matrix couples sheave DOF {i} to DOF {j} other than through rope segments"));
+            }
+        }
+        let b_tiny = 1e-12 * scale(&model.input_rest);
+        for i in 1..n {
+            if model.input_rest.row(i).iter().any(|v| v.abs() > b_tiny) || model.forcing[i].abs() > 1e-12 * model.forcing.amax().max(1.0) {
+                return unsupported(format!("sheave DOF {i} has forcing of its own"));
+            }
+        }
+        // Segments: elastic elongation through phi - pitch only, no rope damping.
+        let mut segs = Vec::with_capacity(model.segments.len());
+        for seg in &model.segments {
+            let row = &seg.row;
+            let k = row.q.amax().max(row.u.amax()) ;
+            let tiny = 1e-9 * k.max(f64::MIN_POSITIVE);
+            if row.qd.iter().any(|v| v.abs() > tiny) || (3..6).any(|c| row.u[c].abs() > tiny) {
+                return unsupported(format!("segment {} has rope damping (its tension depends on velocities); use the full switching model", row.name));
+            }
+            if (0..9).any(|c| c != PITCH && (c < 3 || c >= 6) && row.u[c].abs() > tiny) || (row.u[PITCH] + row.q[0]).abs() > tiny {
+                return unsupported(format!("segment {}'s elongation depends on the ship's motion other than through phi - pitch", row.name));
+            }
+            segs.push(seg);
+        }
+        // Ropes: the segments linked through shared sheaves.
+        let mut rope_of_sheave = vec![usize::MAX; n];
+        let mut ropes: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        let mut rope_of_segment = vec![usize::MAX; segs.len()];
+        for start in 0..segs.len() {
+            if rope_of_segment[start] != usize::MAX {
+                continue;
+            }
+            let r = ropes.len();
+            ropes.push((Vec::new(), Vec::new()));
+            let mut stack = vec![start];
+            rope_of_segment[start] = r;
+            while let Some(j) = stack.pop() {
+                ropes[r].0.push(j);
+                for i in 1..n {
+                    if segs[j].g[i] == 0.0 {
+                        continue;
+                    }
+                    if rope_of_sheave[i] == usize::MAX {
+                        rope_of_sheave[i] = r;
+                        ropes[r].1.push(i);
+                        for (j2, s2) in segs.iter().enumerate() {
+                            if s2.g[i] != 0.0 && rope_of_segment[j2] == usize::MAX {
+                                rope_of_segment[j2] = r;
+                                stack.push(j2);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(i) = (1..n).find(|&i| rope_of_sheave[i] == usize::MAX) {
+            return unsupported(format!("DOF {i} is on no rope segment"));
+        }
+        let mut out = Vec::with_capacity(ropes.len());
+        for (mut seg_ids, mut dofs) in ropes {
+            seg_ids.sort_unstable();
+            dofs.sort_unstable();
+            let segments: Vec<RopeSegment> = seg_ids
+                .iter()
+                .map(|&j| RopeSegment {
+                    index: j,
+                    k: model.segments[j].row.q.dot(&model.segments[j].g) / model.segments[j].g.norm_squared().max(f64::MIN_POSITIVE),
+                    a: segs[j].g[0],
+                    g: dofs.iter().enumerate().filter(|(_, &d)| segs[j].g[d] != 0.0).map(|(l, &d)| (l, segs[j].g[d])).collect(),
+                })
+                .collect();
+            let mut sheaves = Vec::with_capacity(dofs.len());
+            for &dof in &dofs {
+                let local_seg = |global: usize| seg_ids.iter().position(|&j| j == global);
+                let (bearing, sides, kappa) = match model.bearings.iter().position(|b| b.dof == dof) {
+                    Some(b) => {
+                        let be = &model.bearings[b];
+                        match (local_seg(be.segments[0]), local_seg(be.segments[1])) {
+                            (Some(a), Some(c)) => (b, [a, c], be.moment_per_tension),
+                            _ => return unsupported(format!("the bearing of DOF {dof} names segments of another rope")),
+                        }
+                    }
+                    None => return unsupported(format!("sheave DOF {dof} has no bearing (sheave contact) data")),
+                };
+                sheaves.push(RopeSheave { dof, bearing, sides, kappa, inertia: model.mass[(dof, dof)], damping: model.damping_rest[(dof, dof)] });
+            }
+            // The sheave terms of a rope's segments must cancel in its total elongation.
+            for (l, sh) in sheaves.iter().enumerate() {
+                let sum: f64 = segments.iter().flat_map(|s| s.g.iter()).filter(|(i, _)| *i == l).map(|(_, g)| g).sum();
+                let size: f64 = segments.iter().flat_map(|s| s.g.iter()).filter(|(i, _)| *i == l).map(|(_, g)| g.abs()).sum();
+                if sum.abs() > 1e-9 * size {
+                    return unsupported(format!("the rope over sheave DOF {} does not pass over it (its elongations do not cancel)", sh.dof));
+                }
+            }
+            let total_a = segments.iter().map(|s| s.a).sum();
+            out.push(Rope { segments, sheaves, total_a });
+        }
+        let b0 = std::array::from_fn(|c| model.input_rest[(0, c)]);
+        let k0 = model.stiffness_rest[(0, 0)];
+        if k0 == 0.0 {
+            return unsupported("the stinger has no stiffness without its ropes (no gravity pendulum term)".into());
+        }
+        let diagonal = |m: &nalgebra::DMatrix<f64>| {
+            let tiny = 1e-12 * scale(m);
+            (0..n).all(|i| (0..n).all(|j| i == j || m[(i, j)].abs() <= tiny))
+        };
+        let coupled = (!(diagonal(&model.mass) && diagonal(&model.damping_rest))).then(|| (model.mass.clone(), model.damping_rest.clone()));
+        Ok(QuasiStaticModel {
+            coupled,
+            m0: model.mass[(0, 0)],
+            d0: model.damping_rest[(0, 0)],
+            k0,
+            f0: model.forcing[0],
+            b0,
+            ropes: out,
+            n_dof: n,
+            n_segments: model.segments.len(),
+        })
+    }
+
+    /// Number of ropes.
+    pub fn n_ropes(&self) -> usize {
+        self.ropes.len()
+    }
+
+    /// Number of DOFs of the full model (the stinger and every sheave).
+    pub fn n_dof(&self) -> usize {
+        self.n_dof
+    }
+
+    /// Number of rope segments.
+    pub fn n_segments(&self) -> usize {
+        self.n_segments
+    }
+
+    /// The model's segment indices, rope by rope.
+    pub fn rope_segments(&self) -> Vec<Vec<usize>> {
+        self.ropes.iter().map(|r| r.segments.iter().map(|s| s.index).collect()).collect()
+    }
+}

@@ -1,0 +1,512 @@
+//! [`QuasiStaticPropagator`]: the quasi-static-sheave switching model advanced over
+//! communication steps (the method is in the module docs of [`super`]).
+
+use std::sync::Arc;
+
+use nalgebra::DVector;
+
+use super::oscillator::{bracketed_root, Oscillator};
+use super::rope::{Guard, RopeState};
+use super::{QuasiStaticModel, PITCH, PITCH_VEL};
+use crate::hybrid::{Bearing, Event, EventKind, HybridOptions};
+use crate::LinearError;
+
+const N_U: usize = 9;
+
+/// Everything a saved state needs: the stinger's state and every switch state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuasiStaticState {
+    /// Stinger rotation phi [rad] and its rate [rad/s].
+    pub phi: f64,
+    pub phi_rate: f64,
+    /// Per rope (in [`QuasiStaticModel::rope_segments`] order): slack or not.
+    pub rope_slack: Vec<bool>,
+    /// Per bearing (sheave contact order); all `Slipping(1)` when friction is off.
+    pub bearings: Vec<Bearing>,
+    /// Per DOF: the angle a stuck (or slack-rope) sheave is held at [rad]; entry 0 unused.
+    pub alpha_fixed: Vec<f64>,
+}
+
+/// The stinger equation's coefficients in one combination of switch states.
+#[derive(Debug, Clone, Copy)]
+struct Coefficients {
+    m: f64,
+    d: f64,
+    k: f64,
+    f: f64,
+    d_p: f64,
+    k_p: f64,
+}
+
+/// What ended a stretch of motion in one combination of switch states.
+#[derive(Debug, Clone, Copy)]
+enum Stop {
+    /// psi reached a guard's level in this rope.
+    Level(usize, Guard),
+    /// psi' changed sign while bearings were slipping.
+    Reversal,
+}
+
+/// Exact propagation of the quasi-static-sheave switching model with inputs linear over
+/// each step (the contract of [`crate::Propagator::step`]). The same public surface as
+/// [`crate::hybrid::HybridPropagator`]: events name segments and bearings the same way.
+#[derive(Debug, Clone)]
+pub struct QuasiStaticPropagator {
+    model: Arc<QuasiStaticModel>,
+    options: HybridOptions,
+    phi: f64,
+    phi_rate: f64,
+    /// Pitch [rad] and the slope of the pitch input over the current step [rad/s] at the
+    /// state's time (for psi and psi').
+    pitch: f64,
+    pitch_slope: f64,
+    ropes: Vec<RopeState>,
+    events: Vec<Event>,
+    peak: (f64, usize),
+    inflections: Vec<f64>,
+    /// The stinger equation for `ropes`; `None` after any of them changed.
+    coefficients: Option<Coefficients>,
+}
+
+impl QuasiStaticPropagator {
+    /// A propagator at phi = 0, at rest, every rope taut, every bearing stuck at 0.
+    pub fn new(model: Arc<QuasiStaticModel>, options: HybridOptions) -> Result<Self, LinearError> {
+        options.check()?;
+        let ropes = model
+            .ropes
+            .iter()
+            .map(|r| {
+                let n = r.sheaves.len();
+                let b = if options.friction { Bearing::Stuck } else { Bearing::Slipping(1) };
+                r.state(false, vec![b; n], vec![0.0; n], options.friction)
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), inflections: Vec::new(), coefficients: None })
+    }
+
+    /// Set the state from a full (q, qd) for input `u`: a rope whose total elongation is
+    /// negative is slack (with `slack` on); with friction every bearing of a taut rope is
+    /// stuck where q has it, unless its moment exceeds the limit; without, the sheaves take
+    /// their quasi-static positions (at a static equilibrium, the ones q has).
+    pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, u: &[f64; N_U]) -> Result<(), LinearError> {
+        let n = self.model.n_dof;
+        if q.len() != n || qd.len() != n {
+            return Err(LinearError::Dimension(format!("state of {}/{} entries for {n} DOFs", q.len(), qd.len())));
+        }
+        crate::finite("q", q.as_slice())?;
+        crate::finite("qd", qd.as_slice())?;
+        crate::finite("u", u)?;
+        self.phi = q[0];
+        self.phi_rate = qd[0];
+        self.pitch = u[PITCH];
+        self.pitch_slope = u[PITCH_VEL];
+        let psi = self.psi();
+        let model = self.model.clone();
+        for (r, rope) in model.ropes.iter().enumerate() {
+            let alpha: Vec<f64> = rope.sheaves.iter().map(|s| q[s.dof]).collect();
+            let slack = self.options.slack && rope.total_a * psi < 0.0;
+            let b = if self.options.friction { Bearing::Stuck } else { Bearing::Slipping(1) };
+            self.set_rope(r, rope.state(slack, vec![b; rope.sheaves.len()], alpha, self.options.friction)?);
+        }
+        self.resolve(psi, self.phi_rate - self.pitch_slope, 0.0, 0.0)?;
+        self.events.clear();
+        self.peak = self.max_tension(psi);
+        Ok(())
+    }
+
+    /// The switch states and stinger state, to save.
+    pub fn state(&self) -> QuasiStaticState {
+        let mut bearings = vec![Bearing::Slipping(1); self.model.ropes.iter().map(|r| r.sheaves.len()).sum()];
+        let mut alpha_fixed = vec![0.0; self.model.n_dof];
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            for (i, sh) in rope.sheaves.iter().enumerate() {
+                bearings[sh.bearing] = st.bearings[i];
+                alpha_fixed[sh.dof] = st.alpha_fixed[i];
+            }
+        }
+        QuasiStaticState { phi: self.phi, phi_rate: self.phi_rate, rope_slack: self.ropes.iter().map(|r| r.slack).collect(), bearings, alpha_fixed }
+    }
+
+    /// Restore a state from [`Self::state`] (the pitch and its slope at that time given
+    /// by `u`, as for [`Self::set_state`]).
+    pub fn restore_state(&mut self, s: &QuasiStaticState, u: &[f64; N_U]) -> Result<(), LinearError> {
+        let n_b: usize = self.model.ropes.iter().map(|r| r.sheaves.len()).sum();
+        if s.rope_slack.len() != self.model.ropes.len() || s.bearings.len() != n_b || s.alpha_fixed.len() != self.model.n_dof {
+            return Err(LinearError::Snapshot(format!("{} ropes / {} bearings / {} DOFs saved, the model has {} / {n_b} / {}", s.rope_slack.len(), s.bearings.len(), s.alpha_fixed.len(), self.model.ropes.len(), self.model.n_dof)));
+        }
+        crate::finite("saved state", &[s.phi, s.phi_rate])?;
+        crate::finite("saved sheave angles", &s.alpha_fixed)?;
+        self.phi = s.phi;
+        self.phi_rate = s.phi_rate;
+        self.pitch = u[PITCH];
+        self.pitch_slope = u[PITCH_VEL];
+        let model = self.model.clone();
+        for (r, rope) in model.ropes.iter().enumerate() {
+            let bearings = rope.sheaves.iter().map(|sh| s.bearings[sh.bearing]).collect();
+            let alpha = rope.sheaves.iter().map(|sh| s.alpha_fixed[sh.dof]).collect();
+            self.set_rope(r, rope.state(s.rope_slack[r], bearings, alpha, self.options.friction)?);
+        }
+        self.events.clear();
+        self.peak = self.max_tension(self.psi());
+        Ok(())
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &HybridOptions {
+        &self.options
+    }
+
+    /// Switches in the last step, times from its start [s], in order.
+    pub fn last_events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// The largest segment tension [N] in the last step (its start included) and its
+    /// segment; exact (tensions are affine in psi between switches).
+    pub fn last_peak_tension(&self) -> (f64, usize) {
+        self.peak
+    }
+
+    /// Stinger rotation phi [rad] and rate [rad/s].
+    pub fn phi(&self) -> (f64, f64) {
+        (self.phi, self.phi_rate)
+    }
+
+    /// The full q [rad]: phi and every sheave angle (a slack rope's sheaves where they were
+    /// when it went slack).
+    pub fn q(&self) -> DVector<f64> {
+        let mut q = DVector::zeros(self.model.n_dof);
+        q[0] = self.phi;
+        let psi = self.psi();
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            for (sh, a) in rope.sheaves.iter().zip(st.alpha(psi)) {
+                q[sh.dof] = a;
+            }
+        }
+        q
+    }
+
+    /// The full qd [rad/s]: a free sheave turns with `s psi'`, a stuck one not.
+    pub fn qd(&self) -> DVector<f64> {
+        let mut qd = DVector::zeros(self.model.n_dof);
+        qd[0] = self.phi_rate;
+        let rate = self.phi_rate - self.pitch_slope;
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            for (sh, s) in rope.sheaves.iter().zip(&st.s) {
+                qd[sh.dof] = s * rate;
+            }
+        }
+        qd
+    }
+
+    /// Every segment's tension [N] now, for input `u` (0 for a slack one).
+    pub fn tensions(&self, u: &[f64; N_U]) -> Vec<f64> {
+        let psi = self.phi - u[PITCH];
+        let mut out = vec![0.0; self.model.n_segments];
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            if st.slack {
+                continue;
+            }
+            for (j, seg) in rope.segments.iter().enumerate() {
+                out[seg.index] = st.tension(j, psi);
+            }
+        }
+        out
+    }
+
+    /// Per segment: slack or not.
+    pub fn slack_segments(&self) -> Vec<bool> {
+        let mut out = vec![false; self.model.n_segments];
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            for seg in &rope.segments {
+                out[seg.index] = st.slack;
+            }
+        }
+        out
+    }
+
+    fn psi(&self) -> f64 {
+        self.phi - self.pitch
+    }
+
+    fn max_tension(&self, psi: f64) -> (f64, usize) {
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
+            for (j, seg) in rope.segments.iter().enumerate() {
+                let t = if st.slack { 0.0 } else { st.tension(j, psi) };
+                if t > best.0 {
+                    best = (t, seg.index);
+                }
+            }
+        }
+        best
+    }
+
+    /// The stinger's equation in the present switch states (module docs of [`super`]):
+    ///
+    /// ```text
+    ///     m phi'' + d phi' + k phi = f + b.u + d_p pitch' + k_p pitch
+    /// ```
+    ///
+    /// where the sheaves turn with `alpha = s psi + t`: with q = e phi - (e - e_0) pitch +
+    /// const, m = e'Me, d = e'De, d_p = e'D(e - e_0), k_p the ropes' stiffness. `pitch`
+    /// here is the pitch input as it moves over the step (linear in time), so `pitch'` is
+    /// its slope and the sheaves' inertia sees no pitch acceleration ([`Self::equation`]).
+    fn coefficients_of(model: &QuasiStaticModel, ropes: &[RopeState]) -> Coefficients {
+        let m = model;
+        let mut c = Coefficients { m: m.m0, d: m.d0, k: m.k0, f: m.f0, d_p: 0.0, k_p: 0.0 };
+        for st in ropes {
+            c.m += st.inertia;
+            c.d += st.damping;
+            c.k += st.stiffness;
+            c.d_p += st.damping;
+            c.k_p += st.stiffness;
+            c.f -= st.offset;
+        }
+        if let Some((mass, damping)) = &m.coupled {
+            let mut e = DVector::zeros(m.n_dof);
+            for (rope, st) in m.ropes.iter().zip(ropes) {
+                for (sh, s) in rope.sheaves.iter().zip(&st.s) {
+                    e[sh.dof] = *s;
+                }
+            }
+            let mut e_sheaves = e.clone();
+            e[0] = 1.0;
+            let (me, de) = (mass * &e, damping * &e);
+            c.m = e.dot(&me);
+            c.d = e.dot(&de);
+            e_sheaves[0] = 0.0;
+            c.d_p = e_sheaves.dot(&de);
+        }
+        c
+    }
+
+    /// The stinger's equation now: (M*, D*, K*, F0, F1) for inputs u0 + s du.
+    fn equation(&mut self, u0: &[f64; N_U], du: &[f64; N_U]) -> (f64, f64, f64, f64, f64) {
+        let c = *self.coefficients.get_or_insert_with(|| Self::coefficients_of(&self.model, &self.ropes));
+        let b0 = &self.model.b0;
+        // The sheaves turn with psi' = phi' - (the pitch input's slope over the step), so
+        // their damping sees that slope and their inertia no pitch acceleration (the pitch
+        // is linear in time within a step); the stinger's own terms take the velocity and
+        // acceleration inputs, as in the linear model.
+        let force = |u: &[f64; N_U]| (0..N_U).map(|i| b0[i] * u[i]).sum::<f64>() + c.k_p * u[PITCH];
+        (c.m, c.d, c.k, c.f + force(u0) + c.d_p * du[PITCH], force(du))
+    }
+
+    /// Advance by `h` [s] with inputs `u(s) = u0 + s du`.
+    pub fn step(&mut self, u0: &[f64; N_U], du: &[f64; N_U], h: f64) -> Result<(), LinearError> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(LinearError::InvalidValue { name: "step size".into(), value: h, reason: "must be positive and finite".into() });
+        }
+        crate::finite("u0", u0)?;
+        crate::finite("du", du)?;
+        self.events.clear();
+        self.pitch = u0[PITCH];
+        self.pitch_slope = du[PITCH];
+        self.peak = self.max_tension(self.psi());
+        // The pitch slope may have changed at the communication point, and psi' with it: a
+        // turn exactly here is found by no search inside the step.
+        if self.options.friction || self.options.slack {
+            let (mm, dd, kk, f0, _) = self.equation(u0, du);
+            let accel = (f0 - dd * self.phi_rate - kk * self.phi) / mm;
+            self.resolve(self.psi(), self.phi_rate - du[PITCH], accel, 0.0)?;
+        }
+        let tol = self.options.time_tolerance;
+        let mut t = 0.0;
+        loop {
+            let u_t: [f64; N_U] = std::array::from_fn(|c| u0[c] + t * du[c]);
+            let rest = h - t;
+            let (mm, dd, kk, f0, f1) = self.equation(&u_t, du);
+            let osc = Oscillator::new(mm, dd, kk, f0, f1, self.phi, self.phi_rate)?;
+            let (th0, th1) = (u_t[PITCH], du[PITCH]);
+            let psi = |s: f64| osc.eval(s, 0) - (th0 + th1 * s);
+            let psid = |s: f64| osc.eval(s, 1) - th1;
+            // The levels psi may not pass in either direction.
+            let psi_now = psi(0.0);
+            let (mut up, mut down) = ((f64::INFINITY, usize::MAX, None), (f64::NEG_INFINITY, usize::MAX, None));
+            for (r, st) in self.ropes.iter().enumerate() {
+                let ((u_l, u_g), (d_l, d_g)) = st.thresholds(psi_now, self.options.slack);
+                if u_l < up.0 {
+                    up = (u_l, r, u_g);
+                }
+                if d_l > down.0 {
+                    down = (d_l, r, d_g);
+                }
+            }
+            let slipping = self.options.friction && self.ropes.iter().any(|st| !st.slack && st.bearings.iter().any(|b| *b != Bearing::Stuck));
+            // Monotone pieces of psi: between the zeros of psi', which lie one at most
+            // between consecutive inflections of the homogeneous motion.
+            osc.inflections(rest, &mut self.inflections);
+            let mut edges = Vec::with_capacity(self.inflections.len() + 2);
+            let (mut a, mut fa) = (0.0, psid(0.0));
+            for &b in self.inflections.iter().chain(std::iter::once(&rest)) {
+                let fb = psid(b);
+                if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
+                    edges.push(bracketed_root(psid, a, b, fa, fb, tol * 1e-3));
+                }
+                (a, fa) = (b, fb);
+            }
+            let mut stop = None;
+            let mut start = 0.0;
+            let mut psi_a = psi_now;
+            let n_edges = edges.len();
+            edges.push(rest);
+            for (e, &end) in edges.iter().enumerate() {
+                let psi_b = psi(end);
+                let level = if psi_b > psi_a { (psi_b >= up.0).then_some((up.0, up.1, up.2)) } else if psi_b < psi_a { (psi_b <= down.0).then_some((down.0, down.1, down.2)) } else { None };
+                if let Some((lv, r, Some(g))) = level {
+                    let f = |s: f64| psi(s) - lv;
+                    let te = bracketed_root(f, start, end, f(start), f(end), tol);
+                    stop = Some((te, Stop::Level(r, g)));
+                    break;
+                }
+                self.track_peak(psi_b);
+                if e < n_edges && slipping {
+                    stop = Some((end, Stop::Reversal));
+                    break;
+                }
+                (start, psi_a) = (end, psi_b);
+            }
+            let t_end = stop.map_or(rest, |(te, _)| te);
+            self.phi = osc.eval(t_end, 0);
+            self.phi_rate = osc.eval(t_end, 1);
+            self.pitch = th0 + th1 * t_end;
+            if !(self.phi.is_finite() && self.phi_rate.is_finite()) {
+                return Err(LinearError::Numerical(format!("non-finite stinger state {t_end} s into a stretch at {t} s")));
+            }
+            let Some((_, what)) = stop else { break };
+            t += t_end;
+            if self.events.len() >= self.options.max_events_per_step {
+                return Err(LinearError::Numerical(format!(
+                    "more than {} switches in one step of {h} s (chattering); the last was {:?} at {t} s",
+                    self.options.max_events_per_step,
+                    self.events.last().map(|e| e.kind)
+                )));
+            }
+            let psi_e = self.psi();
+            self.track_peak(psi_e);
+            // The direction psi moves in from here: at a reversal psi' is (nearly) zero and
+            // the new direction is that of psi''.
+            let rate = if matches!(what, Stop::Reversal) { 0.0 } else { self.phi_rate - th1 };
+            let accel = osc.eval(t_end, 2);
+            match what {
+                Stop::Level(r, g) => self.switch(r, g, psi_e, t)?,
+                Stop::Reversal => {
+                    let model = self.model.clone();
+                    for (r, rope) in model.ropes.iter().enumerate() {
+                        if self.ropes[r].slack || !self.ropes[r].bearings.iter().any(|b| *b != Bearing::Stuck) {
+                            continue;
+                        }
+                        let mut st = self.ropes[r].clone();
+                        let alpha: Vec<f64> = st.alpha(psi_e).collect();
+                        for (i, b) in st.bearings.iter_mut().enumerate() {
+                            if *b != Bearing::Stuck {
+                                *b = Bearing::Stuck;
+                                st.alpha_fixed[i] = alpha[i];
+                                self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
+                            }
+                        }
+                        self.set_rope(r, rope.state(false, st.bearings, st.alpha_fixed, true)?);
+                    }
+                }
+            }
+            self.resolve(psi_e, rate, accel, t)?;
+        }
+        Ok(())
+    }
+
+    fn set_rope(&mut self, r: usize, state: RopeState) {
+        self.ropes[r] = state;
+        self.coefficients = None;
+    }
+
+    fn track_peak(&mut self, psi: f64) {
+        let p = self.max_tension(psi);
+        if p.0 > self.peak.0 {
+            self.peak = p;
+        }
+    }
+
+    /// Apply the switch guard `g` of rope `r` asks for, at psi, `t` into the step.
+    fn switch(&mut self, r: usize, g: Guard, psi: f64, t: f64) -> Result<(), LinearError> {
+        let model = self.model.clone();
+        let rope = &model.ropes[r];
+        let friction = self.options.friction;
+        let st = &self.ropes[r];
+        let new = match g {
+            Guard::Tension(_) => {
+                let alpha: Vec<f64> = st.alpha(psi).collect();
+                for seg in &rope.segments {
+                    self.events.push(Event { time: t, kind: EventKind::Slack(seg.index) });
+                }
+                rope.state(true, st.bearings.clone(), alpha, friction)?
+            }
+            Guard::Taut => {
+                // Unloaded, the sheaves turned freely: they start where a frictionless rope has them.
+                let alpha = rope.frictionless_alpha(psi)?;
+                for seg in &rope.segments {
+                    self.events.push(Event { time: t, kind: EventKind::Taut(seg.index) });
+                }
+                let b = if friction { Bearing::Stuck } else { Bearing::Slipping(1) };
+                rope.state(false, vec![b; rope.sheaves.len()], alpha, friction)?
+            }
+            Guard::StickLimit(i, sign) => {
+                // lambda beyond +kappa N: the rope drives the sheave negative, and vice versa.
+                let sigma: i8 = if sign > 0.0 { -1 } else { 1 };
+                let mut bearings = st.bearings.clone();
+                bearings[i] = Bearing::Slipping(sigma);
+                self.events.push(Event { time: t, kind: EventKind::Slip(rope.sheaves[i].bearing, sigma) });
+                rope.state(false, bearings, st.alpha_fixed.clone(), friction)?
+            }
+        };
+        self.set_rope(r, new);
+        Ok(())
+    }
+
+    /// Bring every rope's switch states in line with psi and the direction it moves in
+    /// (`rate`, or `accel` when the rate is zero): apply every guard that is negative, or
+    /// zero and about to turn negative, and stick every slipping sheave that would turn
+    /// against its direction.
+    fn resolve(&mut self, psi: f64, rate: f64, accel: f64, t: f64) -> Result<(), LinearError> {
+        let dir = if rate != 0.0 { rate.signum() } else if accel != 0.0 { accel.signum() } else { 0.0 };
+        let model = self.model.clone();
+        for r in 0..self.ropes.len() {
+            let limit = 8 * (model.ropes[r].sheaves.len() + 2);
+            let mut changed = 0;
+            'again: loop {
+                if changed > limit {
+                    return Err(LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {} at psi = {psi:e} rad (chattering)", model.ropes[r].sheaves.first().map_or(0, |s| s.dof))));
+                }
+                let st = &self.ropes[r];
+                for &(g, c1, c0) in &st.guards {
+                    if !self.options.slack && matches!(g, Guard::Tension(_) | Guard::Taut) {
+                        continue;
+                    }
+                    let v = c1 * psi + c0;
+                    let tol = 1e-10 * (c1.abs() * psi.abs() + c0.abs());
+                    if v < -tol || (v <= tol && c1 * dir < 0.0) {
+                        self.switch(r, g, psi, t)?;
+                        changed += 1;
+                        continue 'again;
+                    }
+                }
+                if self.options.friction && !st.slack {
+                    let rope = &model.ropes[r];
+                    if let Some(i) = st.bearings.iter().zip(&st.s).position(|(b, s)| matches!(b, Bearing::Slipping(sigma) if f64::from(*sigma) * s * dir <= 0.0)) {
+                        let alpha: Vec<f64> = st.alpha(psi).collect();
+                        let mut bearings = st.bearings.clone();
+                        let mut fixed = st.alpha_fixed.clone();
+                        bearings[i] = Bearing::Stuck;
+                        fixed[i] = alpha[i];
+                        self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
+                        self.set_rope(r, rope.state(false, bearings, fixed, true)?);
+                        changed += 1;
+                        continue 'again;
+                    }
+                }
+                break;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,331 @@
+//! The quasi-static-sheave switching model against independent derivations: the matrix
+//! (Guyan) condensation of the linear model, the closed form of a stinger whose ropes go
+//! slack, the moment balance of slipping sheaves, and independence of the step.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use hangoff_linear::hybrid::{Bearing, EventKind, HybridModel, HybridOptions};
+use hangoff_linear::quasistatic::{QuasiStaticModel, QuasiStaticPropagator};
+use hangoff_linear::synthetic::{chain_model, thesis_table_7_15_damping, ChainSpec};
+use hangoff_linear::{static_equilibrium, DampingModel, Integrator, LinearModel, Propagator};
+use nalgebra::{DMatrix, DVector};
+
+const PITCH: usize = 2;
+
+/// The synthetic Audacia-like chain with viscous damping `zeta` of critical per DOF.
+fn chain(cables: usize, zeta: f64) -> LinearModel {
+    let spec = ChainSpec { cables, ..Default::default() };
+    let mut model = chain_model(&spec);
+    let n = model.n_dof();
+    let mut d = DMatrix::zeros(n, n);
+    for i in 0..n {
+        d[(i, i)] = zeta * 2.0 * (model.stiffness[(i, i)] * model.mass[(i, i)]).sqrt();
+    }
+    model.damping = if zeta > 0.0 { DampingModel::Matrix(d) } else { DampingModel::None };
+    model
+}
+
+fn propagator(model: &LinearModel, options: HybridOptions) -> QuasiStaticPropagator {
+    let hm = HybridModel::from_linear(model).unwrap();
+    QuasiStaticPropagator::new(Arc::new(QuasiStaticModel::new(&hm).unwrap()), options).unwrap()
+}
+
+/// Pitch `a sin(w t)` with its velocity and acceleration.
+fn pitch(a: f64, w: f64, t: f64) -> [f64; 9] {
+    let mut u = [0.0; 9];
+    u[PITCH] = a * (w * t).sin();
+    u[5] = a * w * (w * t).cos();
+    u[8] = -a * w * w * (w * t).sin();
+    u
+}
+
+fn slope(a: &[f64; 9], b: &[f64; 9], h: f64) -> [f64; 9] {
+    std::array::from_fn(|c| (b[c] - a[c]) / h)
+}
+
+/// The linear model condensed by matrices: q = T phi + S u_pos with the sheaves in static
+/// balance (K_ss alpha + K_sp phi = B_s u), mass and damping projected the same way, as a
+/// one-DOF LinearModel for the ordinary exact propagator.
+fn guyan(model: &LinearModel) -> LinearModel {
+    let n = model.n_dof();
+    let k = &model.stiffness;
+    let kss = k.view((1, 1), (n - 1, n - 1)).into_owned();
+    let lu = kss.lu();
+    let t_s = lu.solve(&(-k.view((1, 0), (n - 1, 1)).into_owned())).unwrap();
+    let s_s = lu.solve(&model.input_matrix.view((1, 0), (n - 1, 9)).into_owned()).unwrap();
+    let mut t = DMatrix::zeros(n, 1);
+    t[(0, 0)] = 1.0;
+    t.view_mut((1, 0), (n - 1, 1)).copy_from(&t_s);
+    let mut s = DMatrix::zeros(n, 9);
+    s.view_mut((1, 0), (n - 1, 9)).copy_from(&s_s);
+    let d = model.damping_matrix().unwrap();
+    let (m, tt) = (&model.mass, t.transpose());
+    // The sheaves follow the position inputs; their inertia and damping see those inputs'
+    // acceleration and velocity columns.
+    let mut b = &tt * &model.input_matrix - &tt * k * &s;
+    let (ms, ds) = (&tt * m * &s, &tt * &d * &s);
+    for c in 0..3 {
+        b[(0, c + 6)] -= ms[(0, c)];
+        b[(0, c + 3)] -= ds[(0, c)];
+    }
+    LinearModel {
+        dof_names: vec!["phi".into()],
+        mass: &tt * m * &t,
+        stiffness: &tt * k * &t,
+        damping: DampingModel::Matrix(&tt * &d * &t),
+        gravity_force: &tt * &model.gravity_force,
+        input_matrix: b,
+        outputs: vec![],
+        segments: vec![],
+        segment_stiffness: vec![],
+        sheave_contacts: vec![],
+        ..model.clone()
+    }
+}
+
+#[test]
+fn without_switches_it_is_the_matrix_condensation_of_the_linear_model() {
+    for modal in [false, true] {
+        let mut model = chain(4, 0.02);
+        if modal {
+            model.damping = DampingModel::Modal(thesis_table_7_15_damping());
+        }
+        let reduced = guyan(&model);
+        let mut reference = Propagator::new(&reduced, Integrator::Direct, vec![]).unwrap();
+        let mut p = propagator(&model, HybridOptions { slack: true, friction: false, ..Default::default() });
+        let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+        p.set_state(&q0, &DVector::zeros(model.n_dof()), &[0.0; 9]).unwrap();
+        let r0 = static_equilibrium(&reduced, &DVector::zeros(9)).unwrap();
+        assert!((r0[0] - q0[0]).abs() < 1e-12 * q0[0].abs(), "same static rotation: {} vs {}", r0[0], q0[0]);
+        reference.set_physical_state(&r0, &DVector::zeros(1)).unwrap();
+        let (a, w, h) = (0.5f64.to_radians(), 2.0 * PI / 8.0, 0.1);
+        let mut worst: f64 = 0.0;
+        for i in 0..400 {
+            // Piecewise-linear pitch with its velocity input the slope (consistent inputs:
+            // the sheaves follow the pitch as it moves over the step).
+            let (mut u0, mut u1) = ([0.0; 9], [0.0; 9]);
+            u0[PITCH] = pitch(a, w, i as f64 * h)[PITCH];
+            u1[PITCH] = pitch(a, w, (i + 1) as f64 * h)[PITCH];
+            u0[5] = (u1[PITCH] - u0[PITCH]) / h;
+            let mut du = slope(&u0, &u1, h);
+            du[5] = 0.0;
+            p.step(&u0, &du, h).unwrap();
+            reference.step(&u0, &du, h).unwrap();
+            assert!(p.last_events().is_empty(), "a mild pitch switches nothing");
+            let (phi, _) = p.phi();
+            let reference_phi = reference.physical_state().0[0];
+            worst = worst.max((phi - reference_phi).abs() / (reference_phi - q0[0]).abs().max(1e-6));
+        }
+        assert!(worst < 1e-8, "modal {modal}: relative difference {worst:e}");
+    }
+}
+
+#[test]
+fn a_kicked_stinger_goes_slack_flies_and_snaps_back_as_the_closed_form_says() {
+    // Undamped, no ship motion: all ropes reach zero tension at psi = 0 together.
+    let model = chain(4, 0.0);
+    let n = model.n_dof();
+    let hm = HybridModel::from_linear(&model).unwrap();
+    let mut p = propagator(&model, HybridOptions { slack: true, friction: false, time_tolerance: 1e-9, ..Default::default() });
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let phi_eq = q0[0];
+    // Closed form from the model's numbers: taut, each rope a spring of k_eff = 1/sum(1/k)
+    // on its total elongation a psi, sheaves moving with the stinger by static balance.
+    let reduced = guyan(&model);
+    let (m_t, k_t) = (reduced.mass[(0, 0)], reduced.stiffness[(0, 0)]);
+    let m_s = model.mass[(0, 0)];
+    let k_ropes: f64 = {
+        let mut total = 0.0;
+        for c in 0..4 {
+            let segs = &model.segments[c * 12..(c + 1) * 12];
+            let ks = &model.segment_stiffness[c * 12..(c + 1) * 12];
+            let a: f64 = segs.iter().zip(ks).map(|(s, k)| s.q[0] / k).sum();
+            let k_eff = 1.0 / ks.iter().map(|k| 1.0 / k).sum::<f64>();
+            total += k_eff * a * a;
+        }
+        total
+    };
+    let k_s = k_t - k_ropes;
+    let f = model.gravity_force[0];
+    assert!((phi_eq - f / k_t).abs() < 1e-9 * phi_eq.abs());
+    let (w_t, w_s) = ((k_t / m_t).sqrt(), (k_s / m_s).sqrt());
+    let phi_p = f / k_s;
+    // A kick towards psi = 0 (the unstretched reference) large enough to get there.
+    let v0 = -1.5 * phi_eq * w_t;
+    let mut qd = DVector::zeros(n);
+    qd[0] = v0;
+    p.set_state(&q0, &qd, &[0.0; 9]).unwrap();
+    let t1 = (-phi_eq * w_t / v0).asin() / w_t;
+    let v1 = v0 * (w_t * t1).cos();
+    let x = 2.0 * (-v1 / (w_s * phi_p)).atan();
+    let x = if x < 0.0 { x + 2.0 * PI } else { x };
+    let t2 = t1 + x / w_s;
+    // Back on the ropes at psi = 0 with -v1: amplitude about phi_eq.
+    let amp = (phi_eq * phi_eq + (v1 / w_t).powi(2)).sqrt();
+    let k_eff0 = 1.0 / model.segment_stiffness[..12].iter().map(|k| 1.0 / k).sum::<f64>();
+    let a0: f64 = model.segments[..12].iter().zip(&model.segment_stiffness[..12]).map(|(s, k)| s.q[0] / k).sum();
+    // Into the ropes again from psi = 0: the largest stretch is |phi_eq| + amp.
+    let peak_rope0 = k_eff0 * a0.abs() * (phi_eq.abs() + amp);
+    let _ = hm;
+    let h = 0.05;
+    let (mut slack_at, mut taut_at, mut peak0) = (None, None, 0f64);
+    for i in 0..((t2 + 2.0 * PI / w_t) / h) as usize {
+        p.step(&[0.0; 9], &[0.0; 9], h).unwrap();
+        for e in p.last_events() {
+            let t = i as f64 * h + e.time;
+            match e.kind {
+                EventKind::Slack(0) if slack_at.is_none() => slack_at = Some(t),
+                EventKind::Taut(0) if taut_at.is_none() => taut_at = Some(t),
+                _ => {}
+            }
+        }
+        if taut_at.is_some() {
+            // Peak of rope 0's segments only: the ropes have different levers.
+            peak0 = peak0.max(p.tensions(&[0.0; 9])[..12].iter().cloned().fold(0.0, f64::max));
+        }
+    }
+    let (ts, tt) = (slack_at.expect("went slack"), taut_at.expect("took load again"));
+    assert!((ts - t1).abs() < 1e-8, "slack at {ts} s, closed form {t1} s");
+    assert!((tt - t2).abs() < 1e-8, "taut at {tt} s, closed form {t2} s");
+    // Sampled every 50 ms the largest tension is a little below the peak; last_peak_tension
+    // is exact.
+    assert!(peak0 <= peak_rope0 * (1.0 + 1e-9) && peak0 > 0.97 * peak_rope0, "sampled peak {peak0} vs {peak_rope0}");
+}
+
+#[test]
+fn the_exact_peak_is_the_closed_form_snap_load() {
+    // One rope: the stinger pushed up from equilibrium at rest by the static load removed
+    // (psi from phi_eq): the free vibration reaches 2 phi_eq without slack (no slack).
+    let model = chain(1, 0.0);
+    let mut p = propagator(&model, HybridOptions { slack: true, friction: false, ..Default::default() });
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let reduced = guyan(&model);
+    let w = (reduced.stiffness[(0, 0)] / reduced.mass[(0, 0)]).sqrt();
+    // Start at phi = 0.5 phi_eq at rest: oscillates between 0.5 and 1.5 phi_eq.
+    let mut q = q0.clone();
+    for i in 0..q.len() {
+        q[i] *= 0.5;
+    }
+    p.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
+    let t_eq: Vec<f64> = {
+        let mut e = propagator(&model, HybridOptions::default());
+        e.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+        e.tensions(&[0.0; 9])
+    };
+    // One step over the whole half period and more: the peak between communication points.
+    p.step(&[0.0; 9], &[0.0; 9], 1.3 * PI / w).unwrap();
+    let (peak, seg) = p.last_peak_tension();
+    let expected = 1.5 * t_eq[seg];
+    assert!((peak - expected).abs() < 1e-9 * expected, "peak {peak} vs 1.5 x static {expected}");
+    assert!(t_eq.iter().all(|&t| 1.5 * t <= peak * (1.0 + 1e-12)), "the largest segment");
+}
+
+#[test]
+fn slipping_sheaves_hold_the_friction_ratio_and_stuck_ones_do_not_move() {
+    // Friction large enough to see: fr 0.05 on a 0.25 m bore, kappa = 6.25 mm.
+    let mut model = chain(1, 0.02);
+    model.friction_coefficient = 0.05;
+    let kappa = 0.05 * 0.25 / 2.0;
+    let r = 0.9;
+    let mut p = propagator(&model, HybridOptions { slack: true, friction: true, ..Default::default() });
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    // A pitch far too small to overcome friction: nothing slips, no sheave turns.
+    let tiny = 1e-9;
+    for i in 0..20 {
+        let (u0, u1) = (pitch(tiny, 1.0, i as f64 * 0.1), pitch(tiny, 1.0, (i + 1) as f64 * 0.1));
+        p.step(&u0, &slope(&u0, &u1, 0.1), 0.1).unwrap();
+        assert!(p.last_events().is_empty(), "{:?}", p.last_events());
+    }
+    let q = p.q();
+    assert!((1..q.len()).all(|i| q[i] == q0[i]), "stuck sheaves keep their angle");
+    assert!(p.state().bearings.iter().all(|b| *b == Bearing::Stuck));
+    // A slow large pitch ramp: every sheave slips; across each the tensions keep the ratio
+    // of its moment balance r (T_in - T_out) = -sigma kappa (T_in + T_out) (wrap pi).
+    let rate = 0.5f64.to_radians();
+    let (mut u0, mut du) = ([0.0; 9], [0.0; 9]);
+    du[PITCH] = rate;
+    u0[5] = rate;
+    for _ in 0..10 {
+        p.step(&u0, &du, 0.2).unwrap();
+        u0[PITCH] += 0.2 * rate;
+    }
+    let st = p.state();
+    let tension = p.tensions(&u0);
+    let qd = p.qd();
+    let mut slipping = 0;
+    for (b, contact) in st.bearings.iter().zip(&model.sheave_contacts) {
+        let (ta, tb) = (tension[contact.segments[0]], tension[contact.segments[1]]);
+        // Segment j's row has -r on the sheave before it (g[first + j - 1] -= r) and +r on
+        // the one after: the rope's moment the bearing holds is lambda = r T_a - r T_b.
+        let lambda = r * (ta - tb);
+        match *b {
+            Bearing::Slipping(sigma) => {
+                slipping += 1;
+                let balance = lambda + f64::from(sigma) * kappa * (ta + tb);
+                assert!(balance.abs() < 1e-9 * ta, "sheave {}: {balance}", contact.dof);
+                assert!(f64::from(sigma) * qd[contact.dof] > 0.0, "turns in its slip direction");
+            }
+            Bearing::Stuck => {
+                assert!(lambda.abs() <= kappa * (ta + tb) * (1.0 + 1e-9), "sheave {} held beyond the limit", contact.dof);
+                assert_eq!(qd[contact.dof], 0.0);
+            }
+        }
+    }
+    // Inner sheaves see levers 0.7 % apart, below the 1.4 % (2 kappa / r) friction holds:
+    // some slip, not all.
+    assert!(slipping >= 2 && slipping < model.sheave_contacts.len(), "{slipping} slipping: {:?}", st.bearings);
+    // Reverse the ramp: at the turn every slipping sheave sticks (and none turns on).
+    let before: Vec<Bearing> = st.bearings.clone();
+    du[PITCH] = -rate;
+    u0[5] = -rate;
+    p.step(&u0, &du, 0.2).unwrap();
+    let stuck: Vec<usize> = p.last_events().iter().filter_map(|e| match e.kind { EventKind::Stick(b) => Some(b), _ => None }).collect();
+    let was_slipping: Vec<usize> = (0..before.len()).filter(|&b| before[b] != Bearing::Stuck).collect();
+    assert_eq!(stuck, was_slipping, "events {:?}", p.last_events());
+}
+
+#[test]
+fn results_do_not_depend_on_the_communication_step() {
+    let model = chain(4, 0.02);
+    let run = |h: f64, friction: bool| {
+        let mut p = propagator(&model, HybridOptions { slack: true, friction, time_tolerance: 1e-9, ..Default::default() });
+        let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+        p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+        let (a, w) = (6f64.to_radians(), 2.0 * PI / 7.0);
+        let mut events = Vec::new();
+        let mut peak: f64 = 0.0;
+        let n = (30.0 / h).round() as usize;
+        for i in 0..n {
+            // The same piecewise-linear pitch (knots every second) for both step sizes.
+            let knot = |t: f64| {
+                let k = t.floor();
+                let (p0, p1) = (pitch(a, w, k), pitch(a, w, k + 1.0));
+                let mut u: [f64; 9] = std::array::from_fn(|c| p0[c] + (t - k) * (p1[c] - p0[c]));
+                u[5] = p1[PITCH] - p0[PITCH];
+                u[8] = 0.0;
+                u
+            };
+            let t = i as f64 * h;
+            let (u0, u1) = (knot(t), knot(t + h - 1e-12));
+            let du = slope(&u0, &u1, h - 1e-12);
+            p.step(&u0, &du, h).unwrap();
+            events.extend(p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(0) | EventKind::Taut(0))).map(|e| (t + e.time, e.kind)));
+            peak = peak.max(p.last_peak_tension().0);
+        }
+        (events, peak, p.phi().0)
+    };
+    for friction in [false, true] {
+        let (e1, p1, phi1) = run(1.0, friction);
+        let (e2, p2, phi2) = run(0.1, friction);
+        assert!(!e1.is_empty(), "the record slackens the ropes");
+        assert_eq!(e1.len(), e2.len(), "friction {friction}: same switches");
+        for (a, b) in e1.iter().zip(&e2) {
+            assert_eq!(a.1, b.1);
+            assert!((a.0 - b.0).abs() < 1e-6, "friction {friction}: {a:?} vs {b:?}");
+        }
+        assert!((p1 - p2).abs() < 1e-6 * p1, "peaks {p1} vs {p2}");
+        assert!((phi1 - phi2).abs() < 1e-9, "final phi {phi1} vs {phi2}");
+    }
+}
