@@ -152,43 +152,60 @@ impl QuasiStaticModel {
             return unsupported(format!("DOF {i} is on no rope segment"));
         }
         let mut out = Vec::with_capacity(ropes.len());
-        for (mut seg_ids, mut dofs) in ropes {
-            seg_ids.sort_unstable();
-            dofs.sort_unstable();
-            let segments: Vec<RopeSegment> = seg_ids
+        for (seg_ids, dofs) in ropes {
+            // Along the rope: from the segment no sheave leads into, sheave by sheave.
+            let mut bearing_of = Vec::with_capacity(dofs.len());
+            for &dof in &dofs {
+                match model.bearings.iter().position(|b| b.dof == dof) {
+                    Some(b) => bearing_of.push(b),
+                    None => return unsupported(format!("sheave DOF {dof} has no bearing (sheave contact) data")),
+                }
+            }
+            let into = |seg: usize| bearing_of.iter().position(|&b| model.bearings[b].segments[1] == seg);
+            let starts: Vec<usize> = seg_ids.iter().copied().filter(|&j| into(j).is_none()).collect();
+            let [start] = starts[..] else {
+                return unsupported(format!("the rope of segment {} is not one chain from winch to dead end", segs[seg_ids[0]].row.name));
+            };
+            let (mut path_segs, mut path_sheaves) = (vec![start], Vec::new());
+            while let Some(local) = bearing_of.iter().position(|&b| model.bearings[b].segments[0] == *path_segs.last().expect("non-empty")) {
+                if path_sheaves.contains(&local) || path_sheaves.len() > dofs.len() {
+                    return unsupported(format!("the rope over sheave DOF {} runs in a loop", dofs[local]));
+                }
+                path_sheaves.push(local);
+                path_segs.push(model.bearings[bearing_of[local]].segments[1]);
+            }
+            if path_segs.len() != seg_ids.len() || path_sheaves.len() != dofs.len() {
+                return unsupported(format!("the rope of segment {} is not one chain from winch to dead end", segs[start].row.name));
+            }
+            let n_sh = path_sheaves.len();
+            let mut segments = Vec::with_capacity(path_segs.len());
+            for (pos, &j) in path_segs.iter().enumerate() {
+                let g = &segs[j].g;
+                let prev = (pos > 0).then(|| dofs[path_sheaves[pos - 1]]);
+                let next = (pos < n_sh).then(|| dofs[path_sheaves[pos]]);
+                if let Some(other) = (1..n).find(|&d| g[d] != 0.0 && Some(d) != prev && Some(d) != next) {
+                    return unsupported(format!("segment {} turns sheave DOF {other}, which is not at either of its ends", segs[j].row.name));
+                }
+                let k = model.segments[j].row.q.dot(g) / g.norm_squared().max(f64::MIN_POSITIVE);
+                segments.push(RopeSegment { index: j, k, a: g[0], g_prev: prev.map_or(0.0, |d| g[d]), g_next: next.map_or(0.0, |d| g[d]) });
+            }
+            let sheaves: Vec<RopeSheave> = path_sheaves
                 .iter()
-                .map(|&j| RopeSegment {
-                    index: j,
-                    k: model.segments[j].row.q.dot(&model.segments[j].g) / model.segments[j].g.norm_squared().max(f64::MIN_POSITIVE),
-                    a: segs[j].g[0],
-                    g: dofs.iter().enumerate().filter(|(_, &d)| segs[j].g[d] != 0.0).map(|(l, &d)| (l, segs[j].g[d])).collect(),
+                .map(|&local| {
+                    let (dof, b) = (dofs[local], bearing_of[local]);
+                    RopeSheave { dof, bearing: b, kappa: model.bearings[b].moment_per_tension, inertia: model.mass[(dof, dof)], damping: model.damping_rest[(dof, dof)] }
                 })
                 .collect();
-            let mut sheaves = Vec::with_capacity(dofs.len());
-            for &dof in &dofs {
-                let local_seg = |global: usize| seg_ids.iter().position(|&j| j == global);
-                let (bearing, sides, kappa) = match model.bearings.iter().position(|b| b.dof == dof) {
-                    Some(b) => {
-                        let be = &model.bearings[b];
-                        match (local_seg(be.segments[0]), local_seg(be.segments[1])) {
-                            (Some(a), Some(c)) => (b, [a, c], be.moment_per_tension),
-                            _ => return unsupported(format!("the bearing of DOF {dof} names segments of another rope")),
-                        }
-                    }
-                    None => return unsupported(format!("sheave DOF {dof} has no bearing (sheave contact) data")),
-                };
-                sheaves.push(RopeSheave { dof, bearing, sides, kappa, inertia: model.mass[(dof, dof)], damping: model.damping_rest[(dof, dof)] });
-            }
-            // The sheave terms of a rope's segments must cancel in its total elongation.
-            for (l, sh) in sheaves.iter().enumerate() {
-                let sum: f64 = segments.iter().flat_map(|s| s.g.iter()).filter(|(i, _)| *i == l).map(|(_, g)| g).sum();
-                let size: f64 = segments.iter().flat_map(|s| s.g.iter()).filter(|(i, _)| *i == l).map(|(_, g)| g.abs()).sum();
-                if sum.abs() > 1e-9 * size {
-                    return unsupported(format!("the rope over sheave DOF {} does not pass over it (its elongations do not cancel)", sh.dof));
+            // The rope passes over each sheave: its two segments' terms cancel in the total
+            // elongation (so a slack rope takes load at total elongation zero).
+            for (i, sh) in sheaves.iter().enumerate() {
+                let (a, b) = (segments[i].g_next, segments[i + 1].g_prev);
+                if (a + b).abs() > 1e-9 * (a.abs() + b.abs()) || a == 0.0 {
+                    return unsupported(format!("the rope does not pass over sheave DOF {} (its elongations do not cancel)", sh.dof));
                 }
             }
             let total_a = segments.iter().map(|s| s.a).sum();
-            out.push(Rope { segments, sheaves, total_a });
+            out.push(Rope { segments, sheaves, total_a, frictionless_s: Vec::new() }.with_frictionless_positions()?);
         }
         let b0 = std::array::from_fn(|c| model.input_rest[(0, c)]);
         let k0 = model.stiffness_rest[(0, 0)];

@@ -108,7 +108,7 @@ impl QuasiStaticPropagator {
             let b = if self.options.friction { Bearing::Stuck } else { Bearing::Slipping(1) };
             self.set_rope(r, rope.state(slack, vec![b; rope.sheaves.len()], alpha, self.options.friction)?);
         }
-        self.resolve(psi, self.phi_rate - self.pitch_slope, 0.0, 0.0)?;
+        self.resolve(psi, self.phi_rate - self.pitch_slope, 0.0, 0.0, None)?;
         self.events.clear();
         self.peak = self.max_tension(psi);
         Ok(())
@@ -179,8 +179,8 @@ impl QuasiStaticPropagator {
         q[0] = self.phi;
         let psi = self.psi();
         for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
-            for (sh, a) in rope.sheaves.iter().zip(st.alpha(psi)) {
-                q[sh.dof] = a;
+            for (i, sh) in rope.sheaves.iter().enumerate() {
+                q[sh.dof] = st.alpha(i, psi);
             }
         }
         q
@@ -309,10 +309,11 @@ impl QuasiStaticPropagator {
         if self.options.friction || self.options.slack {
             let (mm, dd, kk, f0, _) = self.equation(u0, du);
             let accel = (f0 - dd * self.phi_rate - kk * self.phi) / mm;
-            self.resolve(self.psi(), self.phi_rate - du[PITCH], accel, 0.0)?;
+            self.resolve(self.psi(), self.phi_rate - du[PITCH], accel, 0.0, None)?;
         }
         let tol = self.options.time_tolerance;
         let mut t = 0.0;
+        let mut peaks = Vec::new();
         loop {
             let u_t: [f64; N_U] = std::array::from_fn(|c| u0[c] + t * du[c]);
             let rest = h - t;
@@ -325,48 +326,60 @@ impl QuasiStaticPropagator {
             let psi_now = psi(0.0);
             let (mut up, mut down) = ((f64::INFINITY, usize::MAX, None), (f64::NEG_INFINITY, usize::MAX, None));
             for (r, st) in self.ropes.iter().enumerate() {
-                let ((u_l, u_g), (d_l, d_g)) = st.thresholds(psi_now, self.options.slack);
+                let ((u_l, u_g), (d_l, d_g)) = st.thresholds(self.options.slack);
                 if u_l < up.0 {
-                    up = (u_l, r, u_g);
+                    up = (u_l.max(psi_now), r, u_g);
                 }
                 if d_l > down.0 {
-                    down = (d_l, r, d_g);
+                    down = (d_l.min(psi_now), r, d_g);
                 }
             }
             let slipping = self.options.friction && self.ropes.iter().any(|st| !st.slack && st.bearings.iter().any(|b| *b != Bearing::Stuck));
-            // Monotone pieces of psi: between the zeros of psi', which lie one at most
-            // between consecutive inflections of the homogeneous motion.
+            // psi is monotone between the zeros of psi', and psi' between the inflections of
+            // the homogeneous motion, so each zero is bracketed between two of them. Walk the
+            // pieces in order and stop at the first switch.
             osc.inflections(rest, &mut self.inflections);
-            let mut edges = Vec::with_capacity(self.inflections.len() + 2);
+            let level_on = |start: f64, end: f64, psi_a: f64, psi_b: f64| -> Option<(f64, Stop)> {
+                let level = if psi_b > psi_a && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if psi_b < psi_a && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
+                level.map(|(lv, r, g)| {
+                    let f = |s: f64| psi(s) - lv;
+                    (bracketed_root(f, start, end, f(start), f(end), tol), Stop::Level(r, g))
+                })
+            };
+            let mut stop = None;
+            let (mut start, mut psi_a) = (0.0, psi_now);
             let (mut a, mut fa) = (0.0, psid(0.0));
-            for &b in self.inflections.iter().chain(std::iter::once(&rest)) {
+            let n_inflections = self.inflections.len();
+            for k in 0..=n_inflections {
+                let b = if k < n_inflections { self.inflections[k] } else { rest };
                 let fb = psid(b);
                 if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
-                    edges.push(bracketed_root(psid, a, b, fa, fb, tol * 1e-3));
+                    let c = bracketed_root(psid, a, b, fa, fb, tol * 1e-3);
+                    let psi_c = psi(c);
+                    if let Some(found) = level_on(start, c, psi_a, psi_c) {
+                        stop = Some(found);
+                        break;
+                    }
+                    peaks.push(psi_c);
+                    if slipping {
+                        stop = Some((c, Stop::Reversal));
+                        break;
+                    }
+                    (start, psi_a) = (c, psi_c);
                 }
+                let psi_b = psi(b);
+                if let Some(found) = level_on(start, b, psi_a, psi_b) {
+                    stop = Some(found);
+                    break;
+                }
+                peaks.push(psi_b);
+                (start, psi_a) = (b, psi_b);
                 (a, fa) = (b, fb);
             }
-            let mut stop = None;
-            let mut start = 0.0;
-            let mut psi_a = psi_now;
-            let n_edges = edges.len();
-            edges.push(rest);
-            for (e, &end) in edges.iter().enumerate() {
-                let psi_b = psi(end);
-                let level = if psi_b > psi_a { (psi_b >= up.0).then_some((up.0, up.1, up.2)) } else if psi_b < psi_a { (psi_b <= down.0).then_some((down.0, down.1, down.2)) } else { None };
-                if let Some((lv, r, Some(g))) = level {
-                    let f = |s: f64| psi(s) - lv;
-                    let te = bracketed_root(f, start, end, f(start), f(end), tol);
-                    stop = Some((te, Stop::Level(r, g)));
-                    break;
-                }
-                self.track_peak(psi_b);
-                if e < n_edges && slipping {
-                    stop = Some((end, Stop::Reversal));
-                    break;
-                }
-                (start, psi_a) = (end, psi_b);
+            for &p in &peaks {
+                self.track_peak(p);
             }
+            peaks.clear();
             let t_end = stop.map_or(rest, |(te, _)| te);
             self.phi = osc.eval(t_end, 0);
             self.phi_rate = osc.eval(t_end, 1);
@@ -390,27 +403,31 @@ impl QuasiStaticPropagator {
             let rate = if matches!(what, Stop::Reversal) { 0.0 } else { self.phi_rate - th1 };
             let accel = osc.eval(t_end, 2);
             match what {
-                Stop::Level(r, g) => self.switch(r, g, psi_e, t)?,
+                Stop::Level(r, g) => {
+                    self.switch(r, g, psi_e, t)?;
+                    // Only rope r changed; a level another rope reached at the same psi is
+                    // the next stretch's switch at its start.
+                    self.resolve(psi_e, rate, accel, t, Some(r))?;
+                    continue;
+                }
                 Stop::Reversal => {
-                    let model = self.model.clone();
-                    for (r, rope) in model.ropes.iter().enumerate() {
-                        if self.ropes[r].slack || !self.ropes[r].bearings.iter().any(|b| *b != Bearing::Stuck) {
+                    for (rope, st) in self.model.ropes.iter().zip(self.ropes.iter_mut()) {
+                        if st.slack || st.bearings.iter().all(|b| *b == Bearing::Stuck) {
                             continue;
                         }
-                        let mut st = self.ropes[r].clone();
-                        let alpha: Vec<f64> = st.alpha(psi_e).collect();
-                        for (i, b) in st.bearings.iter_mut().enumerate() {
-                            if *b != Bearing::Stuck {
-                                *b = Bearing::Stuck;
-                                st.alpha_fixed[i] = alpha[i];
+                        for i in 0..st.bearings.len() {
+                            if st.bearings[i] != Bearing::Stuck {
+                                st.alpha_fixed[i] = st.alpha(i, psi_e);
+                                st.bearings[i] = Bearing::Stuck;
                                 self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
                             }
                         }
-                        self.set_rope(r, rope.state(false, st.bearings, st.alpha_fixed, true)?);
+                        rope.refresh(st, true)?;
                     }
+                    self.coefficients = None;
                 }
             }
-            self.resolve(psi_e, rate, accel, t)?;
+            self.resolve(psi_e, rate, accel, t, None)?;
         }
         Ok(())
     }
@@ -429,37 +446,41 @@ impl QuasiStaticPropagator {
 
     /// Apply the switch guard `g` of rope `r` asks for, at psi, `t` into the step.
     fn switch(&mut self, r: usize, g: Guard, psi: f64, t: f64) -> Result<(), LinearError> {
-        let model = self.model.clone();
-        let rope = &model.ropes[r];
+        let rope = &self.model.ropes[r];
         let friction = self.options.friction;
-        let st = &self.ropes[r];
-        let new = match g {
+        let st = &mut self.ropes[r];
+        match g {
             Guard::Tension(_) => {
-                let alpha: Vec<f64> = st.alpha(psi).collect();
+                for i in 0..st.alpha_fixed.len() {
+                    st.alpha_fixed[i] = st.alpha(i, psi);
+                }
+                st.slack = true;
                 for seg in &rope.segments {
                     self.events.push(Event { time: t, kind: EventKind::Slack(seg.index) });
                 }
-                rope.state(true, st.bearings.clone(), alpha, friction)?
             }
             Guard::Taut => {
-                // Unloaded, the sheaves turned freely: they start where a frictionless rope has them.
-                let alpha = rope.frictionless_alpha(psi)?;
+                // Unloaded, the sheaves turned freely: they start where a frictionless rope
+                // has them, held by friction from there (the limit is zero at zero load, so
+                // the first increment of load sets them slipping as it must).
+                for (i, s) in rope.frictionless_s.iter().enumerate() {
+                    st.alpha_fixed[i] = s * psi;
+                    st.bearings[i] = if friction { Bearing::Stuck } else { Bearing::Slipping(1) };
+                }
+                st.slack = false;
                 for seg in &rope.segments {
                     self.events.push(Event { time: t, kind: EventKind::Taut(seg.index) });
                 }
-                let b = if friction { Bearing::Stuck } else { Bearing::Slipping(1) };
-                rope.state(false, vec![b; rope.sheaves.len()], alpha, friction)?
             }
             Guard::StickLimit(i, sign) => {
                 // lambda beyond +kappa N: the rope drives the sheave negative, and vice versa.
                 let sigma: i8 = if sign > 0.0 { -1 } else { 1 };
-                let mut bearings = st.bearings.clone();
-                bearings[i] = Bearing::Slipping(sigma);
+                st.bearings[i] = Bearing::Slipping(sigma);
                 self.events.push(Event { time: t, kind: EventKind::Slip(rope.sheaves[i].bearing, sigma) });
-                rope.state(false, bearings, st.alpha_fixed.clone(), friction)?
             }
-        };
-        self.set_rope(r, new);
+        }
+        rope.refresh(st, friction)?;
+        self.coefficients = None;
         Ok(())
     }
 
@@ -467,10 +488,14 @@ impl QuasiStaticPropagator {
     /// (`rate`, or `accel` when the rate is zero): apply every guard that is negative, or
     /// zero and about to turn negative, and stick every slipping sheave that would turn
     /// against its direction.
-    fn resolve(&mut self, psi: f64, rate: f64, accel: f64, t: f64) -> Result<(), LinearError> {
+    /// `only`: the one rope that can be out of line (all when `None`).
+    fn resolve(&mut self, psi: f64, rate: f64, accel: f64, t: f64, only: Option<usize>) -> Result<(), LinearError> {
         let dir = if rate != 0.0 { rate.signum() } else if accel != 0.0 { accel.signum() } else { 0.0 };
         let model = self.model.clone();
         for r in 0..self.ropes.len() {
+            if only.is_some_and(|o| o != r) {
+                continue;
+            }
             let limit = 8 * (model.ropes[r].sheaves.len() + 2);
             let mut changed = 0;
             'again: loop {
@@ -493,13 +518,12 @@ impl QuasiStaticPropagator {
                 if self.options.friction && !st.slack {
                     let rope = &model.ropes[r];
                     if let Some(i) = st.bearings.iter().zip(&st.s).position(|(b, s)| matches!(b, Bearing::Slipping(sigma) if f64::from(*sigma) * s * dir <= 0.0)) {
-                        let alpha: Vec<f64> = st.alpha(psi).collect();
-                        let mut bearings = st.bearings.clone();
-                        let mut fixed = st.alpha_fixed.clone();
-                        bearings[i] = Bearing::Stuck;
-                        fixed[i] = alpha[i];
+                        let st = &mut self.ropes[r];
+                        st.alpha_fixed[i] = st.alpha(i, psi);
+                        st.bearings[i] = Bearing::Stuck;
                         self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
-                        self.set_rope(r, rope.state(false, bearings, fixed, true)?);
+                        rope.refresh(st, true)?;
+                        self.coefficients = None;
                         changed += 1;
                         continue 'again;
                     }
