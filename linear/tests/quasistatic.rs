@@ -329,3 +329,48 @@ fn results_do_not_depend_on_the_communication_step() {
         assert!((phi1 - phi2).abs() < 1e-9, "final phi {phi1} vs {phi2}");
     }
 }
+
+/// The quasi-static sheaves against the full switching model (every sheave's inertia kept,
+/// [`hangoff_linear::hybrid::HybridPropagator`]) on one rope of the chain, slack only, in a
+/// pitch that slackens it every wave. The sheave modes (some 10 Hz) are far above the
+/// stinger's (0.3 Hz), so the two must agree closely on when the rope goes slack and takes
+/// load again and on the stinger's motion; the snap peak differs by the sheaves' own
+/// vibration, which the quasi-static model leaves out. Prints the differences (docs/hybrid.md).
+#[test]
+fn quasi_static_sheaves_agree_with_the_full_switching_model() {
+    use hangoff_linear::hybrid::HybridPropagator;
+    let model = chain(1, 0.05);
+    let hm = Arc::new(HybridModel::from_linear(&model).unwrap());
+    let options = HybridOptions { slack: true, friction: false, peak_tolerance: 10.0, ..Default::default() };
+    let mut full = HybridPropagator::new(hm.clone(), options.clone()).unwrap();
+    let mut qs = QuasiStaticPropagator::new(Arc::new(QuasiStaticModel::new(&hm).unwrap()), options).unwrap();
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    full.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    qs.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    let (a, w, h) = (20f64.to_radians(), 2.0 * PI / 7.0, 0.1);
+    let (mut slack_full, mut slack_qs) = (Vec::new(), Vec::new());
+    let (mut peak_full, mut peak_qs, mut dphi, mut phi_range): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..(21.0 / h) as usize {
+        let t = i as f64 * h;
+        let (u0, u1) = (pitch(a, w, t), pitch(a, w, t + h));
+        let du = slope(&u0, &u1, h);
+        full.step(&u0, &du, h).unwrap();
+        qs.step(&u0, &du, h).unwrap();
+        // The rope is slack when its dead-end (load-cell) segment is.
+        let last = model.segments.len() - 1;
+        slack_full.extend(full.last_events().iter().filter(|e| e.kind == EventKind::Slack(last)).map(|e| t + e.time));
+        slack_qs.extend(qs.last_events().iter().filter(|e| e.kind == EventKind::Slack(last)).map(|e| t + e.time));
+        peak_full = peak_full.max(full.last_peak_tension().0);
+        peak_qs = peak_qs.max(qs.last_peak_tension().0);
+        dphi = dphi.max((full.q()[0] - qs.phi().0).abs());
+        phi_range = phi_range.max((full.q()[0] - q0[0]).abs());
+    }
+    eprintln!("slack at {slack_full:?} (full) vs {slack_qs:?} (quasi-static); peak {peak_full:.0} vs {peak_qs:.0} N; max |dphi| {dphi:e} of {phi_range:e} rad");
+    assert!(slack_full.len() >= 2, "the pitch slackens the rope every wave");
+    assert_eq!(slack_full.len(), slack_qs.len());
+    for (f, q) in slack_full.iter().zip(&slack_qs) {
+        assert!((f - q).abs() < 0.02 * 7.0, "slack at {f} s (full) vs {q} s");
+    }
+    assert!(dphi < 0.05 * phi_range, "stinger motion differs by {dphi:e} of {phi_range:e} rad");
+    assert!((peak_full - peak_qs).abs() < 0.25 * peak_full, "peaks {peak_full} vs {peak_qs}");
+}
