@@ -32,6 +32,7 @@ pub mod parameter;
 pub mod propagate;
 pub mod quasistatic;
 pub mod statics;
+pub mod switching;
 pub mod synthetic;
 
 pub use buoyancy::{static_buoyancy_force, BuoyantPart, BuoyantShape};
