@@ -14,7 +14,7 @@ pub enum Causality {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
     Fixed,
-    /// Integer outputs (FMI 2.0 allows no continuous Integer).
+    /// Integer and Boolean outputs (FMI 2.0 allows no continuous Integer or Boolean).
     Discrete,
     Continuous,
 }
@@ -24,6 +24,8 @@ pub enum Variability {
 pub enum VarType {
     Real,
     Integer,
+    /// `fmi2Boolean` at the C boundary (fmi2True = 1, fmi2False = 0), `bool` to a model.
+    Boolean,
 }
 
 /// One entry of the FMU's variable table (the same table renders modelDescription.xml).
@@ -36,7 +38,8 @@ pub struct Variable {
     pub causality: Causality,
     pub variability: Variability,
     pub var_type: VarType,
-    /// Start value (inputs and parameters); outputs have none.
+    /// Start value (inputs and parameters); outputs have none. A Boolean's is 0 (false)
+    /// or 1 (true), an Integer's a whole number.
     pub start: Option<f64>,
     /// SI unit as declared in UnitDefinitions ("" for dimensionless or integer selectors).
     pub unit: &'static str,

@@ -948,6 +948,19 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         self.invalidate();
     }
 
+    // This model has no Boolean variables, so the layer never calls these.
+    fn get_boolean(&self, var: usize) -> bool {
+        unreachable!("{:?} is not a Boolean variable", self.roles[var])
+    }
+
+    fn check_boolean(&self, var: usize, _value: bool) -> Result<(), String> {
+        Err(format!("{:?} is not a Boolean variable", self.roles[var]))
+    }
+
+    fn set_boolean(&mut self, var: usize, _value: bool) {
+        unreachable!("{:?} cannot be set as Boolean", self.roles[var])
+    }
+
     fn check_input_derivative(&self, _var: usize, _order: i32, value: f64) -> Result<(), String> {
         self.check_real(0, value)
     }

@@ -136,9 +136,19 @@ fn variables_match_the_compiled_table() {
         let type_name = match v.var_type {
             VarType::Real => "Real",
             VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
         };
         assert_eq!(ty.name, type_name, "{}", v.name);
         match (v.start, ty.attrs.get("start")) {
+            // xs:boolean in the XML, 0/1 in the table.
+            (Some(s), Some(x)) if v.var_type == VarType::Boolean => {
+                let b = match x.as_str() {
+                    "true" => 1.0,
+                    "false" => 0.0,
+                    other => panic!("{} start {other} is not an XML boolean", v.name),
+                };
+                assert_eq!(b, s, "{} start", v.name);
+            }
             (Some(s), Some(x)) => assert_eq!(x.parse::<f64>().unwrap(), s, "{} start", v.name),
             (None, None) => {}
             (a, b) => panic!("{}: start {a:?} in the table, {b:?} in the XML", v.name),

@@ -132,6 +132,7 @@ fn type_name(t: VarType) -> &'static str {
     match t {
         VarType::Real => "Real",
         VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
     }
 }
 
@@ -144,8 +145,8 @@ fn causality_name(c: Causality) -> &'static str {
     }
 }
 
-/// Index of `vr` if it is a variable of type `want` (Boolean and String variables do not
-/// exist in this FMU: `want` is `None` for them).
+/// Index of `vr` if it is a variable of type `want` (String variables do not exist in this
+/// FMU: `want` is `None` for them).
 #[inline(always)]
 fn resolve<M: CoSimModel>(
     inst: &Instance<M>,
@@ -488,6 +489,96 @@ pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> Status {
 // Getting and setting values
 // ---------------------------------------------------------------------------------------
 
+/// The C value type of one base type's getter and setter, with what the shared bodies need
+/// of it: the model's methods for the type, the functions' names and the states the setter
+/// may be called in. Real, Integer and Boolean go through the same checks this way.
+trait Value: Copy + std::fmt::Display {
+    const TYPE: VarType;
+    const GET: &'static str;
+    const SET: &'static str;
+    const SET_STATES: Mask;
+    fn get<M: CoSimModel>(m: &M, var: usize) -> Self;
+    fn check<M: CoSimModel>(m: &M, var: usize, value: Self) -> Result<(), String>;
+    fn set<M: CoSimModel>(m: &mut M, var: usize, value: Self);
+}
+
+impl Value for fmi2Real {
+    const TYPE: VarType = VarType::Real;
+    const GET: &'static str = "fmi2GetReal";
+    const SET: &'static str = "fmi2SetReal";
+    const SET_STATES: Mask = state::SET_REAL;
+    fn get<M: CoSimModel>(m: &M, var: usize) -> Self {
+        m.get_real(var)
+    }
+    fn check<M: CoSimModel>(m: &M, var: usize, value: Self) -> Result<(), String> {
+        m.check_real(var, value)
+    }
+    fn set<M: CoSimModel>(m: &mut M, var: usize, value: Self) {
+        m.set_real(var, value)
+    }
+}
+
+impl Value for fmi2Integer {
+    const TYPE: VarType = VarType::Integer;
+    const GET: &'static str = "fmi2GetInteger";
+    const SET: &'static str = "fmi2SetInteger";
+    const SET_STATES: Mask = state::SET_INTEGER;
+    fn get<M: CoSimModel>(m: &M, var: usize) -> Self {
+        m.get_integer(var)
+    }
+    fn check<M: CoSimModel>(m: &M, var: usize, value: Self) -> Result<(), String> {
+        m.check_integer(var, value)
+    }
+    fn set<M: CoSimModel>(m: &mut M, var: usize, value: Self) {
+        m.set_integer(var, value)
+    }
+}
+
+/// An `fmi2Boolean` as it crosses the C boundary (`repr(transparent)`, so the importer's
+/// arrays are read and written as such): fmi2True (1) and fmi2False (0) are `true` and
+/// `false` to the model and in messages; any other int is shown as itself and refused.
+#[repr(transparent)]
+#[derive(Clone, Copy)]
+struct CBoolean(fmi2Boolean);
+
+impl CBoolean {
+    /// The standard defines no value but fmi2True and fmi2False: another is refused rather
+    /// than guessed at.
+    fn value(self) -> Result<bool, String> {
+        match self.0 {
+            FMI2_TRUE => Ok(true),
+            FMI2_FALSE => Ok(false),
+            _ => Err("is not an fmi2Boolean (fmi2True is 1, fmi2False 0)".to_string()),
+        }
+    }
+}
+
+impl std::fmt::Display for CBoolean {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.value() {
+            Ok(b) => write!(f, "{b}"),
+            Err(_) => write!(f, "{}", self.0),
+        }
+    }
+}
+
+impl Value for CBoolean {
+    const TYPE: VarType = VarType::Boolean;
+    const GET: &'static str = "fmi2GetBoolean";
+    const SET: &'static str = "fmi2SetBoolean";
+    const SET_STATES: Mask = state::SET_BOOLEAN;
+    fn get<M: CoSimModel>(m: &M, var: usize) -> Self {
+        CBoolean(if m.get_boolean(var) { FMI2_TRUE } else { FMI2_FALSE })
+    }
+    fn check<M: CoSimModel>(m: &M, var: usize, value: Self) -> Result<(), String> {
+        m.check_boolean(var, value.value()?)
+    }
+    fn set<M: CoSimModel>(m: &mut M, var: usize, value: Self) {
+        // Accepted by `check`, so fmi2True or fmi2False.
+        m.set_boolean(var, value.0 == FMI2_TRUE)
+    }
+}
+
 /// `vrs` and `out` of one length from the importer's pointers, or the error of a NULL one.
 unsafe fn get_args<'a, T>(
     inst: &Instance<impl CoSimModel>,
@@ -508,19 +599,19 @@ unsafe fn get_args<'a, T>(
     }
 }
 
-/// The general path of the getters: `out[k]` is variable `vrs[k]`, which must be of type
-/// `want`.
-fn get_values<M: CoSimModel, T>(
-    inst: &Instance<M>,
-    function: &str,
+/// The general path of the getters: the outputs among `vrs` brought up to date, then
+/// `out[k]` is variable `vrs[k]`, which must be of type `T::TYPE`.
+fn get_values<M: CoSimModel, T: Value>(
+    inst: &mut Instance<M>,
     vrs: &[fmi2ValueReference],
     out: &mut [T],
-    want: VarType,
-    get: impl Fn(&M, usize) -> T,
 ) -> Status {
+    if let Err(s) = update_requested_outputs(inst, T::GET, vrs) {
+        return s;
+    }
     for (o, &r) in out.iter_mut().zip(vrs) {
-        match resolve(inst, function, r, Some(want), type_name(want)) {
-            Ok(i) => *o = get(&inst.model, i),
+        match resolve(inst, T::GET, r, Some(T::TYPE), type_name(T::TYPE)) {
+            Ok(i) => *o = T::get(&inst.model, i),
             Err(s) => return s,
         }
     }
@@ -536,8 +627,9 @@ fn update_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &str) -> Resu
 }
 
 /// Bring the outputs among `vrs` up to date, and only when some are asked for (so that
-/// inputs and parameters can be read back whatever state the outputs are in). Shared by
-/// fmi2GetReal and fmi2GetInteger: Integer outputs are refreshed like Real ones.
+/// inputs and parameters can be read back whatever state the outputs are in). Every
+/// getter's general path goes through it: Integer and Boolean outputs are refreshed like
+/// Real ones.
 fn update_requested_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &str, vrs: &[fmi2ValueReference]) -> Result<(), Status> {
     let mut wants_output = false;
     for &r in vrs {
@@ -554,6 +646,24 @@ fn update_requested_outputs<M: CoSimModel>(inst: &mut Instance<M>, function: &st
     Ok(())
 }
 
+/// `fmi2GetInteger` and `fmi2GetBoolean`: the state check, the arguments, then
+/// [`get_values`].
+unsafe fn get_typed<M: CoSimModel, T: Value>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+) -> Status {
+    unsafe {
+        call::<M>(c, T::GET, state::GET_VALUES, |inst| {
+            match get_args(inst, T::GET, vr, nvr, value) {
+                Ok((vrs, out)) => get_values(inst, vrs, out),
+                Err(s) => s,
+            }
+        })
+    }
+}
+
 /// `fmi2GetReal`. A run of consecutive outputs (what a master reads every step) takes a
 /// fast path: no per-element lookup, the values copied at once; the same values.
 pub unsafe fn get_real<M: CoSimModel>(
@@ -562,7 +672,7 @@ pub unsafe fn get_real<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> Status {
-    const F: &str = "fmi2GetReal";
+    const F: &str = fmi2Real::GET;
     unsafe {
         call::<M>(c, F, state::GET_VALUES, |inst| {
             let (vrs, out) = match get_args(inst, F, vr, nvr, value) {
@@ -577,10 +687,7 @@ pub unsafe fn get_real<M: CoSimModel>(
                 inst.model.get_real_outputs(first, out);
                 return Status::Ok;
             }
-            if let Err(s) = update_requested_outputs(inst, F, vrs) {
-                return s;
-            }
-            get_values(inst, F, vrs, out, VarType::Real, M::get_real)
+            get_values(inst, vrs, out)
         })
     }
 }
@@ -591,23 +698,21 @@ pub unsafe fn get_integer<M: CoSimModel>(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> Status {
-    const F: &str = "fmi2GetInteger";
-    unsafe {
-        call::<M>(c, F, state::GET_VALUES, |inst| {
-            let (vrs, out) = match get_args(inst, F, vr, nvr, value) {
-                Ok(a) => a,
-                Err(s) => return s,
-            };
-            if let Err(s) = update_requested_outputs(inst, F, vrs) {
-                return s;
-            }
-            get_values(inst, F, vrs, out, VarType::Integer, M::get_integer)
-        })
-    }
+    unsafe { get_typed::<M, fmi2Integer>(c, vr, nvr, value) }
 }
 
-/// Boolean and String getters: this FMU has no such variables, so any value reference is
-/// unknown (`nvr == 0` is fine).
+/// `fmi2GetBoolean`: like `fmi2GetInteger`, each value fmi2True (1) or fmi2False (0).
+pub unsafe fn get_boolean<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> Status {
+    unsafe { get_typed::<M, CBoolean>(c, vr, nvr, value.cast()) }
+}
+
+/// String getters and setters: this FMU has no String variables, so any value reference
+/// is unknown (`nvr == 0` is fine).
 unsafe fn get_absent<M: CoSimModel>(
     c: fmi2Component,
     function: &'static str,
@@ -639,25 +744,6 @@ unsafe fn get_absent<M: CoSimModel>(
     }
 }
 
-pub unsafe fn get_boolean<M: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> Status {
-    unsafe {
-        get_absent::<M>(
-            c,
-            "fmi2GetBoolean",
-            vr,
-            nvr,
-            value.is_null(),
-            state::GET_VALUES,
-            "Boolean",
-        )
-    }
-}
-
 pub unsafe fn get_string<M: CoSimModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -673,25 +759,6 @@ pub unsafe fn get_string<M: CoSimModel>(
             value.is_null(),
             state::GET_VALUES,
             "String",
-        )
-    }
-}
-
-pub unsafe fn set_boolean<M: CoSimModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> Status {
-    unsafe {
-        get_absent::<M>(
-            c,
-            "fmi2SetBoolean",
-            vr,
-            nvr,
-            value.is_null(),
-            state::SET_BOOLEAN,
-            "Boolean",
         )
     }
 }
@@ -736,20 +803,17 @@ unsafe fn set_args<'a, T>(
 }
 
 /// The general path of the setters: every value is checked first (value reference, type
-/// `want`, settability in this state, the model's `check`); only if every one passes are
-/// they stored with `set`.
-fn set_values<M: CoSimModel, T: Copy + std::fmt::Display>(
+/// `T::TYPE`, settability in this state, the model's check); only if every one passes are
+/// they stored.
+fn set_values<M: CoSimModel, T: Value>(
     inst: &mut Instance<M>,
-    function: &str,
     vrs: &[fmi2ValueReference],
     vals: &[T],
-    want: VarType,
-    check: impl Fn(&M, usize, T) -> Result<(), String>,
-    set: impl Fn(&mut M, usize, T),
 ) -> Status {
+    let function = T::SET;
     // Check everything, then store (a second lookup is cheaper than an allocation).
     for (&r, &x) in vrs.iter().zip(vals) {
-        let i = match resolve(inst, function, r, Some(want), type_name(want)) {
+        let i = match resolve(inst, function, r, Some(T::TYPE), type_name(T::TYPE)) {
             Ok(i) => i,
             Err(s) => return s,
         };
@@ -757,7 +821,7 @@ fn set_values<M: CoSimModel, T: Copy + std::fmt::Display>(
         if let Err(why) = settable(v, inst.state) {
             return inst.error(function, &format!("{} (vr {r}) {why}", v.name));
         }
-        if let Err(why) = check(&inst.model, i, x) {
+        if let Err(why) = T::check(&inst.model, i, x) {
             return inst.error(
                 function,
                 &format!("{} (vr {r}) = {x}: {why}; nothing was set", v.name),
@@ -766,9 +830,27 @@ fn set_values<M: CoSimModel, T: Copy + std::fmt::Display>(
     }
     for (&r, &x) in vrs.iter().zip(vals) {
         let i = inst.lookup(r).expect("checked above");
-        set(&mut inst.model, i, x);
+        T::set(&mut inst.model, i, x);
     }
     Status::Ok
+}
+
+/// `fmi2SetInteger` and `fmi2SetBoolean`: the state check, the arguments, then
+/// [`set_values`].
+unsafe fn set_typed<M: CoSimModel, T: Value>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+) -> Status {
+    unsafe {
+        call::<M>(c, T::SET, T::SET_STATES, |inst| {
+            match set_args(inst, T::SET, vr, nvr, value) {
+                Ok((vrs, vals)) => set_values(inst, vrs, vals),
+                Err(s) => s,
+            }
+        })
+    }
 }
 
 /// `fmi2SetReal`: all values are checked first (value reference, type, settability in this
@@ -782,9 +864,9 @@ pub unsafe fn set_real<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> Status {
-    const F: &str = "fmi2SetReal";
+    const F: &str = fmi2Real::SET;
     unsafe {
-        call::<M>(c, F, state::SET_REAL, |inst| {
+        call::<M>(c, F, fmi2Real::SET_STATES, |inst| {
             let (vrs, vals) = match set_args(inst, F, vr, nvr, value) {
                 Ok(a) => a,
                 Err(s) => return s,
@@ -795,15 +877,7 @@ pub unsafe fn set_real<M: CoSimModel>(
                     return Status::Ok;
                 }
             }
-            set_values(
-                inst,
-                F,
-                vrs,
-                vals,
-                VarType::Real,
-                M::check_real,
-                M::set_real,
-            )
+            set_values(inst, vrs, vals)
         })
     }
 }
@@ -814,23 +888,18 @@ pub unsafe fn set_integer<M: CoSimModel>(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> Status {
-    const F: &str = "fmi2SetInteger";
-    unsafe {
-        call::<M>(c, F, state::SET_INTEGER, |inst| {
-            match set_args(inst, F, vr, nvr, value) {
-                Ok((vrs, vals)) => set_values(
-                    inst,
-                    F,
-                    vrs,
-                    vals,
-                    VarType::Integer,
-                    M::check_integer,
-                    M::set_integer,
-                ),
-                Err(s) => s,
-            }
-        })
-    }
+    unsafe { set_typed::<M, fmi2Integer>(c, vr, nvr, value) }
+}
+
+/// `fmi2SetBoolean`: like `fmi2SetInteger` (every value checked first, then all stored);
+/// a value other than fmi2True (1) or fmi2False (0) is refused.
+pub unsafe fn set_boolean<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> Status {
+    unsafe { set_typed::<M, CBoolean>(c, vr, nvr, value.cast()) }
 }
 
 // ---------------------------------------------------------------------------------------

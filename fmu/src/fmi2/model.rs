@@ -74,15 +74,17 @@ pub trait CoSimModel: Sized + 'static {
     /// Back to the start values (`fmi2Reset`).
     fn reset(&mut self);
 
-    /// Note that output `var` is about to be read: `fmi2GetReal` calls it for each output it
-    /// is asked for, then [`CoSimModel::update_outputs`]. A model may then compute only the
-    /// outputs noted (the default ignores the note).
+    /// Note that output `var` is about to be read: `fmi2GetReal`, `fmi2GetInteger` and
+    /// `fmi2GetBoolean` call it for each output they are asked for, then
+    /// [`CoSimModel::update_outputs`]. A model may then compute only the outputs noted (the
+    /// default ignores the note).
     fn request_output(&mut self, _var: usize) {}
 
     /// Bring computed values (outputs) up to date before a batch of `get_*` calls; called
-    /// by `fmi2GetReal` when it reads some output. Cheap when nothing changed. It must
-    /// cover at least the outputs noted by [`CoSimModel::request_output`] since the last
-    /// call, and every output when none was noted.
+    /// by `fmi2GetReal`, `fmi2GetInteger` and `fmi2GetBoolean` when they read some output.
+    /// Cheap when nothing changed. It must cover at least the outputs noted by
+    /// [`CoSimModel::request_output`] since the last call, and every output when none was
+    /// noted.
     fn update_outputs(&mut self) -> Result<(), ModelError>;
 
     /// Current value of a Real variable.
@@ -102,6 +104,16 @@ pub trait CoSimModel: Sized + 'static {
 
     /// Store an Integer value (already accepted by `check_integer`).
     fn set_integer(&mut self, var: usize, value: i32);
+
+    /// Current value of a Boolean variable (the layer passes it on as fmi2True/fmi2False).
+    fn get_boolean(&self, var: usize) -> bool;
+
+    /// Whether `value` may be stored in Boolean variable `var` (the layer has already
+    /// refused an `fmi2Boolean` other than fmi2True and fmi2False).
+    fn check_boolean(&self, var: usize, value: bool) -> Result<(), String>;
+
+    /// Store a Boolean value (already accepted by `check_boolean`).
+    fn set_boolean(&mut self, var: usize, value: bool);
 
     /// Whether the `order`-th time derivative of Real input `var` may be `value`
     /// (1 <= order <= MAX_INPUT_DERIVATIVE_ORDER and `var` an input, checked by the layer).

@@ -11,8 +11,9 @@ use super::model::{CoSimModel, Experiment, ModelError};
 use super::types::*;
 use crate::descriptors::{Causality, VarType, Variability, Variable};
 
-/// x' = u (with u linear over the step), y = k x; `n` an integer parameter.
-/// A step whose input exceeds 1e6 is discarded; k = 13 makes do_step panic.
+/// x' = u (with u linear over the step), y = k x, `positive` = x > 0; `n` an integer and
+/// `on` a Boolean parameter (stored only). A step whose input exceeds 1e6 is discarded;
+/// k = 13 makes do_step panic. `updates` counts `update_outputs` calls.
 #[derive(Clone)]
 struct Mock {
     u: f64,
@@ -20,7 +21,9 @@ struct Mock {
     x: f64,
     k: f64,
     n: i32,
+    on: bool,
     initialised: bool,
+    updates: u32,
 }
 
 const VARS: &[Variable] = &[
@@ -64,7 +67,30 @@ const VARS: &[Variable] = &[
         unit: "",
         description: "selector",
     },
+    Variable {
+        name: "on",
+        vr: 3000,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        var_type: VarType::Boolean,
+        start: Some(0.0),
+        unit: "",
+        description: "switch",
+    },
+    Variable {
+        name: "positive",
+        vr: 101,
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        var_type: VarType::Boolean,
+        start: None,
+        unit: "",
+        description: "x > 0",
+    },
 ];
+/// Indices of the Boolean variables in VARS.
+const ON: usize = 4;
+const POSITIVE: usize = 5;
 
 impl CoSimModel for Mock {
     const GUID: &'static str = "{00000000-0000-0000-0000-00000000beef}";
@@ -80,13 +106,16 @@ impl CoSimModel for Mock {
             x: 0.0,
             k: 2.0,
             n: 1,
+            on: false,
             initialised: false,
+            updates: 0,
         }
     }
     fn reset(&mut self) {
         *self = Mock::new();
     }
     fn update_outputs(&mut self) -> Result<(), ModelError> {
+        self.updates += 1;
         Ok(())
     }
     fn get_real(&self, var: usize) -> f64 {
@@ -127,6 +156,20 @@ impl CoSimModel for Mock {
     fn set_integer(&mut self, _var: usize, value: i32) {
         self.n = value;
     }
+    fn get_boolean(&self, var: usize) -> bool {
+        match var {
+            ON => self.on,
+            POSITIVE => self.x > 0.0,
+            _ => unreachable!(),
+        }
+    }
+    fn check_boolean(&self, _var: usize, _value: bool) -> Result<(), String> {
+        Ok(())
+    }
+    fn set_boolean(&mut self, var: usize, value: bool) {
+        assert_eq!(var, ON, "the layer only sets the Boolean parameter");
+        self.on = value;
+    }
     fn check_input_derivative(&self, _var: usize, _order: i32, value: f64) -> Result<(), String> {
         self.check_real(0, value)
     }
@@ -159,11 +202,12 @@ impl CoSimModel for Mock {
             .iter()
             .flat_map(|v| v.to_le_bytes())
             .chain(self.n.to_le_bytes())
+            .chain([self.on as u8])
             .collect()
     }
     fn restore(&mut self, b: &[u8]) -> Result<(), String> {
-        if b.len() != 36 {
-            return Err(format!("model state has {} bytes, expected 36", b.len()));
+        if b.len() != 37 {
+            return Err(format!("model state has {} bytes, expected 37", b.len()));
         }
         let f = |i: usize| f64::from_le_bytes(b[8 * i..8 * i + 8].try_into().unwrap());
         *self = Mock {
@@ -172,7 +216,9 @@ impl CoSimModel for Mock {
             x: f(2),
             k: f(3),
             n: i32::from_le_bytes(b[32..36].try_into().unwrap()),
+            on: b[36] != 0,
             initialised: true,
+            updates: self.updates,
         };
         Ok(())
     }
@@ -226,6 +272,20 @@ impl Fixture {
         let mut v = f64::NAN;
         let s = unsafe { api::get_real::<Mock>(self.c, &vr, 1, &mut v) };
         (s, v)
+    }
+    fn set_booleans(&self, vrs: &[u32], vals: &[fmi2Boolean]) -> Status {
+        assert_eq!(vrs.len(), vals.len());
+        unsafe { api::set_boolean::<Mock>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    fn get_boolean(&self, vr: u32) -> (Status, fmi2Boolean) {
+        let mut v = -7;
+        let s = unsafe { api::get_boolean::<Mock>(self.c, &vr, 1, &mut v) };
+        (s, v)
+    }
+    /// The model behind the instance (to look at what the layer did to it).
+    fn model(&self) -> &Mock {
+        // SAFETY: `c` is a live instance of Mock made by `instantiate`, used on this thread.
+        unsafe { &(*(self.c as *const super::instance::Instance<Mock>)).model }
     }
     fn step(&self, t: f64, h: f64) -> Status {
         unsafe { api::do_step::<Mock>(self.c, t, h, 0) }
@@ -439,17 +499,7 @@ fn values_are_checked_and_a_rejected_set_changes_nothing() {
         Status::Ok
     );
     assert_eq!(got, 2);
-    // booleans and strings do not exist
-    let b = 1;
-    assert_eq!(
-        unsafe { api::set_boolean::<Mock>(f.c, &vr, 1, &b) },
-        Status::Error
-    );
-    assert!(f.last_error().contains("fmi2SetBoolean"));
-    assert_eq!(
-        unsafe { api::set_boolean::<Mock>(f.c, ptr::null(), 0, ptr::null()) },
-        Status::Ok
-    );
+    // strings do not exist (booleans: booleans_go_through_the_same_checks)
     let mut s: fmi2String = ptr::null();
     assert_eq!(
         unsafe { api::get_string::<Mock>(f.c, &vr, 1, &mut s) },
@@ -477,6 +527,114 @@ fn values_are_checked_and_a_rejected_set_changes_nothing() {
         unsafe { api::set_integer::<Mock>(f.c, &vr, 1, &good) },
         Status::Error
     );
+}
+
+/// fmi2GetBoolean and fmi2SetBoolean: the call-sequence, value-reference, type and
+/// settability checks of Real and Integer, fmi2True/fmi2False only, outputs brought up to
+/// date first.
+#[test]
+fn booleans_go_through_the_same_checks() {
+    let f = instantiate(c"inst");
+    let (on, positive, n, u) = (3000u32, 101u32, 2000u32, 0u32);
+    // Reading before initialisation is an illegal call, as for Real values.
+    assert_eq!(f.get_boolean(on).0, Status::Error);
+    assert!(
+        f.last_error()
+            .contains("fmi2GetBoolean: illegal call sequence: not allowed in state Instantiated"),
+        "{}",
+        f.last_error()
+    );
+    assert_eq!(f.set_booleans(&[on], &[FMI2_TRUE]), Status::Ok);
+    assert!(f.model().on);
+    // Unknown value reference, other types, an output, a value that is no fmi2Boolean.
+    assert_eq!(f.set_booleans(&[555], &[FMI2_TRUE]), Status::Error);
+    assert!(f.last_error().contains("fmi2SetBoolean: unknown value reference 555"), "{}", f.last_error());
+    assert_eq!(f.set_booleans(&[n], &[FMI2_TRUE]), Status::Error);
+    assert!(f.last_error().contains("n (vr 2000) is of type Integer, not Boolean"), "{}", f.last_error());
+    assert_eq!(f.set_booleans(&[positive], &[FMI2_FALSE]), Status::Error);
+    assert!(f.last_error().contains("fmi2SetBoolean: positive (vr 101) is an output; outputs cannot be set"), "{}", f.last_error());
+    assert_eq!(f.set_booleans(&[on], &[2]), Status::Error);
+    assert!(
+        f.last_error().contains("fmi2SetBoolean: on (vr 3000) = 2: is not an fmi2Boolean (fmi2True is 1, fmi2False 0); nothing was set"),
+        "{}",
+        f.last_error()
+    );
+    // A batch with one bad entry sets nothing; the valid fmi2False before it included.
+    assert_eq!(f.set_booleans(&[on, 555], &[FMI2_FALSE, FMI2_TRUE]), Status::Error);
+    assert_eq!(f.set_booleans(&[on, on], &[FMI2_FALSE, -1]), Status::Error);
+    assert!(f.last_error().contains("on (vr 3000) = -1: is not an fmi2Boolean"), "{}", f.last_error());
+    assert!(f.model().on, "a rejected batch changed the switch");
+    // NULL arrays.
+    assert_eq!(
+        unsafe { api::set_boolean::<Mock>(f.c, &on, 1, ptr::null()) },
+        Status::Error
+    );
+    assert!(f.last_error().contains("fmi2SetBoolean: value[] is NULL but its length is 1"));
+    assert_eq!(
+        unsafe { api::set_boolean::<Mock>(f.c, ptr::null(), 0, ptr::null()) },
+        Status::Ok
+    );
+    unsafe {
+        assert_eq!(api::setup_experiment::<Mock>(f.c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(api::enter_initialization_mode::<Mock>(f.c), Status::Ok);
+    }
+    // Read back as fmi2True; a parameter read does not update the outputs, an output
+    // read does.
+    let before = f.model().updates;
+    assert_eq!(f.get_boolean(on), (Status::Ok, FMI2_TRUE));
+    assert_eq!(f.model().updates, before);
+    assert_eq!(f.get_boolean(positive), (Status::Ok, FMI2_FALSE));
+    assert_eq!(f.model().updates, before + 1);
+    assert_eq!(f.get_boolean(u).0, Status::Error);
+    assert!(f.last_error().contains("fmi2GetBoolean: variable u (vr 0) is of type Real, not Boolean"), "{}", f.last_error());
+    assert_eq!(f.get_boolean(999).0, Status::Error);
+    assert!(f.last_error().contains("fmi2GetBoolean: unknown value reference 999"));
+    let mut one = 0;
+    assert_eq!(
+        unsafe { api::get_boolean::<Mock>(f.c, &on, 1, ptr::null_mut()) },
+        Status::Error
+    );
+    assert_eq!(
+        unsafe { api::get_boolean::<Mock>(f.c, ptr::null(), 1, &mut one) },
+        Status::Error
+    );
+    assert!(f.last_error().contains("vr[] is NULL but its length is 1"));
+    // Still settable in initialisation mode, frozen after it.
+    assert_eq!(f.set_booleans(&[on], &[FMI2_FALSE]), Status::Ok);
+    assert_eq!(unsafe { api::exit_initialization_mode::<Mock>(f.c) }, Status::Ok);
+    assert_eq!(f.set_booleans(&[on], &[FMI2_TRUE]), Status::Error);
+    assert!(
+        f.last_error().contains("fmi2SetBoolean: on (vr 3000) is a fixed parameter; it can only be set before fmi2ExitInitializationMode (the instance is in state StepComplete)"),
+        "{}",
+        f.last_error()
+    );
+    assert!(!f.model().on);
+    // The output follows the state: x > 0 after a step with u = 1; several at once.
+    assert_eq!(f.set_real(u, 1.0), Status::Ok);
+    assert_eq!(f.step(0.0, 0.5), Status::Ok);
+    let vrs = [positive, on, positive];
+    let mut got = [-7; 3];
+    assert_eq!(
+        unsafe { api::get_boolean::<Mock>(f.c, vrs.as_ptr(), 3, got.as_mut_ptr()) },
+        Status::Ok
+    );
+    assert_eq!(got, [FMI2_TRUE, FMI2_FALSE, FMI2_TRUE]);
+    // Saved states carry the switch like any other parameter.
+    let mut s: fmi2FMUstate = ptr::null_mut();
+    unsafe {
+        assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut s), Status::Ok);
+        assert_eq!(api::reset::<Mock>(f.c), Status::Ok);
+        assert_eq!(f.set_booleans(&[on], &[FMI2_TRUE]), Status::Ok);
+        assert_eq!(api::set_fmu_state::<Mock>(f.c, s), Status::Ok);
+        assert_eq!(f.get_boolean(on), (Status::Ok, FMI2_FALSE));
+        assert_eq!(f.get_boolean(positive), (Status::Ok, FMI2_TRUE));
+        assert_eq!(api::free_fmu_state::<Mock>(f.c, &mut s), Status::Ok);
+        // After terminate: reads go on, sets are illegal calls.
+        assert_eq!(api::terminate::<Mock>(f.c), Status::Ok);
+    }
+    assert_eq!(f.get_boolean(positive), (Status::Ok, FMI2_TRUE));
+    assert_eq!(f.set_booleans(&[on], &[FMI2_TRUE]), Status::Error);
+    assert!(f.last_error().contains("fmi2SetBoolean: illegal call sequence: not allowed in state Terminated"), "{}", f.last_error());
 }
 
 #[test]
