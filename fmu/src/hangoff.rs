@@ -11,9 +11,9 @@
 //!   violations such as a negative stiffness at `fmi2ExitInitializationMode`);
 //! - vr 2000 `damping_model` (index into the generated `DAMPING_MODELS`), vr 2001
 //!   `integrator` (0 automatic, 1 direct, 2 modal), vr 2002/2003 `slack`/`friction`
-//!   (Integer 0/1), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N];
-//! - outputs after `min_tension`: `peak_tension` [N] (Real), `slack_segments` and
-//!   `any_slack` (Integer).
+//!   (Boolean, default false), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N];
+//! - outputs after `min_tension`: `peak_tension` [N] (Real), `slack_segments` (Integer)
+//!   and `any_slack` (Boolean).
 //!
 //! # Slack and friction (docs/fmu.md)
 //! With both off the linear [`Propagator`] runs as before, bit for bit. With either on,
@@ -106,21 +106,21 @@ enum Role {
     PeakTolerance,
 }
 
-/// The switching-model options (parameters `slack`, `friction`, `event_tolerance`,
-/// `peak_tolerance`); both switches 0 is the linear model.
+/// The switching-model options (parameters `slack`, `friction`, `event_tolerance` [s],
+/// `peak_tolerance` [N]); both switches off is the linear model.
 #[derive(Debug, Clone, Copy)]
 struct Switching {
-    slack: i32,
-    friction: i32,
+    slack: bool,
+    friction: bool,
     event_tolerance: f64,
     peak_tolerance: f64,
 }
 
 impl Switching {
-    const DEFAULT: Switching = Switching { slack: 0, friction: 0, event_tolerance: 1e-6, peak_tolerance: 100.0 };
+    const DEFAULT: Switching = Switching { slack: false, friction: false, event_tolerance: 1e-6, peak_tolerance: 100.0 };
 
     fn on(&self) -> bool {
-        self.slack != 0 || self.friction != 0
+        self.slack || self.friction
     }
 
     fn same(&self, o: &Switching) -> bool {
@@ -132,31 +132,20 @@ impl Switching {
 
     fn options(&self) -> HybridOptions {
         HybridOptions {
-            slack: self.slack != 0,
-            friction: self.friction != 0,
+            slack: self.slack,
+            friction: self.friction,
             time_tolerance: self.event_tolerance,
             peak_tolerance: self.peak_tolerance,
             ..HybridOptions::default()
         }
     }
 
-    /// The same checks as at fmi2SetInteger/fmi2SetReal (for a restored state).
+    /// The same checks as at fmi2SetReal (for a restored state).
     fn check(&self) -> Result<(), String> {
-        for (name, v) in [("slack", self.slack), ("friction", self.friction)] {
-            check_switch(v).map_err(|e| format!("{name} = {v}: {e}"))?;
-        }
         for (name, v) in [("event_tolerance", self.event_tolerance), ("peak_tolerance", self.peak_tolerance)] {
             check_tolerance(v).map_err(|e| format!("{name} = {v}: {e}"))?;
         }
         Ok(())
-    }
-}
-
-fn check_switch(v: i32) -> Result<(), String> {
-    if v == 0 || v == 1 {
-        Ok(())
-    } else {
-        Err("must be 0 (off) or 1 (on)".into())
     }
 }
 
@@ -747,7 +736,10 @@ impl<'a> Cursor<'a> {
     }
 }
 
-/// 2: the switching options and the switching model's state (q, qd, pattern, peak).
+/// 2: the switching options and the switching model's state (q, qd, pattern, peak). The
+/// `slack` and `friction` switches are stored as i32 0 (false) / 1 (true), as when they
+/// were Integer parameters: the layout did not change when they became Boolean, so states
+/// saved by either build restore in the other.
 const SNAPSHOT_VERSION: u8 = 2;
 
 /// The propagator part of a saved state.
@@ -880,11 +872,17 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::DampingModel => self.damping_model,
             Role::Integrator => self.integrator,
+            Role::SlackSegments => self.n_slack,
+            r => unreachable!("{r:?} is not an Integer variable"),
+        }
+    }
+
+    fn get_boolean(&self, var: usize) -> bool {
+        match self.roles[var] {
             Role::Slack => self.switching.slack,
             Role::Friction => self.switching.friction,
-            Role::SlackSegments => self.n_slack,
-            Role::AnySlack => (self.n_slack > 0) as i32,
-            r => unreachable!("{r:?} is not an Integer variable"),
+            Role::AnySlack => self.n_slack > 0,
+            r => unreachable!("{r:?} is not a Boolean variable"),
         }
     }
 
@@ -932,7 +930,6 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                     Err("must be 0 (automatic), 1 (direct) or 2 (modal)".into())
                 }
             }
-            Role::Slack | Role::Friction => check_switch(value),
             r => Err(format!("{r:?} is not an Integer variable")),
         }
     }
@@ -941,24 +938,26 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::DampingModel => self.damping_model = value,
             Role::Integrator => self.integrator = value,
-            Role::Slack => self.switching.slack = value,
-            Role::Friction => self.switching.friction = value,
             r => unreachable!("{r:?} cannot be set as Integer"),
         }
         self.invalidate();
     }
 
-    // This model has no Boolean variables, so the layer never calls these.
-    fn get_boolean(&self, var: usize) -> bool {
-        unreachable!("{:?} is not a Boolean variable", self.roles[var])
-    }
-
     fn check_boolean(&self, var: usize, _value: bool) -> Result<(), String> {
-        Err(format!("{:?} is not a Boolean variable", self.roles[var]))
+        match self.roles[var] {
+            // Either value is an option setting.
+            Role::Slack | Role::Friction => Ok(()),
+            r => Err(format!("{r:?} is not a Boolean parameter")),
+        }
     }
 
-    fn set_boolean(&mut self, var: usize, _value: bool) {
-        unreachable!("{:?} cannot be set as Boolean", self.roles[var])
+    fn set_boolean(&mut self, var: usize, value: bool) {
+        match self.roles[var] {
+            Role::Slack => self.switching.slack = value,
+            Role::Friction => self.switching.friction = value,
+            r => unreachable!("{r:?} cannot be set as Boolean"),
+        }
+        self.invalidate();
     }
 
     fn check_input_derivative(&self, _var: usize, _order: i32, value: f64) -> Result<(), String> {
@@ -1076,8 +1075,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         b.f64s(&self.params);
         b.i32(self.damping_model);
         b.i32(self.integrator);
-        b.i32(self.switching.slack);
-        b.i32(self.switching.friction);
+        b.i32(self.switching.slack as i32);
+        b.i32(self.switching.friction as i32);
         b.f64s(&[self.switching.event_tolerance, self.switching.peak_tolerance]);
         b.f64s(&self.u);
         b.f64s(&self.du);
@@ -1135,8 +1134,13 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         }
         let damping_model = c.i32()?;
         let integrator = c.i32()?;
-        let slack = c.i32()?;
-        let friction = c.i32()?;
+        let switch = |name: &str, v: i32| match v {
+            0 => Ok(false),
+            1 => Ok(true),
+            v => Err(format!("{name} = {v} in the saved state: must be 0 (false) or 1 (true)")),
+        };
+        let slack = switch("slack", c.i32()?)?;
+        let friction = switch("friction", c.i32()?)?;
         let tolerances = c.f64s()?;
         let [event_tolerance, peak_tolerance] = tolerances[..] else {
             return Err("the state's tolerances have the wrong length".into());
@@ -1372,14 +1376,14 @@ mod tests {
         assert_eq!(wet.linear_model().unwrap().gravity_force, lm.gravity_force);
     }
 
-    fn started(ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Fmu {
+    fn started(bools: &[(&str, bool)], reals: &[(&str, f64)]) -> Fmu {
         let mut m = Fmu::new();
         let modal = crate::generated::DAMPING_MODELS.iter().position(|d| *d == "modal").unwrap() as i32;
         m.set_integer(var("damping_model"), modal);
         m.set_integer(var("integrator"), 2);
-        for &(n, v) in ints {
-            m.check_integer(var(n), v).unwrap();
-            m.set_integer(var(n), v);
+        for &(n, v) in bools {
+            m.check_boolean(var(n), v).unwrap();
+            m.set_boolean(var(n), v);
         }
         for &(n, v) in reals {
             m.check_real(var(n), v).unwrap();
@@ -1397,7 +1401,7 @@ mod tests {
     fn options_off_are_the_linear_model_bit_for_bit() {
         let outs = outputs();
         let mut a = running(2);
-        let mut b = started(&[("slack", 0), ("friction", 0)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);
+        let mut b = started(&[("slack", false), ("friction", false)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);
         assert!(b.pattern().is_none());
         for k in 0..40 {
             drive(&mut a, k);
@@ -1407,7 +1411,7 @@ mod tests {
             for &i in &outs {
                 assert_eq!(a.get_real(i).to_bits(), b.get_real(i).to_bits(), "step {k} var {i}");
             }
-            assert_eq!((b.get_integer(var("slack_segments")), b.get_integer(var("any_slack"))), (0, 0));
+            assert_eq!((b.get_integer(var("slack_segments")), b.get_boolean(var("any_slack"))), (0, false));
         }
     }
 
@@ -1418,7 +1422,7 @@ mod tests {
     fn slack_on_at_rest_gives_the_linear_outputs() {
         let outs = outputs();
         let mut lin = running(2);
-        let mut hy = started(&[("slack", 1)], &[]);
+        let mut hy = started(&[("slack", true)], &[]);
         assert!(hy.pattern().is_some_and(|p| p.n_slack() == 0));
         for k in 0..3 {
             lin.update_outputs().unwrap();
@@ -1427,7 +1431,7 @@ mod tests {
                 let (x, y) = (lin.get_real(i), hy.get_real(i));
                 assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "step {k} {}: linear {x}, switching {y}", Fmu::variables()[i].name);
             }
-            assert_eq!(hy.get_integer(var("any_slack")), 0);
+            assert!(!hy.get_boolean(var("any_slack")));
             lin.do_step(k as f64, 1.0).unwrap();
             hy.do_step(k as f64, 1.0).unwrap();
             assert!(hy.last_events().unwrap().is_empty());
@@ -1442,6 +1446,26 @@ mod tests {
         snap[0] = 1;
         let e = Fmu::new().restore(&snap).unwrap_err();
         assert!(e.contains("model state version 1 is not 2"), "{e}");
+    }
+
+    /// The Boolean switches keep the v2 layout (i32 0/1 after damping_model and
+    /// integrator, as when they were Integer parameters), round-trip, and a saved flag
+    /// other than 0 and 1 is refused naming the switch.
+    #[test]
+    fn snapshots_keep_the_switches_as_v2_did() {
+        let a = started(&[("slack", true)], &[]);
+        let snap = a.snapshot();
+        // version, phase, the parameters (u32 count + f64s), damping_model, integrator.
+        let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4;
+        assert_eq!(&snap[at..at + 8], &[1, 0, 0, 0, 0, 0, 0, 0], "slack = 1, friction = 0 as i32");
+        let mut b = Fmu::new();
+        b.restore(&snap).unwrap();
+        assert!(b.get_boolean(var("slack")) && !b.get_boolean(var("friction")));
+        assert!(b.pattern().is_some(), "the switching model is back");
+        let mut bad = snap.clone();
+        bad[at + 4] = 2;
+        let e = Fmu::new().restore(&bad).unwrap_err();
+        assert!(e.contains("friction = 2 in the saved state: must be 0 (false) or 1 (true)"), "{e}");
     }
 
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.

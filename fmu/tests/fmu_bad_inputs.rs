@@ -212,13 +212,13 @@ fn non_finite_and_unknown_values_are_refused_and_the_instance_goes_on() {
     assert_eq!(s.set(pitch, 0.01), Status::Ok);
     assert_eq!(s.step(0.5), Status::Ok);
     assert!(s.get(vr("total_force")) > 0.0);
-    // Booleans and strings: none exist.
+    // A Real is no Boolean (booleans_through_the_c_functions); strings: none exist.
     let b = 1;
     assert_eq!(
         unsafe { fmi::fmi2SetBoolean(s.c, &pitch, 1, &b) },
         Status::Error
     );
-    assert!(s.last().contains("fmi2SetBoolean") && s.last().contains("not Boolean"));
+    assert!(s.last().contains("fmi2SetBoolean: variable pitch (vr 2) is of type Real, not Boolean"), "{}", s.last());
     let mut st: fmi2String = ptr::null();
     assert_eq!(
         unsafe { fmi::fmi2GetString(s.c, &pitch, 1, &mut st) },
@@ -261,6 +261,63 @@ fn non_finite_and_unknown_values_are_refused_and_the_instance_goes_on() {
         Status::Error
     );
     assert!(s.last().contains("unknown log category \"100%s%n\""));
+}
+
+/// The Boolean parameters `slack` and `friction` and the Boolean output `any_slack`
+/// through fmi2SetBoolean/fmi2GetBoolean: defaults, read-back, refusals by name (an
+/// unknown value reference, another type, an output, a value that is no fmi2Boolean, a
+/// fixed parameter after initialisation), and the instance going on after each.
+#[test]
+fn booleans_through_the_c_functions() {
+    let mut s = Slave::new("bool");
+    let (slack, friction, any_slack) = (vr("slack"), vr("friction"), vr("any_slack"));
+    assert_eq!(s.get_bool(slack).0, Status::Error);
+    assert!(s.last().contains("fmi2GetBoolean: illegal call sequence: not allowed in state Instantiated"), "{}", s.last());
+    assert_eq!(s.set_bool(4242, FMI2_TRUE), Status::Error);
+    assert!(s.last().contains("fmi2SetBoolean: unknown value reference 4242"), "{}", s.last());
+    assert_eq!(s.set_bool(any_slack, FMI2_TRUE), Status::Error);
+    assert!(s.last().contains(&format!("fmi2SetBoolean: any_slack (vr {any_slack}) is an output; outputs cannot be set")), "{}", s.last());
+    assert_eq!(s.set_bool(slack, 2), Status::Error);
+    assert!(
+        s.last().contains("fmi2SetBoolean: slack (vr 2002) = 2: is not an fmi2Boolean (fmi2True is 1, fmi2False 0); nothing was set"),
+        "{}",
+        s.last()
+    );
+    assert_eq!(s.set_bool(vr("damping_model"), FMI2_TRUE), Status::Error);
+    assert!(s.last().contains("damping_model (vr 2000) is of type Integer, not Boolean"), "{}", s.last());
+    // The switches were Integer parameters: an importer still using fmi2SetInteger is told.
+    assert_eq!(s.set_int(slack, 1), Status::Error);
+    assert!(s.last().contains("fmi2SetInteger: variable slack (vr 2002) is of type Boolean, not Integer"), "{}", s.last());
+    unsafe {
+        assert_eq!(fmi::fmi2SetupExperiment(s.c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(fmi::fmi2EnterInitializationMode(s.c), Status::Ok);
+    }
+    // Defaults false, and nothing of the refused sets above got through.
+    assert_eq!(s.get_bool(slack), (Status::Ok, FMI2_FALSE));
+    assert_eq!(s.get_bool(friction), (Status::Ok, FMI2_FALSE));
+    let mut n = -7;
+    assert_eq!(unsafe { fmi::fmi2GetInteger(s.c, &any_slack, 1, &mut n) }, Status::Error);
+    assert!(s.last().contains("fmi2GetInteger: variable any_slack") && s.last().contains("is of type Boolean, not Integer"), "{}", s.last());
+    // Set both in one call, read both back in one call.
+    let (vrs, on) = ([slack, friction], [FMI2_TRUE, FMI2_FALSE]);
+    assert_eq!(unsafe { fmi::fmi2SetBoolean(s.c, vrs.as_ptr(), 2, on.as_ptr()) }, Status::Ok);
+    let mut got = [-7; 2];
+    assert_eq!(unsafe { fmi::fmi2GetBoolean(s.c, vrs.as_ptr(), 2, got.as_mut_ptr()) }, Status::Ok);
+    assert_eq!(got, [FMI2_TRUE, FMI2_FALSE]);
+    assert_eq!(unsafe { fmi::fmi2ExitInitializationMode(s.c) }, Status::Ok, "{}", s.last());
+    // Fixed from now on: refused by name, and the value stays.
+    assert_eq!(s.set_bool(slack, FMI2_FALSE), Status::Error);
+    assert!(
+        s.last().contains("fmi2SetBoolean: slack (vr 2002) is a fixed parameter; it can only be set before fmi2ExitInitializationMode (the instance is in state StepComplete)"),
+        "{}",
+        s.last()
+    );
+    assert_eq!(s.get_bool(slack), (Status::Ok, FMI2_TRUE));
+    // Audacia at rest with slack on: no rope slack, before and after a step.
+    assert_eq!(s.get_bool(any_slack), (Status::Ok, FMI2_FALSE));
+    assert_eq!(s.step(1.0), Status::Ok, "{}", s.last());
+    assert_eq!(s.get_bool(any_slack), (Status::Ok, FMI2_FALSE));
+    assert!(s.get(vr("min_tension")) > 0.0);
 }
 
 fn exit_with(settings: &[(&str, f64)], ints: &[(&str, i32)]) -> (Slave, Status) {

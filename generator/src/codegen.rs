@@ -24,6 +24,16 @@ pub fn guid(sha256: &str, set: Option<&str>) -> String {
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
+/// The Rust literal of a start value of the variable table (`Variable::start` is an f64;
+/// a Boolean's is 0 or 1).
+fn start_literal(xml: &str) -> String {
+    match xml {
+        "false" => "Some(0_f64)".into(),
+        "true" => "Some(1_f64)".into(),
+        number => format!("Some({number}_f64)"),
+    }
+}
+
 #[derive(Serialize)]
 struct Entry {
     i: usize,
@@ -270,8 +280,12 @@ impl Reeving {
                     "discrete" => "Discrete",
                     _ => "Continuous",
                 },
-                var_type: if v.var_type == "Integer" { "Integer" } else { "Real" },
-                start: v.start.as_ref().map_or("None".into(), |s| format!("Some({s}_f64)")),
+                var_type: match v.var_type {
+                    "Integer" => "Integer",
+                    "Boolean" => "Boolean",
+                    _ => "Real",
+                },
+                start: v.start.as_deref().map_or("None".into(), start_literal),
                 unit_lit: lit(&v.unit),
                 description_lit: lit(&v.description),
             })

@@ -40,11 +40,12 @@ pub struct FmiVariable {
     pub vr: u32,
     /// "input", "output" or "parameter".
     pub causality: &'static str,
-    /// "continuous", "discrete" (Integer outputs) or "fixed".
+    /// "continuous", "discrete" (Integer and Boolean outputs) or "fixed".
     pub variability: &'static str,
-    /// "Real" or "Integer".
+    /// "Real", "Integer" or "Boolean".
     pub var_type: &'static str,
-    /// Start value as an exact decimal literal, when the variable has one.
+    /// Start value as modelDescription.xml writes it, when the variable has one: an exact
+    /// decimal literal, or `true`/`false` for a Boolean.
     pub start: Option<String>,
     pub unit: String,
     pub description: String,
@@ -81,7 +82,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         model.cables.iter().filter(|c| c.load_cell.is_some()).map(|c| format!("{} x load_cell_{}", c.parts(), c.name)).collect();
     push("total_force".into(), vr, "output", "continuous", "Real", None, "N", format!("total hang-off force as the logger reports it: {}", parts.join(" + ")));
     push("phi".into(), vr + 1, "output", "continuous", "Real", None, "rad", "stinger rotation about +y (absolute)".into());
-    push("min_tension".into(), vr + 2, "output", "continuous", "Real", None, "N", "smallest tension of all rope segments (0 for a slack one when slack = 1)".into());
+    push("min_tension".into(), vr + 2, "output", "continuous", "Real", None, "N", "smallest tension of all rope segments (0 for a slack one when slack is on)".into());
     push(
         "peak_tension".into(),
         vr + 3,
@@ -92,8 +93,8 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         "N",
         "largest rope segment tension since the previous communication point (slack or friction on); the largest at this communication point otherwise".into(),
     );
-    push("slack_segments".into(), vr + 4, "output", "discrete", "Integer", None, "", "number of slack rope segments now (0 unless slack = 1)".into());
-    push("any_slack".into(), vr + 5, "output", "discrete", "Integer", None, "", "1 when any rope segment is slack now, else 0".into());
+    push("slack_segments".into(), vr + 4, "output", "discrete", "Integer", None, "", "number of slack rope segments now (0 unless slack is on)".into());
+    push("any_slack".into(), vr + 5, "output", "discrete", "Boolean", None, "", "true when any rope segment is slack now".into());
     for (i, p) in model.parameters.iter().enumerate() {
         let description = if p.description.is_empty() { format!("parameter {}", p.name) } else { p.description.clone() };
         push(p.name.clone(), VR_PARAMETERS + i as u32, "parameter", "fixed", "Real", Some(crate::poly::format_number(values[i])), &p.unit, description);
@@ -125,20 +126,20 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         VR_SLACK,
         "parameter",
         "fixed",
-        "Integer",
-        Some("0".into()),
+        "Boolean",
+        Some("false".into()),
         "",
-        "slack ropes: 0 = off (linear model, ropes may push), 1 = on (a segment carries max(0, k du); switching model of docs/hybrid.md)".into(),
+        "slack ropes: false = off (linear model, ropes may push), true = on (a segment carries max(0, k du); switching model of docs/hybrid.md)".into(),
     );
     push(
         "friction".into(),
         VR_FRICTION,
         "parameter",
         "fixed",
-        "Integer",
-        Some("0".into()),
+        "Boolean",
+        Some("false".into()),
         "",
-        "Coulomb bearing friction with sticking: 0 = off, 1 = on (friction_coefficient, bore_diameter; switching model of docs/hybrid.md)".into(),
+        "Coulomb bearing friction with sticking: false = off, true = on (friction_coefficient, bore_diameter; switching model of docs/hybrid.md)".into(),
     );
     push(
         "event_tolerance".into(),

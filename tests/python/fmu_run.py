@@ -44,7 +44,7 @@ def validate(path):
 
 def harmonic_explicit(args, md, outputs):
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    # getReal reads the Real outputs (slack_segments and any_slack are Integer).
+    # getReal reads the Real outputs (slack_segments is Integer, any_slack Boolean).
     real = {v.name for v in md.modelVariables if v.type == "Real"}
     outputs = [n for n in outputs if n in real]
     unzipdir = extract(args.fmu)

@@ -267,7 +267,7 @@ impl<'a> Run<'a> {
             .iter()
             .map(|n| vr(n))
             .collect();
-        // The Real outputs (slack_segments and any_slack are Integer).
+        // The Real outputs (slack_segments is Integer, any_slack Boolean).
         let outputs = md.outputs().filter(|v| v.base_type() == hangoff::fmi::BaseType::Real).map(|v| v.value_reference).collect();
         let mut inst = fmu.instantiate(name, false, false).unwrap();
         inst.setup_experiment(None, 0.0, None).unwrap();

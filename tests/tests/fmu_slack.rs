@@ -9,7 +9,8 @@
 //!   communication-point tension of its step, also of a finer run;
 //! - 1 s and 0.1 s communication steps give the same state at common points;
 //! - saved states round-trip bit for bit through serialisation into another instance;
-//! - bad option values are refused with the variable named; without damping the
+//! - the options are Boolean parameters (fixed, default false) and `any_slack` a Boolean
+//!   output; bad tolerances are refused with the variable named; without damping the
 //!   switching model's refusal of a defective state matrix is an fmi2Error with its
 //!   message; fmpy validates the FMU.
 
@@ -17,7 +18,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Arc, OnceLock};
 
-use hangoff::fmi::{Fmu, Instance};
+use hangoff::fmi::{Causality, Fmu, Initial, Instance, Value, Variability, VariableKind};
 use hangoff::package::{build_fmu, PackageOptions};
 use hangoff_generator::Reeving;
 use hangoff_linear::hybrid::{HybridModel, HybridOptions, HybridPropagator};
@@ -87,7 +88,7 @@ struct Point {
     min_tension: f64,
     peak_tension: f64,
     slack_segments: i32,
-    any_slack: i32,
+    any_slack: bool,
 }
 
 fn vr(name: &str) -> u32 {
@@ -95,26 +96,31 @@ fn vr(name: &str) -> u32 {
 }
 
 fn read(inst: &mut Instance<'_>, t: f64) -> Point {
+    // The Boolean output first, alone: fmi2GetBoolean must bring the outputs up to date
+    // itself after a step (the other reads then find them fresh).
+    let any_slack = inst.get_booleans(&[vr("any_slack")]).unwrap()[0];
+    let slack_segments = inst.get_integers(&[vr("slack_segments")]).unwrap()[0];
     let names = ["load_cell_main", "total_force", "phi", "min_tension", "peak_tension"];
     let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
     let r = inst.get_reals(&vrs).unwrap();
-    let i = inst.get_integers(&[vr("slack_segments"), vr("any_slack")]).unwrap();
-    Point { t, load_cell: r[0], total_force: r[1], phi: r[2], min_tension: r[3], peak_tension: r[4], slack_segments: i[0], any_slack: i[1] }
+    Point { t, load_cell: r[0], total_force: r[1], phi: r[2], min_tension: r[3], peak_tension: r[4], slack_segments, any_slack }
 }
 
-/// An instance at the start with the given Integer and Real parameters set.
-fn started<'a>(name: &str, ints: &[(&str, i32)], reals: &[(&str, f64)]) -> Instance<'a> {
+/// An instance at the start with the given parameters (by name, of their own type) set.
+fn started<'a>(name: &str, params: &[(&str, Value)]) -> Instance<'a> {
     let mut inst = fmu().instantiate(name, false, true).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
     inst.enter_initialization_mode().unwrap();
-    for &(n, v) in ints {
-        inst.set_integer(n, v).unwrap();
-    }
-    for &(n, v) in reals {
-        inst.set_real(n, v).unwrap();
+    for (n, v) in params {
+        inst.set_value(n, v).unwrap();
     }
     inst.exit_initialization_mode().unwrap();
     inst
+}
+
+/// Slack on (the Boolean parameter `slack` = true).
+fn slack_on() -> [(&'static str, Value); 1] {
+    [("slack", true.into())]
 }
 
 /// Set the inputs of time t (value and slope) and step by h.
@@ -127,7 +133,7 @@ fn step(inst: &mut Instance<'_>, t: f64, h: f64) -> Result<(), hangoff::fmi::Fmi
 
 /// The points of a run with slack on at communication step 1/n s for `seconds`.
 fn run(n: usize, seconds: usize) -> Vec<Point> {
-    let mut inst = started("slack", &[("slack", 1)], &[]);
+    let mut inst = started("slack", &slack_on());
     let h = 1.0 / n as f64;
     let mut points = vec![read(&mut inst, 0.0)];
     for i in 0..n * seconds {
@@ -172,8 +178,8 @@ fn slack_outputs_follow_the_switching_model() {
     let pts = coarse();
     let reference = reference();
     // The rope goes slack and taut again, more than once.
-    let slack_points = pts.iter().filter(|p| p.any_slack == 1).count();
-    let taut_again = pts.windows(2).filter(|w| w[0].any_slack == 1 && w[1].any_slack == 0).count();
+    let slack_points = pts.iter().filter(|p| p.any_slack).count();
+    let taut_again = pts.windows(2).filter(|w| w[0].any_slack && !w[1].any_slack).count();
     assert!(slack_points >= 3 && taut_again >= 2, "{pts:#?}");
     let n_seg = reference[0].0.len();
     let dead_end = n_seg - 1; // the load cell sits at the dead end, the cable's last segment
@@ -181,7 +187,7 @@ fn slack_outputs_follow_the_switching_model() {
     for (p, (slack, tensions, phi)) in pts.iter().zip(&reference) {
         let n_slack = slack.iter().filter(|&&s| s).count() as i32;
         assert_eq!(p.slack_segments, n_slack, "t = {}: {p:?}, reference {slack:?}", p.t);
-        assert_eq!(p.any_slack, (n_slack > 0) as i32, "{p:?}");
+        assert_eq!(p.any_slack, n_slack > 0, "{p:?}");
         if slack[dead_end] {
             assert_eq!(p.load_cell.to_bits(), 0.0f64.to_bits(), "a slack load-cell segment reads exactly 0: {p:?}");
         } else {
@@ -249,21 +255,21 @@ fn one_and_a_tenth_second_steps_give_the_same_state() {
 
 #[test]
 fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
-    let mut a = started("a", &[("slack", 1)], &[]);
+    let mut a = started("a", &slack_on());
     let h = 0.1;
     let mut i = 0;
     // Run until some segment is slack.
     loop {
         step(&mut a, i as f64 * h, h).unwrap();
         i += 1;
-        if read(&mut a, 0.0).any_slack == 1 {
+        if read(&mut a, 0.0).any_slack {
             break;
         }
         assert!(i < 300, "the rope never went slack");
     }
     let state = a.get_fmu_state().unwrap();
     let bytes = a.serialize_fmu_state(&state).unwrap();
-    let mut b = started("b", &[("slack", 1)], &[]);
+    let mut b = started("b", &slack_on());
     let restored = b.deserialize_fmu_state(&bytes).unwrap();
     b.set_fmu_state(&restored).unwrap();
     let mut slack_seen = 0;
@@ -277,12 +283,12 @@ fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
             [pa.load_cell, pa.total_force, pa.phi, pa.min_tension, pa.peak_tension].map(f64::to_bits),
             [pb.load_cell, pb.total_force, pb.phi, pb.min_tension, pb.peak_tension].map(f64::to_bits)
         );
-        slack_seen += pa.any_slack;
+        slack_seen += pa.any_slack as usize;
     }
     assert!(slack_seen > 0);
     // Restoring into the same instance after it went on: the same continuation again.
     a.set_fmu_state(&state).unwrap();
-    let mut c = started("c", &[], &[]);
+    let mut c = started("c", &[]);
     let restored_c = c.deserialize_fmu_state(&bytes).unwrap();
     c.set_fmu_state(&restored_c).unwrap();
     for j in i..i + 30 {
@@ -295,16 +301,16 @@ fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
 
 #[test]
 fn options_off_report_no_slack_and_the_linear_peak() {
-    let mut inst = started("off", &[], &[]);
+    let mut inst = started("off", &[]);
     for i in 0..40 {
         step(&mut inst, i as f64 * 0.25, 0.25).unwrap();
         let p = read(&mut inst, 0.0);
-        assert_eq!((p.slack_segments, p.any_slack), (0, 0));
+        assert_eq!((p.slack_segments, p.any_slack), (0, false));
         // The linear path: the largest segment tension at the point (>= the load cell).
         assert!(p.peak_tension >= p.load_cell && p.peak_tension >= p.min_tension, "{p:?}");
     }
     // The linear model pushes: its smallest tension goes negative in this seaway.
-    let mut inst = started("off", &[("slack", 0), ("friction", 0)], &[]);
+    let mut inst = started("off", &[("slack", false.into()), ("friction", false.into())]);
     let mut most_negative = 0.0f64;
     for i in 0..100 {
         step(&mut inst, i as f64 * 0.1, 0.1).unwrap();
@@ -319,12 +325,12 @@ fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
     // (every bearing stuck); on a mild motion the paper's light sheaves may stick and slip
     // faster than the event cap allows (the switching model's limit, docs/hybrid.md):
     // then the step is an fmi2Error naming the chattering, never a panic or NaN.
-    let mut inst = started("friction", &[("friction", 1)], &[("friction_coefficient", 0.01)]);
+    let mut inst = started("friction", &[("friction", true.into()), ("friction_coefficient", 0.01.into())]);
     let p0 = read(&mut inst, 0.0);
     let mut rest = fmu().instantiate("rest", false, true).unwrap();
     rest.setup_experiment(None, 0.0, None).unwrap();
     rest.enter_initialization_mode().unwrap();
-    rest.set_integer("friction", 1).unwrap();
+    rest.set_boolean("friction", true).unwrap();
     rest.exit_initialization_mode().unwrap();
     for i in 0..20 {
         rest.do_step(i as f64, 1.0, true).unwrap();
@@ -338,7 +344,7 @@ fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
         if let Err(e) = inst.do_step(t, 0.1, true) {
             let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
             assert!(
-                logged.iter().any(|m| m.contains("the switching model (slack = 0, friction = 1) failed") && m.contains("(chattering)")),
+                logged.iter().any(|m| m.contains("the switching model (slack = false, friction = true) failed") && m.contains("(chattering)")),
                 "at t = {t}: {logged:?}"
             );
             return;
@@ -348,25 +354,40 @@ fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
     }
 }
 
+/// What the packaged modelDescription.xml declares for the options and the slack outputs
+/// (FMI 2.0: a parameter is fixed or tunable with initial exact and a start value; a
+/// discrete output is calculated and has none).
+#[test]
+fn the_options_are_boolean_parameters_and_any_slack_a_boolean_output() {
+    let md = fmu().model_description();
+    for name in ["slack", "friction"] {
+        let v = md.variable(name).unwrap();
+        assert_eq!((v.causality, v.variability, v.initial), (Causality::Parameter, Variability::Fixed, Some(Initial::Exact)), "{name}");
+        assert!(matches!(v.kind, VariableKind::Boolean { start: Some(false), .. }), "{name}: {:?}", v.kind);
+    }
+    let v = md.variable("any_slack").unwrap();
+    assert_eq!((v.causality, v.variability, v.initial), (Causality::Output, Variability::Discrete, Some(Initial::Calculated)));
+    assert!(matches!(v.kind, VariableKind::Boolean { start: None, .. }), "{:?}", v.kind);
+    let v = md.variable("slack_segments").unwrap();
+    assert!(matches!(v.kind, VariableKind::Integer { start: None, .. }) && v.variability == Variability::Discrete, "{:?}", v.kind);
+    // The Real outputs stay one run of value references ahead of the discrete ones, so a
+    // master reading all Real outputs in one fmi2GetReal keeps the fast path.
+    let reals: Vec<u32> = md.outputs().filter(|v| matches!(v.kind, VariableKind::Real { .. })).map(|v| v.value_reference).collect();
+    assert!(reals.windows(2).all(|w| w[1] == w[0] + 1), "{reals:?}");
+    assert!(reals.iter().all(|&r| r < vr("slack_segments") && r < vr("any_slack")));
+}
+
 #[test]
 fn bad_option_values_are_refused_naming_the_variable() {
     // An fmi2Error puts the harness's instance into its error state: one instance a case.
+    // (Boolean values other than fmi2True/fmi2False cannot be sent through the harness;
+    // fmu/tests/fmu_bad_inputs.rs sends them through the C functions.)
     let fresh = || {
         let mut inst = fmu().instantiate("bad", false, true).unwrap();
         inst.setup_experiment(None, 0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst
     };
-    let int_cases = [("slack", 2), ("slack", -1), ("friction", 3)];
-    for (name, v) in int_cases {
-        let mut inst = fresh();
-        let e = inst.set_integer(name, v).unwrap_err();
-        let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
-        assert!(
-            logged.iter().any(|m| m.contains(&format!("fmi2SetInteger: {name} (vr {}) = {v}: must be 0 (off) or 1 (on)", vr(name)))),
-            "{name} = {v}: {logged:?}"
-        );
-    }
     for (name, v) in [("event_tolerance", 0.0), ("event_tolerance", -1e-6), ("peak_tolerance", -5.0), ("peak_tolerance", 0.0)] {
         let mut inst = fresh();
         let e = inst.set_real(name, v).unwrap_err();
@@ -378,13 +399,13 @@ fn bad_option_values_are_refused_naming_the_variable() {
     }
     // The defaults, and good values are taken.
     let mut inst = fresh();
-    assert_eq!(inst.get_integer("slack").unwrap(), 0);
+    assert!(!inst.get_boolean("slack").unwrap() && !inst.get_boolean("friction").unwrap());
     assert_eq!(inst.get_real("event_tolerance").unwrap(), 1e-6);
     assert_eq!(inst.get_real("peak_tolerance").unwrap(), 100.0);
-    inst.set_integer("slack", 1).unwrap();
+    inst.set_boolean("slack", true).unwrap();
     inst.set_real("event_tolerance", 1e-7).unwrap();
     inst.exit_initialization_mode().unwrap();
-    assert_eq!(inst.get_integer("slack").unwrap(), 1);
+    assert!(inst.get_boolean("slack").unwrap());
 }
 
 #[test]
@@ -396,7 +417,7 @@ fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
         .split(", ")
         .find_map(|s| s.split_once(" = ").filter(|x| x.1 == "none").map(|x| x.0.parse().unwrap()))
         .unwrap_or_else(|| panic!("no damping model none in {d}"));
-    let mut inst = started("undamped", &[("slack", 1), ("damping_model", none)], &[]);
+    let mut inst = started("undamped", &[("slack", true.into()), ("damping_model", none.into())]);
     let h = 0.1;
     let mut failed = None;
     for i in 0..300 {
@@ -410,7 +431,7 @@ fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
     let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
     assert!(
         logged.iter().any(|m| m.starts_with("fmi2DoStep: step from t = ")
-            && m.contains("the switching model (slack = 1, friction = 0) failed")
+            && m.contains("the switching model (slack = true, friction = false) failed")
             && m.contains("the state matrix is defective: some degree of freedom has neither stiffness nor damping")),
         "at t = {t}: {logged:?}"
     );

@@ -44,8 +44,8 @@ pub fn damping(name: &str) -> i32 {
         .unwrap_or_else(|| panic!("no damping model {name}")) as i32
 }
 
-/// The value references of all Real outputs, in table order (the Integer ones,
-/// `slack_segments` and `any_slack`, follow them).
+/// The value references of all Real outputs, in table order (the Integer `slack_segments`
+/// and the Boolean `any_slack` follow them).
 pub fn output_vrs() -> Vec<u32> {
     generated::VARIABLES
         .iter()
@@ -153,6 +153,16 @@ impl Slave {
     }
     pub fn set_int(&self, r: u32, v: i32) -> Status {
         unsafe { fmi::fmi2SetInteger(self.c, &r, 1, &v) }
+    }
+    /// fmi2SetBoolean of one value as the importer passes it (fmi2True = 1, fmi2False = 0).
+    pub fn set_bool(&self, r: u32, v: fmi2Boolean) -> Status {
+        unsafe { fmi::fmi2SetBoolean(self.c, &r, 1, &v) }
+    }
+    /// fmi2GetBoolean of one value: the status and the raw fmi2Boolean (-7 if untouched).
+    pub fn get_bool(&self, r: u32) -> (Status, fmi2Boolean) {
+        let mut v = -7;
+        let s = unsafe { fmi::fmi2GetBoolean(self.c, &r, 1, &mut v) };
+        (s, v)
     }
     pub fn get(&self, r: u32) -> f64 {
         let mut v = f64::NAN;
