@@ -14,6 +14,13 @@
           chord to the next point (the FMU is exact for such piecewise-linear inputs);
         - simulate_fmu: fmpy.simulate_fmu with validate=True and the sampled input table
           (values only: fmpy holds them over each step).
+
+    fmu_run.py slack FMU --amplitude A --omega W --step H --stop T --out JSON
+        fmpy.simulate_fmu (validate=True) with the Boolean parameter slack = True as a start
+        value and heave = A sin(W t) (with heave_vel and heave_acc tied to it) sampled every
+        H s (held over each step); writes JSON {"time": [...], "dtype": {name: numpy dtype},
+        "<name>": [...]} for any_slack, slack_segments, load_cell_main and slack at every
+        communication point (Booleans as JSON true/false).
 """
 
 import argparse
@@ -110,23 +117,57 @@ def harmonic(args):
         json.dump(result, f)
 
 
+SLACK_RECORDED = ["any_slack", "slack_segments", "load_cell_main", "slack"]
+
+
+def slack(args):
+    h = args.step
+    n = int(round(args.stop / h))
+    t = np.arange(n + 1) * h
+    a, w = args.amplitude, args.omega
+    md = read_model_description(args.fmu)
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    heave = {"heave": a * np.sin(w * t), "heave_vel": a * w * np.cos(w * t), "heave_acc": -a * w * w * np.sin(w * t)}
+    signals = np.zeros(n + 1, dtype=[("time", np.double)] + [(name, np.double) for name in inputs])
+    signals["time"] = t
+    for name, values in heave.items():
+        signals[name] = values
+    res = fmpy.simulate_fmu(args.fmu, start_time=0.0, stop_time=args.stop, output_interval=h,
+                            input=signals, output=SLACK_RECORDED, validate=True,
+                            start_values={"slack": True})
+    result = {"time": [float(x) for x in res["time"]], "dtype": {}}
+    for name in SLACK_RECORDED:
+        column = res[name]
+        result["dtype"][name] = str(column.dtype)
+        # .tolist() gives Python bool for a bool column, int for int32, float for float64.
+        result[name] = column.tolist()
+    with open(args.out, "w") as f:
+        json.dump(result, f)
+
+
 def main():
     p = argparse.ArgumentParser()
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("validate")
     v.add_argument("fmu")
-    hm = sub.add_parser("harmonic")
-    hm.add_argument("fmu")
-    hm.add_argument("--amplitude", type=float, required=True)
-    hm.add_argument("--omega", type=float, required=True)
-    hm.add_argument("--step", type=float, required=True)
-    hm.add_argument("--stop", type=float, required=True)
-    hm.add_argument("--damping-model", type=int, required=True)
-    hm.add_argument("--master", choices=["explicit", "simulate_fmu"], default="explicit")
-    hm.add_argument("--out", required=True)
+    # Both runs: the FMU, a sine motion (amplitude, omega), communication step and stop
+    # time [s], and the JSON file to write.
+    runs = {}
+    for command in ["harmonic", "slack"]:
+        r = runs[command] = sub.add_parser(command)
+        r.add_argument("fmu")
+        r.add_argument("--amplitude", type=float, required=True)
+        r.add_argument("--omega", type=float, required=True)
+        r.add_argument("--step", type=float, required=True)
+        r.add_argument("--stop", type=float, required=True)
+        r.add_argument("--out", required=True)
+    runs["harmonic"].add_argument("--damping-model", type=int, required=True)
+    runs["harmonic"].add_argument("--master", choices=["explicit", "simulate_fmu"], default="explicit")
     args = p.parse_args()
     if args.command == "validate":
         validate(args.fmu)
+    elif args.command == "slack":
+        slack(args)
     else:
         harmonic(args)
 

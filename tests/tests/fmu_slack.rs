@@ -12,7 +12,8 @@
 //! - the options are Boolean parameters (fixed, default false) and `any_slack` a Boolean
 //!   output; bad tolerances are refused with the variable named; without damping the
 //!   switching model's refusal of a defective state matrix is an fmi2Error with its
-//!   message; fmpy validates the FMU.
+//!   message; fmpy validates the FMU, and its own simulation with `slack` = True reads
+//!   `any_slack` as a bool that goes true and false again.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -444,4 +445,44 @@ fn fmpy_validates_the_slack_fmu() {
     assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_str(String::from_utf8(out.stdout).unwrap().trim()).unwrap();
     assert_eq!(report["problems"], serde_json::json!([]));
+}
+
+/// fmpy's own master (simulate_fmu, inputs held over 0.1 s steps) with the Boolean start
+/// value slack = True: it records `any_slack` and `slack` as numpy bools, `any_slack` goes
+/// true and false again, and is true exactly when `slack_segments` is not 0.
+#[test]
+fn fmpy_reads_any_slack_as_a_boolean() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("slack.json");
+    let script = workspace_root().join("tests").join("python").join("fmu_run.py");
+    let out = Command::new(python())
+        .arg(&script)
+        .args(["slack", built().fmu.to_str().unwrap()])
+        .args(["--amplitude", &AMP.to_string(), "--omega", &W.to_string(), "--step", "0.1", "--stop", "20"])
+        .arg("--out")
+        .arg(&out_path)
+        .output()
+        .expect("running python");
+    assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    assert_eq!(r["dtype"]["any_slack"], "bool", "{}", r["dtype"]);
+    assert_eq!(r["dtype"]["slack"], "bool");
+    assert_eq!(r["dtype"]["slack_segments"], "int32");
+    let column = |name: &str| r[name].as_array().unwrap_or_else(|| panic!("no column {name}")).clone();
+    // JSON true/false, not numbers: fmpy handed over Python bools.
+    let any: Vec<bool> = column("any_slack").iter().map(|v| v.as_bool().unwrap_or_else(|| panic!("any_slack value {v} is not a bool"))).collect();
+    let slack: Vec<bool> = column("slack").iter().map(|v| v.as_bool().unwrap()).collect();
+    let segments: Vec<i64> = column("slack_segments").iter().map(|v| v.as_i64().unwrap()).collect();
+    let load_cell: Vec<f64> = column("load_cell_main").iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(any.len(), 201, "0 to 20 s every 0.1 s");
+    assert!(slack.iter().all(|&s| s), "the start value slack = True reached the FMU");
+    for (k, ((&a, &n), &f)) in any.iter().zip(&segments).zip(&load_cell).enumerate() {
+        assert_eq!(a, n > 0, "t = {} s: any_slack {a}, slack_segments {n}", k as f64 * 0.1);
+        // The one cable's dead-end segment reads 0 exactly when slack; the others may be
+        // slack while it is taut.
+        assert!(f >= 0.0, "t = {} s: load cell {f} N with slack on", k as f64 * 0.1);
+    }
+    let slack_points = any.iter().filter(|&&a| a).count();
+    let taut_again = any.windows(2).filter(|w| w[0] && !w[1]).count();
+    assert!(slack_points >= 3 && taut_again >= 2, "any_slack over the run: {any:?}");
 }
