@@ -11,14 +11,17 @@
 //!   violations such as a negative stiffness at `fmi2ExitInitializationMode`);
 //! - vr 2000 `damping_model` (index into the generated `DAMPING_MODELS`), vr 2001
 //!   `integrator` (0 automatic, 1 direct, 2 modal), vr 2002/2003 `slack`/`friction`
-//!   (Boolean, default false), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N];
+//!   (Boolean, default false), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N],
+//!   vr 2006 `sheave_inertia` (Boolean: the full switching model instead of quasi-static
+//!   sheaves);
 //! - outputs after `min_tension`: `peak_tension` [N] (Real), `slack_segments` (Integer)
 //!   and `any_slack` (Boolean).
 //!
 //! # Slack and friction (docs/fmu.md)
 //! With both off the linear [`Propagator`] runs as before, bit for bit. With either on,
-//! `hangoff_linear::hybrid::HybridPropagator` replaces it: same static start, same
-//! piecewise-linear inputs, outputs from its effective (slack: zero) segment tensions.
+//! `hangoff_linear::switching::SwitchingPropagator` replaces it (quasi-static sheaves, or
+//! the full model with `sheave_inertia`): same static start, same piecewise-linear inputs,
+//! outputs from its effective (slack: zero) segment tensions.
 //!
 //! # Initialisation
 //! `fmi2ExitInitializationMode` builds the linear model for the parameter values, and puts
@@ -46,7 +49,9 @@
 use std::marker::PhantomData;
 use std::ops::Range;
 
-use hangoff_linear::hybrid::{Bearing, HybridModel, HybridOptions, HybridPropagator, Pattern};
+use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern};
+use hangoff_linear::quasistatic::QuasiStaticState;
+use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::propagate::{Integrator, Propagator};
 use hangoff_linear::{LinearModel, OutputRow};
 use nalgebra::{DMatrix, DVector};
@@ -65,6 +70,7 @@ pub const VR_SLACK: u32 = 2002;
 pub const VR_FRICTION: u32 = 2003;
 pub const VR_EVENT_TOLERANCE: u32 = 2004;
 pub const VR_PEAK_TOLERANCE: u32 = 2005;
+pub const VR_SHEAVE_INERTIA: u32 = 2006;
 
 /// The generated items of one vessel (docs/generated-code.md), gathered for the runtime.
 #[derive(Clone, Copy)]
@@ -104,20 +110,31 @@ enum Role {
     Friction,
     EventTolerance,
     PeakTolerance,
+    SheaveInertia,
 }
 
 /// The switching-model options (parameters `slack`, `friction`, `event_tolerance` [s],
-/// `peak_tolerance` [N]); both switches off is the linear model.
+/// `peak_tolerance` [N], `sheave_inertia`); both switches off is the linear model.
 #[derive(Debug, Clone, Copy)]
 struct Switching {
     slack: bool,
     friction: bool,
     event_tolerance: f64,
     peak_tolerance: f64,
+    /// The full switching model (every sheave's inertia) instead of quasi-static sheaves.
+    sheave_inertia: bool,
 }
 
 impl Switching {
-    const DEFAULT: Switching = Switching { slack: false, friction: false, event_tolerance: 1e-6, peak_tolerance: 100.0 };
+    const DEFAULT: Switching = Switching { slack: false, friction: false, event_tolerance: 1e-6, peak_tolerance: 100.0, sheave_inertia: false };
+
+    fn sheave_model(&self) -> SheaveModel {
+        if self.sheave_inertia {
+            SheaveModel::Full
+        } else {
+            SheaveModel::QuasiStatic
+        }
+    }
 
     fn on(&self) -> bool {
         self.slack || self.friction
@@ -126,6 +143,7 @@ impl Switching {
     fn same(&self, o: &Switching) -> bool {
         self.slack == o.slack
             && self.friction == o.friction
+            && self.sheave_inertia == o.sheave_inertia
             && self.event_tolerance.to_bits() == o.event_tolerance.to_bits()
             && self.peak_tolerance.to_bits() == o.peak_tolerance.to_bits()
     }
@@ -160,7 +178,7 @@ fn check_tolerance(v: f64) -> Result<(), String> {
 /// The switching model (slack or friction on) and how the contract rows follow from its
 /// segment tensions.
 struct Hybrid {
-    propagator: HybridPropagator,
+    propagator: SwitchingPropagator,
     /// Per contract row (load cells, total_force): `sum coef * T_seg` over the effective
     /// segment tensions (a load cell is its dead-end segment, total_force the parts sum).
     rows: Vec<Vec<(usize, f64)>>,
@@ -254,6 +272,7 @@ impl<S: VesselSpec> HangoffModel<S> {
                 VR_FRICTION => Role::Friction,
                 VR_EVENT_TOLERANCE => Role::EventTolerance,
                 VR_PEAK_TOLERANCE => Role::PeakTolerance,
+                VR_SHEAVE_INERTIA => Role::SheaveInertia,
                 vr => panic!("variable {} has value reference {vr}, outside the layout of docs/generated-code.md", v.name),
             })
             .collect()
@@ -404,15 +423,21 @@ impl<S: VesselSpec> HangoffModel<S> {
     pub fn state(&self) -> Option<(DVector<f64>, DVector<f64>)> {
         self.numerics.as_ref().map(|n| match (&n.propagator, &n.hybrid) {
             (Some(p), _) => p.physical_state(),
-            (None, Some(h)) => (h.propagator.q().clone(), h.propagator.qd().clone()),
+            (None, Some(h)) => (h.propagator.q(), h.propagator.qd()),
             (None, None) => unreachable!("numerics have a propagator"),
         })
     }
 
-    /// The switching model's pattern (which segments are slack, what each bearing does)
-    /// when slack or friction is on and the model is initialised.
-    pub fn pattern(&self) -> Option<&Pattern> {
-        self.numerics.as_ref()?.hybrid.as_ref().map(|h| h.propagator.pattern())
+    /// Which segments are slack now, when slack or friction is on and the model is
+    /// initialised.
+    pub fn slack_segments(&self) -> Option<Vec<bool>> {
+        self.numerics.as_ref()?.hybrid.as_ref().map(|h| h.propagator.slack_segments())
+    }
+
+    /// The switching model's saved state (switch states included), when slack or friction
+    /// is on and the model is initialised.
+    pub fn switching_state(&self) -> Option<SwitchingState> {
+        self.numerics.as_ref()?.hybrid.as_ref().map(|h| h.propagator.state())
     }
 
     /// The switches of the last step (times from the step's start) with slack or friction on.
@@ -551,11 +576,9 @@ impl<S: VesselSpec> HangoffModel<S> {
     fn hybrid_step(&mut self, slopes: [f64; N_INPUTS], h: f64) -> Result<(), ModelError> {
         let n = self.numerics.as_mut().ok_or_else(|| ModelError::error("the model is not initialised"))?;
         let hy = n.hybrid.as_mut().expect("switching numerics");
-        let before = (hy.propagator.q().clone(), hy.propagator.qd().clone(), hy.propagator.pattern().clone());
+        let before = hy.propagator.state();
         if let Err(e) = hy.propagator.step(&self.u, &slopes, h) {
-            hy.propagator
-                .restore_state(&before.0, &before.1, before.2)
-                .expect("a state of this propagator restores");
+            hy.propagator.restore_state(&before, &self.u).expect("a state of this propagator restores");
             return Err(ModelError::error(format!(
                 "the switching model (slack = {}, friction = {}) failed in the step of {h} s from the inputs {:?}: {}",
                 self.switching.slack,
@@ -606,10 +629,10 @@ impl Hybrid {
         for (v, row) in values.iter_mut().zip(&self.rows) {
             *v = row.iter().map(|&(seg, c)| c * t[seg]).sum();
         }
-        values[n_rows] = self.propagator.q()[0];
+        values[n_rows] = self.propagator.phi();
         values[n_rows + 1] = t.iter().copied().fold(f64::INFINITY, f64::min);
         values[n_rows + 2] = self.peak;
-        self.propagator.pattern().n_slack() as i32
+        self.propagator.slack_segments().iter().filter(|&&s| s).count() as i32
     }
 }
 
@@ -630,8 +653,7 @@ fn row_vector(r: &OutputRow) -> DVector<f64> {
 /// must be a whole-number combination of the load-cell rows (the parts of each cable).
 fn build_hybrid(model: &LinearModel, output_names: &[&str], switching: &Switching) -> Result<Hybrid, String> {
     let what = "the switching model (slack/friction)";
-    let hm = HybridModel::from_linear(model).map_err(|e| format!("cannot build {what}: {}", linear_error(e)))?;
-    let propagator = HybridPropagator::new(std::sync::Arc::new(hm), switching.options())
+    let propagator = SwitchingPropagator::new(model, switching.options(), switching.sheave_model())
         .map_err(|e| format!("cannot build {what}: {}", linear_error(e)))?;
     let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; model.outputs.len()];
     let mut cells = Vec::new();
@@ -736,22 +758,23 @@ impl<'a> Cursor<'a> {
     }
 }
 
-/// 2: the switching options and the switching model's state (q, qd, pattern, peak). The
-/// `slack` and `friction` switches are stored as i32 0 (false) / 1 (true), as when they
-/// were Integer parameters: the layout did not change when they became Boolean, so states
-/// saved by either build restore in the other.
-const SNAPSHOT_VERSION: u8 = 2;
+/// 3: the switching options (the `slack`, `friction` and `sheave_inertia` switches as i32
+/// 0 / 1) and the switching model's state: the full model's (q, qd, pattern) or the
+/// quasi-static model's (phi, phi', rope and bearing states, held sheave angles), and
+/// peak_tension. Version 2 (no `sheave_inertia`, the full model only) is refused.
+const SNAPSHOT_VERSION: u8 = 3;
 
 /// The propagator part of a saved state.
 enum Saved {
     Linear(Vec<f64>),
-    /// q, qd, pattern, peak_tension.
-    Hybrid(DVector<f64>, DVector<f64>, Pattern, f64),
+    /// The switching model's state, peak_tension.
+    Switching(SwitchingState, f64),
 }
 
 impl Numerics {
-    /// Put a saved propagator state back; on failure nothing changes.
-    fn restore(&mut self, state: Saved) -> Result<(), String> {
+    /// Put a saved propagator state back (inputs `u` at its time); on failure nothing
+    /// changes.
+    fn restore(&mut self, state: Saved, u: &[f64; N_INPUTS]) -> Result<(), String> {
         match (state, self.propagator.as_mut(), self.hybrid.as_mut()) {
             (Saved::Linear(s), Some(p), _) => {
                 let old = p.snapshot();
@@ -761,9 +784,9 @@ impl Numerics {
                 }
                 Ok(())
             }
-            (Saved::Hybrid(q, qd, pattern, peak), None, Some(h)) => {
+            (Saved::Switching(state, peak), None, Some(h)) => {
                 // restore_state checks everything before it changes anything.
-                h.propagator.restore_state(&q, &qd, pattern).map_err(linear_error)?;
+                h.propagator.restore_state(&state, u).map_err(linear_error)?;
                 h.peak = peak;
                 Ok(())
             }
@@ -881,6 +904,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::Slack => self.switching.slack,
             Role::Friction => self.switching.friction,
+            Role::SheaveInertia => self.switching.sheave_inertia,
             Role::AnySlack => self.n_slack > 0,
             r => unreachable!("{r:?} is not a Boolean variable"),
         }
@@ -946,7 +970,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     fn check_boolean(&self, var: usize, _value: bool) -> Result<(), String> {
         match self.roles[var] {
             // Either value is an option setting.
-            Role::Slack | Role::Friction => Ok(()),
+            Role::Slack | Role::Friction | Role::SheaveInertia => Ok(()),
             r => Err(format!("{r:?} is not a Boolean parameter")),
         }
     }
@@ -955,6 +979,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         match self.roles[var] {
             Role::Slack => self.switching.slack = value,
             Role::Friction => self.switching.friction = value,
+            Role::SheaveInertia => self.switching.sheave_inertia = value,
             r => unreachable!("{r:?} cannot be set as Boolean"),
         }
         self.invalidate();
@@ -1077,6 +1102,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         b.i32(self.integrator);
         b.i32(self.switching.slack as i32);
         b.i32(self.switching.friction as i32);
+        b.i32(self.switching.sheave_inertia as i32);
         b.f64s(&[self.switching.event_tolerance, self.switching.peak_tolerance]);
         b.f64s(&self.u);
         b.f64s(&self.du);
@@ -1089,18 +1115,30 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                     b.f64s(&p.snapshot());
                 }
                 (None, Some(h)) => {
-                    b.0.push(2);
-                    let p = &h.propagator;
-                    b.f64s(p.q().as_slice());
-                    b.f64s(p.qd().as_slice());
-                    let pattern = p.pattern();
-                    b.0.extend_from_slice(&(pattern.slack.len() as u32).to_le_bytes());
-                    b.flags(&pattern.slack);
-                    b.0.extend_from_slice(&(pattern.bearings.len() as u32).to_le_bytes());
-                    b.0.extend(pattern.bearings.iter().map(|br| match br {
+                    let bearing = |br: &Bearing| match br {
                         Bearing::Stuck => 0u8,
                         Bearing::Slipping(s) => *s as u8,
-                    }));
+                    };
+                    match h.propagator.state() {
+                        SwitchingState::Full(q, qd, pattern) => {
+                            b.0.push(2);
+                            b.f64s(q.as_slice());
+                            b.f64s(qd.as_slice());
+                            b.0.extend_from_slice(&(pattern.slack.len() as u32).to_le_bytes());
+                            b.flags(&pattern.slack);
+                            b.0.extend_from_slice(&(pattern.bearings.len() as u32).to_le_bytes());
+                            b.0.extend(pattern.bearings.iter().map(bearing));
+                        }
+                        SwitchingState::QuasiStatic(st) => {
+                            b.0.push(3);
+                            b.f64s(&[st.phi, st.phi_rate]);
+                            b.0.extend_from_slice(&(st.rope_slack.len() as u32).to_le_bytes());
+                            b.flags(&st.rope_slack);
+                            b.0.extend_from_slice(&(st.bearings.len() as u32).to_le_bytes());
+                            b.0.extend(st.bearings.iter().map(bearing));
+                            b.f64s(&st.alpha_fixed);
+                        }
+                    }
                     b.f64s(&[h.peak]);
                 }
                 (None, None) => unreachable!("numerics have a propagator"),
@@ -1141,11 +1179,12 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         };
         let slack = switch("slack", c.i32()?)?;
         let friction = switch("friction", c.i32()?)?;
+        let sheave_inertia = switch("sheave_inertia", c.i32()?)?;
         let tolerances = c.f64s()?;
         let [event_tolerance, peak_tolerance] = tolerances[..] else {
             return Err("the state's tolerances have the wrong length".into());
         };
-        let switching = Switching { slack, friction, event_tolerance, peak_tolerance };
+        let switching = Switching { slack, friction, event_tolerance, peak_tolerance, sheave_inertia };
         switching.check()?;
         let u = c.f64s()?;
         let du = c.f64s()?;
@@ -1154,29 +1193,44 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         }
         let value_set = c.flags::<N_INPUTS>()?;
         let slope_set = c.flags::<N_INPUTS>()?;
+        let u_now: [f64; N_INPUTS] = u.clone().try_into().expect("length checked");
         let prop_state = match c.take(1)?[0] {
             0 => None,
             1 if !switching.on() => Some(Saved::Linear(c.f64s()?)),
-            2 if switching.on() => {
-                let q = DVector::from_vec(c.f64s()?);
-                let qd = DVector::from_vec(c.f64s()?);
-                let n_seg = c.u32()? as usize;
-                let slack = c.take(n_seg)?.iter().map(|&b| b != 0).collect();
-                let n_b = c.u32()? as usize;
-                let bearings = c
-                    .take(n_b)?
-                    .iter()
-                    .map(|&b| match b as i8 {
-                        0 => Ok(Bearing::Stuck),
-                        s @ (1 | -1) => Ok(Bearing::Slipping(s)),
-                        s => Err(format!("invalid bearing state {s}")),
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
+            k @ (2 | 3) if switching.on() && (k == 2) == sheave_inertia => {
+                let bearings = |c: &mut Cursor| -> Result<Vec<Bearing>, String> {
+                    let n_b = c.u32()? as usize;
+                    c.take(n_b)?
+                        .iter()
+                        .map(|&b| match b as i8 {
+                            0 => Ok(Bearing::Stuck),
+                            s @ (1 | -1) => Ok(Bearing::Slipping(s)),
+                            s => Err(format!("invalid bearing state {s}")),
+                        })
+                        .collect()
+                };
+                let state = if k == 2 {
+                    let q = DVector::from_vec(c.f64s()?);
+                    let qd = DVector::from_vec(c.f64s()?);
+                    let n_seg = c.u32()? as usize;
+                    let slack = c.take(n_seg)?.iter().map(|&b| b != 0).collect();
+                    SwitchingState::Full(q, qd, Pattern { slack, bearings: bearings(&mut c)? })
+                } else {
+                    let phi = c.f64s()?;
+                    let [phi, phi_rate] = phi[..] else {
+                        return Err("the state's stinger rotation has the wrong length".into());
+                    };
+                    let n_ropes = c.u32()? as usize;
+                    let rope_slack = c.take(n_ropes)?.iter().map(|&b| b != 0).collect();
+                    let bearings = bearings(&mut c)?;
+                    let alpha_fixed = c.f64s()?;
+                    SwitchingState::QuasiStatic(QuasiStaticState { phi, phi_rate, rope_slack, bearings, alpha_fixed })
+                };
                 let peak = c.f64s()?;
                 let [peak] = peak[..] else {
                     return Err("the state's peak tension has the wrong length".into());
                 };
-                Some(Saved::Hybrid(q, qd, Pattern { slack, bearings }, peak))
+                Some(Saved::Switching(state, peak))
             }
             k => return Err(format!("invalid propagator state kind {k} for slack = {slack}, friction = {friction}")),
         };
@@ -1190,11 +1244,11 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         if let Some(state) = prop_state {
             if self.numerics_match(&params, damping_model, integrator, &switching) {
                 let n = self.numerics.as_mut().expect("matched");
-                n.restore(state)?;
+                n.restore(state, &u_now)?;
             } else {
                 Self::check_parameter_values(&params)?;
                 let mut n = Self::build_numerics(&params, damping_model, integrator, switching)?;
-                n.restore(state)?;
+                n.restore(state, &u_now)?;
                 self.numerics = Some(n);
             }
         }
@@ -1402,7 +1456,7 @@ mod tests {
         let outs = outputs();
         let mut a = running(2);
         let mut b = started(&[("slack", false), ("friction", false)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);
-        assert!(b.pattern().is_none());
+        assert!(b.slack_segments().is_none());
         for k in 0..40 {
             drive(&mut a, k);
             drive(&mut b, k);
@@ -1423,7 +1477,7 @@ mod tests {
         let outs = outputs();
         let mut lin = running(2);
         let mut hy = started(&[("slack", true)], &[]);
-        assert!(hy.pattern().is_some_and(|p| p.n_slack() == 0));
+        assert!(hy.slack_segments().is_some_and(|s| s.iter().all(|&x| !x)));
         for k in 0..3 {
             lin.update_outputs().unwrap();
             hy.update_outputs().unwrap();
@@ -1438,34 +1492,41 @@ mod tests {
         }
     }
 
-    /// Snapshots of version 1 (before the switching options) are refused with a message.
+    /// Snapshots of versions 1 (before the switching options) and 2 (before
+    /// `sheave_inertia`) are refused with a message.
     #[test]
-    fn snapshots_of_the_previous_version_are_refused() {
+    fn snapshots_of_previous_versions_are_refused() {
         let a = running(2);
-        let mut snap = a.snapshot();
-        snap[0] = 1;
-        let e = Fmu::new().restore(&snap).unwrap_err();
-        assert!(e.contains("model state version 1 is not 2"), "{e}");
+        for old in [1, 2] {
+            let mut snap = a.snapshot();
+            snap[0] = old;
+            let e = Fmu::new().restore(&snap).unwrap_err();
+            assert!(e.contains(&format!("model state version {old} is not 3")), "{e}");
+        }
     }
 
-    /// The Boolean switches keep the v2 layout (i32 0/1 after damping_model and
-    /// integrator, as when they were Integer parameters), round-trip, and a saved flag
-    /// other than 0 and 1 is refused naming the switch.
+    /// The Boolean switches are saved as i32 0/1 after damping_model and integrator
+    /// (slack, friction, sheave_inertia), round-trip with the state of the sheave model in
+    /// use, and a saved flag other than 0 and 1 is refused naming the switch.
     #[test]
-    fn snapshots_keep_the_switches_as_v2_did() {
-        let a = started(&[("slack", true)], &[]);
-        let snap = a.snapshot();
-        // version, phase, the parameters (u32 count + f64s), damping_model, integrator.
-        let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4;
-        assert_eq!(&snap[at..at + 8], &[1, 0, 0, 0, 0, 0, 0, 0], "slack = 1, friction = 0 as i32");
-        let mut b = Fmu::new();
-        b.restore(&snap).unwrap();
-        assert!(b.get_boolean(var("slack")) && !b.get_boolean(var("friction")));
-        assert!(b.pattern().is_some(), "the switching model is back");
-        let mut bad = snap.clone();
-        bad[at + 4] = 2;
-        let e = Fmu::new().restore(&bad).unwrap_err();
-        assert!(e.contains("friction = 2 in the saved state: must be 0 (false) or 1 (true)"), "{e}");
+    fn snapshots_keep_the_switches_and_the_sheave_model() {
+        for inertia in [false, true] {
+            let a = started(&[("slack", true), ("sheave_inertia", inertia)], &[]);
+            let snap = a.snapshot();
+            // version, phase, the parameters (u32 count + f64s), damping_model, integrator.
+            let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4;
+            assert_eq!(&snap[at..at + 12], &[1, 0, 0, 0, 0, 0, 0, 0, u8::from(inertia), 0, 0, 0], "slack, friction, sheave_inertia as i32");
+            let mut b = Fmu::new();
+            b.restore(&snap).unwrap();
+            assert!(b.get_boolean(var("slack")) && !b.get_boolean(var("friction")));
+            assert_eq!(b.get_boolean(var("sheave_inertia")), inertia);
+            assert_eq!(b.switching_state(), a.switching_state(), "the switching model is back as it was");
+            assert!(matches!(b.switching_state(), Some(SwitchingState::Full(..))) == inertia);
+            let mut bad = snap.clone();
+            bad[at + 4] = 2;
+            let e = Fmu::new().restore(&bad).unwrap_err();
+            assert!(e.contains("friction = 2 in the saved state: must be 0 (false) or 1 (true)"), "{e}");
+        }
     }
 
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.

@@ -18,6 +18,7 @@ pub const VR_SLACK: u32 = 2002;
 pub const VR_FRICTION: u32 = 2003;
 pub const VR_EVENT_TOLERANCE: u32 = 2004;
 pub const VR_PEAK_TOLERANCE: u32 = 2005;
+pub const VR_SHEAVE_INERTIA: u32 = 2006;
 /// Default of `event_tolerance` [s] and `peak_tolerance` [N] (`HybridOptions::default`).
 pub const DEFAULT_EVENT_TOLERANCE: f64 = 1e-6;
 pub const DEFAULT_PEAK_TOLERANCE: f64 = 100.0;
@@ -160,6 +161,16 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         Some(crate::poly::format_number(DEFAULT_PEAK_TOLERANCE)),
         "N",
         "accuracy of peak_tension between communication points when slack or friction is on (positive)".into(),
+    );
+    push(
+        "sheave_inertia".into(),
+        VR_SHEAVE_INERTIA,
+        "parameter",
+        "fixed",
+        "Boolean",
+        Some("false".into()),
+        "",
+        "with slack or friction on: false = quasi-static sheaves (in moment balance, only the stinger dynamic; fast), true = every sheave with its own inertia (the full switching model; slow, for small reevings and checks; docs/hybrid.md)".into(),
     );
     v
 }

@@ -2,27 +2,30 @@
 //! functions of a packaged FMU of the paper reeving with damping
 //! (`generator/tests/data/paper_slack.toml`), driven by a heave motion violent enough
 //! (accelerations above g) to slacken its rope again and again:
-//! - the outputs against the library's switching model (`hangoff_linear::hybrid`) run on
-//!   the generator's interpreted model with the same inputs: the same pattern, a load cell
-//!   of exactly 0 while its segment is slack, the same tensions;
+//! - the outputs against the library's switching model (`hangoff_linear::switching`) run
+//!   on the generator's interpreted model with the same inputs, for both sheave models
+//!   (quasi-static, the default, and `sheave_inertia` = true): the same slack segments, a
+//!   load cell of exactly 0 while its segment is slack, the same tensions;
 //! - `any_slack`/`slack_segments`/`min_tension` consistent; `peak_tension` above every
 //!   communication-point tension of its step, also of a finer run;
 //! - 1 s and 0.1 s communication steps give the same state at common points;
 //! - saved states round-trip bit for bit through serialisation into another instance;
 //! - the options are Boolean parameters (fixed, default false) and `any_slack` a Boolean
-//!   output; bad tolerances are refused with the variable named; without damping the
-//!   switching model's refusal of a defective state matrix is an fmi2Error with its
-//!   message; fmpy validates the FMU, and its own simulation with `slack` = True reads
+//!   output; bad tolerances are refused with the variable named; without damping the full
+//!   model's refusal of a defective state matrix is an fmi2Error with its message (the
+//!   quasi-static model runs undamped); friction runs on a moving ship with quasi-static
+//!   sheaves and chatters into an fmi2Error with the full model; fmpy validates the FMU, and its own simulation with `slack` = True reads
 //!   `any_slack` as a bool that goes true and false again.
 
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::{Arc, OnceLock};
+use std::sync::OnceLock;
 
 use hangoff::fmi::{Causality, Fmu, Initial, Instance, Value, Variability, VariableKind};
 use hangoff::package::{build_fmu, PackageOptions};
 use hangoff_generator::Reeving;
-use hangoff_linear::hybrid::{HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::hybrid::HybridOptions;
+use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::statics::static_equilibrium;
 use hangoff_tests::{python, workspace_root};
 use nalgebra::DVector;
@@ -132,9 +135,10 @@ fn step(inst: &mut Instance<'_>, t: f64, h: f64) -> Result<(), hangoff::fmi::Fmi
     inst.do_step(t, h, true)
 }
 
-/// The points of a run with slack on at communication step 1/n s for `seconds`.
-fn run(n: usize, seconds: usize) -> Vec<Point> {
-    let mut inst = started("slack", &slack_on());
+/// The points of a run with slack on at communication step 1/n s for `seconds`, with the
+/// full model when `inertia` (parameter `sheave_inertia`).
+fn run_with(n: usize, seconds: usize, inertia: bool) -> Vec<Point> {
+    let mut inst = started("slack", &[("slack", true.into()), ("sheave_inertia", inertia.into())]);
     let h = 1.0 / n as f64;
     let mut points = vec![read(&mut inst, 0.0)];
     for i in 0..n * seconds {
@@ -143,6 +147,10 @@ fn run(n: usize, seconds: usize) -> Vec<Point> {
         points.push(read(&mut inst, (i + 1) as f64 / n as f64));
     }
     points
+}
+
+fn run(n: usize, seconds: usize) -> Vec<Point> {
+    run_with(n, seconds, false)
 }
 
 fn coarse() -> &'static [Point] {
@@ -156,28 +164,33 @@ fn fine() -> &'static [Point] {
 }
 
 /// The library's switching model on the interpreted model, driven like the FMU at 1 s:
-/// per integer second, (pattern's slack flags, segment tensions, phi).
-fn reference() -> Vec<(Vec<bool>, Vec<f64>, f64)> {
+/// per integer second, (slack flags, segment tensions, phi).
+fn reference(sheaves: SheaveModel, options: HybridOptions) -> Vec<(Vec<bool>, Vec<f64>, f64)> {
     let r = Reeving::load(&reeving_path()).unwrap();
     let p = r.model.parameter_values(None);
     let m = r.linear_model_with(&p, r.model.damping_for(None));
     let q = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
-    let mut hp = HybridPropagator::new(Arc::new(HybridModel::from_linear(&m).unwrap()), HybridOptions::default()).unwrap();
+    let mut hp = SwitchingPropagator::new(&m, options, sheaves).unwrap();
     hp.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
-    let mut out = vec![(hp.pattern().slack.clone(), hp.tensions(&[0.0; 9]), hp.q()[0])];
+    let mut out = vec![(hp.slack_segments(), hp.tensions(&[0.0; 9]), hp.phi())];
     for k in 0..30 {
         let (u, s) = inputs(k as f64);
         hp.step(&u, &s, 1.0).unwrap();
         let (u1, _) = inputs(k as f64 + 1.0);
-        out.push((hp.pattern().slack.clone(), hp.tensions(&u1), hp.q()[0]));
+        out.push((hp.slack_segments(), hp.tensions(&u1), hp.phi()));
     }
     out
 }
 
 #[test]
 fn slack_outputs_follow_the_switching_model() {
-    let pts = coarse();
-    let reference = reference();
+    let full = run_with(1, 30, true);
+    for (pts, sheaves) in [(coarse(), SheaveModel::QuasiStatic), (&full[..], SheaveModel::Full)] {
+        check_against_the_library(pts, &reference(sheaves, HybridOptions::default()), sheaves);
+    }
+}
+
+fn check_against_the_library(pts: &[Point], reference: &[(Vec<bool>, Vec<f64>, f64)], sheaves: SheaveModel) {
     // The rope goes slack and taut again, more than once.
     let slack_points = pts.iter().filter(|p| p.any_slack).count();
     let taut_again = pts.windows(2).filter(|w| w[0].any_slack && !w[1].any_slack).count();
@@ -185,9 +198,9 @@ fn slack_outputs_follow_the_switching_model() {
     let n_seg = reference[0].0.len();
     let dead_end = n_seg - 1; // the load cell sits at the dead end, the cable's last segment
     let scale = pts.iter().map(|p| p.peak_tension).fold(0.0, f64::max);
-    for (p, (slack, tensions, phi)) in pts.iter().zip(&reference) {
+    for (p, (slack, tensions, phi)) in pts.iter().zip(reference) {
         let n_slack = slack.iter().filter(|&&s| s).count() as i32;
-        assert_eq!(p.slack_segments, n_slack, "t = {}: {p:?}, reference {slack:?}", p.t);
+        assert_eq!(p.slack_segments, n_slack, "{sheaves:?} t = {}: {p:?}, reference {slack:?}", p.t);
         assert_eq!(p.any_slack, n_slack > 0, "{p:?}");
         if slack[dead_end] {
             assert_eq!(p.load_cell.to_bits(), 0.0f64.to_bits(), "a slack load-cell segment reads exactly 0: {p:?}");
@@ -321,28 +334,56 @@ fn options_off_report_no_slack_and_the_linear_peak() {
 }
 
 #[test]
-fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
-    // Friction alone (no slack): a run with constant inputs stays at its static state
-    // (every bearing stuck); on a mild motion the paper's light sheaves may stick and slip
-    // faster than the event cap allows (the switching model's limit, docs/hybrid.md):
-    // then the step is an fmi2Error naming the chattering, never a panic or NaN.
-    let mut inst = started("friction", &[("friction", true.into()), ("friction_coefficient", 0.01.into())]);
-    let p0 = read(&mut inst, 0.0);
-    let mut rest = fmu().instantiate("rest", false, true).unwrap();
-    rest.setup_experiment(None, 0.0, None).unwrap();
-    rest.enter_initialization_mode().unwrap();
-    rest.set_boolean("friction", true).unwrap();
-    rest.exit_initialization_mode().unwrap();
+fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_quasi_static_sheaves() {
+    // Friction alone (no slack): constant inputs keep the static state (every bearing
+    // stuck); a mild heave runs with quasi-static sheaves (the default) with the outputs of
+    // the library's model, and the full model's light sheaves stick and slip faster than
+    // its event cap allows: an fmi2Error naming the chattering, never a panic or NaN.
+    let friction = [("friction", Value::from(true)), ("friction_coefficient", 0.01.into())];
+    let p0 = read(&mut started("friction", &friction), 0.0);
+    let mut rest = started("rest", &friction);
     for i in 0..20 {
         rest.do_step(i as f64, 1.0, true).unwrap();
     }
     let r = read(&mut rest, 20.0);
     assert!((r.load_cell - p0.load_cell).abs() <= 1e-9 * p0.load_cell, "{r:?} vs {p0:?}");
+    let mild = |t: f64| [0.0, 0.1 * (W * t).sin(), 0.0, 0.0, 0.1 * W * (W * t).cos(), 0.0, 0.0, -0.1 * W * W * (W * t).sin(), 0.0];
+    // The library's quasi-static model with the same (held) inputs and friction.
+    let reeving = Reeving::load(&reeving_path()).unwrap();
+    let mut p = reeving.model.parameter_values(None);
+    let fr = reeving.model.parameters.iter().position(|q| q.name == "friction_coefficient");
+    let mut m = reeving.linear_model_with(&p, reeving.model.damping_for(None));
+    match fr {
+        Some(i) => {
+            p[i] = 0.01;
+            m = reeving.linear_model_with(&p, reeving.model.damping_for(None));
+        }
+        None => m.friction_coefficient = 0.01,
+    }
+    let q = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
+    let options = HybridOptions { slack: false, friction: true, ..Default::default() };
+    let mut lib = SwitchingPropagator::new(&m, options, SheaveModel::QuasiStatic).unwrap();
+    lib.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
+    let mut qs = started("friction", &friction);
+    let mut switches = 0;
     for i in 0..50 {
         let t = i as f64 * 0.1;
-        let u = [0.0, 0.1 * (W * t).sin(), 0.0, 0.0, 0.1 * W * (W * t).cos(), 0.0, 0.0, -0.1 * W * W * (W * t).sin(), 0.0];
-        inst.set_reals(&INPUT_VRS, &u).unwrap();
-        if let Err(e) = inst.do_step(t, 0.1, true) {
+        qs.set_reals(&INPUT_VRS, &mild(t)).unwrap();
+        qs.do_step(t, 0.1, true).unwrap();
+        lib.step(&mild(t), &[0.0; 9], 0.1).unwrap();
+        switches += lib.last_events().len();
+        let pt = read(&mut qs, t);
+        let dead_end = lib.tensions(&mild(t)).len() - 1;
+        let expected = lib.tensions(&mild(t))[dead_end];
+        assert!((pt.load_cell - expected).abs() <= 1e-6 * expected.abs(), "t = {t}: {} vs {expected}", pt.load_cell);
+        assert!(pt.phi.is_finite() && pt.slack_segments == 0, "{pt:?}");
+    }
+    assert!(switches > 0, "the bearings stick and slip on this heave");
+    let mut full = started("full", &[("friction", true.into()), ("friction_coefficient", 0.01.into()), ("sheave_inertia", true.into())]);
+    for i in 0..50 {
+        let t = i as f64 * 0.1;
+        full.set_reals(&INPUT_VRS, &mild(t)).unwrap();
+        if let Err(e) = full.do_step(t, 0.1, true) {
             let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
             assert!(
                 logged.iter().any(|m| m.contains("the switching model (slack = false, friction = true) failed") && m.contains("(chattering)")),
@@ -350,7 +391,7 @@ fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
             );
             return;
         }
-        let p = read(&mut inst, t);
+        let p = read(&mut full, t);
         assert!(p.load_cell.is_finite() && p.phi.is_finite() && p.slack_segments == 0, "{p:?}");
     }
 }
@@ -361,7 +402,7 @@ fn friction_sticks_at_rest_and_refuses_chattering_as_an_error() {
 #[test]
 fn the_options_are_boolean_parameters_and_any_slack_a_boolean_output() {
     let md = fmu().model_description();
-    for name in ["slack", "friction"] {
+    for name in ["slack", "friction", "sheave_inertia"] {
         let v = md.variable(name).unwrap();
         assert_eq!((v.causality, v.variability, v.initial), (Causality::Parameter, Variability::Fixed, Some(Initial::Exact)), "{name}");
         assert!(matches!(v.kind, VariableKind::Boolean { start: Some(false), .. }), "{name}: {:?}", v.kind);
@@ -418,7 +459,14 @@ fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
         .split(", ")
         .find_map(|s| s.split_once(" = ").filter(|x| x.1 == "none").map(|x| x.0.parse().unwrap()))
         .unwrap_or_else(|| panic!("no damping model none in {d}"));
-    let mut inst = started("undamped", &[("slack", true.into()), ("damping_model", none.into())]);
+    // The quasi-static model has one DOF and no such trouble: it runs undamped.
+    let mut qs = started("undamped", &[("slack", true.into()), ("damping_model", none.into())]);
+    for i in 0..100 {
+        step(&mut qs, i as f64 * 0.1, 0.1).unwrap();
+        let p = read(&mut qs, 0.0);
+        assert!(p.load_cell.is_finite() && p.phi.is_finite(), "{p:?}");
+    }
+    let mut inst = started("undamped", &[("slack", true.into()), ("damping_model", none.into()), ("sheave_inertia", true.into())]);
     let h = 0.1;
     let mut failed = None;
     for i in 0..300 {
