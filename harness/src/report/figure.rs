@@ -41,6 +41,13 @@ pub struct Marker {
     pub label: String,
 }
 
+/// A shaded interval `[from, to]` of the x axis (e.g. a slack event).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Span {
+    pub from: f64,
+    pub to: f64,
+}
+
 /// One transfer function of a magnitude/phase plot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BodeSeries {
@@ -68,6 +75,9 @@ pub enum Plot {
     CrossCovariance { x_label: String, y_label: String, lag: Vec<f64>, values: Vec<f64>, best_lag: Option<f64> },
     /// Peak pairs: measured (x) against predicted (y), with the line y = x.
     PeakScatter { x_label: String, y_label: String, x: Vec<f64>, y: Vec<f64> },
+    /// Time traces over shaded intervals (labelled `shaded_label` in the legend), with
+    /// optional marked points (e.g. the snap-load peaks after slack events).
+    ShadedTimeTraces { x_label: String, y_label: String, series: Vec<Series>, shaded: Vec<Span>, shaded_label: String, points: Option<Series> },
     /// Magnitude (top) and phase (bottom) against frequency, with vertical markers.
     MagnitudePhase { x_label: String, magnitude_label: String, series: Vec<BodeSeries>, markers: Vec<Marker>, log_x: bool, log_magnitude: bool },
 }
@@ -147,6 +157,18 @@ impl Figure {
                     finite(self, &format!("power row {i}"), "value", row)?;
                 }
                 Ok(())
+            }
+            Plot::ShadedTimeTraces { series, shaded, points, .. } => {
+                if series.is_empty() {
+                    return Err(self.err("no series to plot"));
+                }
+                series.iter().try_for_each(series_ok)?;
+                for (i, sp) in shaded.iter().enumerate() {
+                    if !(sp.from.is_finite() && sp.to.is_finite() && sp.to >= sp.from) {
+                        return Err(self.err(format!("shaded interval {i} is not finite or ends before it starts")));
+                    }
+                }
+                points.iter().try_for_each(series_ok)
             }
             Plot::CrossCovariance { lag, values, .. } => series_ok(&Series::new("cross-covariance", lag.clone(), values.clone())),
             Plot::PeakScatter { x, y, .. } => series_ok(&Series::new("peak pairs", x.clone(), y.clone())),

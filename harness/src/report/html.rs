@@ -4,8 +4,9 @@
 //!
 //! ```text
 //! <target>/index.html     the page: title, metadata table, table of figures, notes,
-//!                         every figure as inline SVG with its caption, and the figures that
-//!                         could not be computed or drawn with the reason
+//!                         the data tables (when there are any), every figure as inline SVG
+//!                         with its caption, and the figures that could not be computed or
+//!                         drawn with the reason
 //! <target>/figures.json   every figure's data (what was plotted, undecimated), the notes,
 //!                         the metadata and the list of figures not computed
 //! <target>/png/<id>.png   only with WriteOptions::png
@@ -36,6 +37,18 @@ pub struct MissingFigure {
     pub reason: String,
 }
 
+/// A table of the report (e.g. one row per slack event): column heads and rows of text.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table {
+    /// Identifier: letters, digits, `-` and `_` (the anchor `table-<id>`).
+    pub id: String,
+    pub title: String,
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+    /// Shown under the table; with no rows it is shown instead of the table.
+    pub caption: String,
+}
+
 /// A report being assembled.
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct Report {
@@ -45,6 +58,9 @@ pub struct Report {
     /// Free-text notes (one paragraph each).
     pub notes: Vec<String>,
     pub figures: Vec<Figure>,
+    /// Data tables, shown before the figures (none in most reports).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tables: Vec<Table>,
     /// Figures the analysis could not compute, with the reason.
     pub missing: Vec<MissingFigure>,
     /// Companion files written beside the page (name, content), e.g. the data analysed.
@@ -98,6 +114,12 @@ impl Report {
         self
     }
 
+    /// Add a data table.
+    pub fn table(&mut self, table: Table) -> &mut Self {
+        self.tables.push(table);
+        self
+    }
+
     /// A companion file `name` (a plain file name, not `index.html`, `figures.json` or
     /// `png`) written into the report directory with the page, atomically with it.
     pub fn attach(&mut self, name: impl Into<String>, content: impl Into<String>) -> &mut Self {
@@ -126,6 +148,15 @@ impl Report {
         for id in self.figures.iter().map(|f| &f.id).chain(self.missing.iter().map(|m| &m.id)) {
             if !ids.insert(id.as_str()) {
                 return Err(report_err(format!("figure id `{id}` is used twice")));
+            }
+        }
+        let mut table_ids = std::collections::HashSet::new();
+        for t in &self.tables {
+            if t.id.is_empty() || !t.id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') || !table_ids.insert(t.id.as_str()) {
+                return Err(report_err(format!("table id `{}`: not letters, digits, `-` and `_` (or used twice)", t.id)));
+            }
+            if let Some(i) = t.rows.iter().position(|r| r.len() != t.columns.len()) {
+                return Err(report_err(format!("table `{}`: row {i} has {} cells for {} columns", t.id, t.rows[i].len(), t.columns.len())));
             }
         }
         let mut names = std::collections::HashSet::new();
@@ -173,7 +204,7 @@ impl Report {
         }
 
         let html = self.html(&drawn, &not_drawn, options.png);
-        let json = json!({
+        let mut json = json!({
             "title": self.title,
             "generated_by": format!("hangoff {}", env!("CARGO_PKG_VERSION")),
             "metadata": self.metadata.iter().map(|(k, v)| json!({"key": k, "value": v})).collect::<Vec<_>>(),
@@ -181,6 +212,9 @@ impl Report {
             "figures": self.figures,
             "not_computed": not_drawn,
         });
+        if !self.tables.is_empty() {
+            json["tables"] = json!(self.tables);
+        }
         let write = |file: &str, text: &str| -> Result<(), ReportError> {
             let p = tmp.path().join(file);
             std::fs::write(&p, text).map_err(|source| ReportError::Io { path: p, source })
@@ -246,6 +280,32 @@ impl Report {
         } else {
             for note in &self.notes {
                 let _ = writeln!(h, "<p class=\"note\">{}</p>", esc(note));
+            }
+        }
+        if !self.tables.is_empty() {
+            h.push_str("<h2 id=\"tables\">Tables</h2>\n");
+            for t in &self.tables {
+                let _ = writeln!(h, "<section class=\"table\" id=\"table-{}\">\n<h3>{}</h3>", esc(&t.id), esc(&t.title));
+                if !t.rows.is_empty() {
+                    h.push_str("<table class=\"data\">\n<thead><tr>");
+                    for c in &t.columns {
+                        let _ = write!(h, "<th>{}</th>", esc(c));
+                    }
+                    h.push_str("</tr></thead>\n<tbody>\n");
+                    for r in &t.rows {
+                        h.push_str("<tr>");
+                        for c in r {
+                            let _ = write!(h, "<td>{}</td>", esc(c));
+                        }
+                        h.push_str("</tr>\n");
+                    }
+                    h.push_str("</tbody>\n</table>\n");
+                }
+                if !t.caption.is_empty() {
+                    let class = if t.rows.is_empty() { "empty" } else { "caption" };
+                    let _ = writeln!(h, "<p class=\"{class}\">{}</p>", esc(&t.caption));
+                }
+                h.push_str("</section>\n");
             }
         }
         h.push_str("<h2 id=\"figures\">Figures</h2>\n");
@@ -317,6 +377,7 @@ fn kind(p: &Plot) -> &'static str {
         Plot::CrossCovariance { .. } => "cross-covariance",
         Plot::PeakScatter { .. } => "peak pairs",
         Plot::MagnitudePhase { .. } => "magnitude and phase",
+        Plot::ShadedTimeTraces { .. } => "time traces, shaded intervals",
     }
 }
 

@@ -3,7 +3,7 @@
 //!
 //! - [`figure`]: the figure data model ([`Figure`], [`Plot`]): time traces, spectra (plain and
 //!   binned), spectrogram heat maps, cross-covariance against lag, scatter of peak pairs,
-//!   magnitude/phase plots with vertical markers. Plain numbers in, so any module can fill
+//!   magnitude/phase plots with vertical markers, time traces over shaded intervals. Plain numbers in, so any module can fill
 //!   them; every field says its unit in its axis label.
 //! - [`plot`]: rendering a figure to an SVG string or a PNG file.
 //! - [`html`]: the report writer: one HTML page (SVG inline, no external resources), a table
@@ -18,8 +18,8 @@ pub mod font;
 pub mod html;
 pub mod plot;
 
-pub use figure::{BodeSeries, EnergyBar, Figure, Marker, Plot, Series};
-pub use html::{Report, WriteOptions, Written};
+pub use figure::{BodeSeries, EnergyBar, Figure, Marker, Plot, Series, Span};
+pub use html::{Report, Table, WriteOptions, Written};
 pub use plot::{render_png, render_svg, PlotSize};
 
 use std::path::PathBuf;

@@ -122,6 +122,9 @@ fn draw_figure<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) 
         Plot::Spectrogram { x_label, y_label, colour_label, times, frequencies, power, log } => {
             spectrogram(root, &fig.title, x_label, y_label, colour_label, times, frequencies, power, *log)
         }
+        Plot::ShadedTimeTraces { x_label, y_label, series, shaded, shaded_label, points } => {
+            shaded_traces(root, &fig.title, x_label, y_label, series, shaded, shaded_label, points.as_ref(), &fig.id)
+        }
         Plot::CrossCovariance { x_label, y_label, lag, values, best_lag } => {
             let markers: Vec<(f64, String)> = best_lag.iter().map(|l| (*l, format!("best lag {}", tick(l)))).collect();
             let s = [Series::new("cross-covariance", lag.clone(), values.clone())];
@@ -275,6 +278,54 @@ where
         legend(&mut chart)?;
     }
     Ok(())
+}
+
+/// Lines over shaded x intervals (each at least a pixel wide: outlined too), with points.
+#[allow(clippy::too_many_arguments)]
+fn shaded_traces<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    shaded: &[super::figure::Span],
+    shaded_label: &str,
+    points: Option<&Series>,
+    id: &str,
+) -> Res {
+    let kept: Vec<(String, Vec<(f64, f64)>)> = series.iter().map(|s| (s.name.clone(), decimate(&s.x, &s.y))).collect();
+    let xr = range(kept.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)), false).ok_or_else(|| format!("{id}: no point to plot"))?;
+    let yr = range(kept.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).chain(points.iter().flat_map(|s| s.y.iter().copied())), false)
+        .ok_or_else(|| format!("{id}: no point to plot"))?;
+    let mut chart = builder(area, title).build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(e)?;
+    mesh(&mut chart, x_label, y_label)?;
+    let shade = RGBColor(255, 160, 60);
+    let visible: Vec<(f64, f64)> = shaded.iter().map(|s| (s.from.max(xr.0), s.to.min(xr.1))).filter(|(a, b)| b >= a).collect();
+    if !visible.is_empty() {
+        chart
+            .draw_series(visible.iter().map(|&(a, b)| Rectangle::new([(a, yr.0), (b, yr.1)], shade.mix(0.3).filled())))
+            .map_err(e)?
+            .label(shaded_label.to_string())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], shade.mix(0.3).filled()));
+        chart.draw_series(visible.iter().map(|&(a, b)| Rectangle::new([(a, yr.0), (b, yr.1)], shade.mix(0.5).stroke_width(1)))).map_err(e)?;
+    }
+    for (i, (name, pts)) in kept.iter().enumerate() {
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
+            .map_err(e)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if let Some(p) = points {
+        let c = RGBColor(200, 0, 0);
+        chart
+            .draw_series(p.x.iter().zip(&p.y).map(|(a, b)| Cross::new((*a, *b), 4, c.stroke_width(2))))
+            .map_err(e)?
+            .label(p.name.clone())
+            .legend(move |(x, y)| Cross::new((x + 10, y), 4, c.stroke_width(2)));
+    }
+    legend(&mut chart)
 }
 
 #[allow(clippy::too_many_arguments)]
