@@ -1,0 +1,181 @@
+//! `hangoff::models::switching` on a model small enough for closed forms: a mass m on one
+//! rope of stiffness k whose top moves down with the ship at constant speed v from static
+//! equilibrium (the drop of linear/tests/hybrid.rs). The rope slackens at
+//! `t_s = asin(g / (w v)) / w`, the mass flies freely for `2 v cos(w t_s) / g` (its one rope
+//! slack: nothing holds it), and the rope, taking load at the relative speed
+//! `v_r = v cos(w t_s)`, stretches to `g/w^2 + sqrt((g/w^2)^2 + (v_r/w)^2)` (energy balance),
+//! which is the snap-load peak. Also: chattering is an error naming the step, and an
+//! output map that does not reproduce the model's output rows is refused.
+
+use hangoff::models::switching::{OutputMap, SwitchingModel, SwitchingOptions};
+use hangoff::pipeline::MotionRecord;
+use hangoff_linear::{DampingModel, LinearModel, OutputRow};
+use nalgebra::{DMatrix, DVector};
+
+const G: f64 = 9.81;
+const HEAVE: usize = 1;
+const M: f64 = 1000.0;
+const K: f64 = 1.0e6;
+const V: f64 = 0.5;
+
+/// The hanging mass (DOF y, the mass's height [m]; elongation z - y) with damping ratio
+/// 1e-7 (an undamped free DOF is a defective system the switching model refuses; this
+/// moves the closed-form answers by some 1e-7 relative).
+fn hanging_mass() -> LinearModel {
+    let mut row = OutputRow::zeros("segment_rope_1", 1);
+    row.q[0] = -K;
+    row.u[HEAVE] = K;
+    let mut cell = row.clone();
+    cell.name = "load_cell_rope".into();
+    let mut b = DMatrix::zeros(1, 9);
+    b[(0, HEAVE)] = K;
+    LinearModel {
+        dof_names: vec!["y".into()],
+        mass: DMatrix::from_element(1, 1, M),
+        stiffness: DMatrix::from_element(1, 1, K),
+        damping: DampingModel::Matrix(DMatrix::from_element(1, 1, 2.0 * 1e-7 * (K * M).sqrt())),
+        gravity_force: DVector::from_element(1, -M * G),
+        input_matrix: b,
+        outputs: vec![cell],
+        segments: vec![row],
+        segment_stiffness: vec![K],
+        sheave_contacts: vec![],
+        friction_coefficient: 0.0,
+        bore_diameter: 0.0,
+        hinge: [0.0, 0.0],
+        buoyancy: vec![],
+        water_level: -100.0,
+        water_density: 1025.0,
+    }
+}
+
+fn model(options: &SwitchingOptions) -> SwitchingModel {
+    let lm = hanging_mass();
+    let map = OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
+    SwitchingModel::new(&lm, map, options).unwrap()
+}
+
+/// The ship moving down at V from t = 0, sampled every `dt` for `seconds`.
+fn drop_record(dt: f64, seconds: f64) -> MotionRecord {
+    let n = (seconds / dt).round() as usize + 1;
+    let mut inputs = vec![vec![0.0; n]; 9];
+    inputs[HEAVE] = (0..n).map(|i| -V * i as f64 * dt).collect();
+    inputs[3 + HEAVE] = vec![-V; n];
+    MotionRecord { t0: 0.0, dt, inputs, measured: vec![] }
+}
+
+fn closed_form() -> (f64, f64, f64) {
+    let w = (K / M).sqrt();
+    let ts = (G / (w * V)).asin() / w;
+    let vr = V * (w * ts).cos();
+    let s = G / (w * w);
+    (ts, 2.0 * vr / G, K * (s + (s * s + (vr / w).powi(2)).sqrt()))
+}
+
+#[test]
+fn the_dropped_mass_gives_the_closed_form_event_and_snap_peak() {
+    let tol = 1e-7;
+    let options = SwitchingOptions { slack: true, event_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+    let m = model(&options);
+    let run = m.run(&drop_record(0.01, 0.5), 1, &|_, _| {}).unwrap();
+    let (ts, tf, peak) = closed_form();
+    // Hand values: w = 31.62 rad/s, t_s = 0.02116 s, flight 0.0799 s, peak 25.6 kN.
+    assert!((ts - 0.02116).abs() < 1e-5 && (tf - 0.0799).abs() < 1e-4 && (peak - 25.6e3).abs() < 100.0, "{ts} {tf} {peak}");
+    let e = &run.slack_events[0];
+    assert!((e.start_s - ts).abs() < 3.0 * tol, "slack at {} vs {ts}", e.start_s);
+    let end = e.end_s.unwrap();
+    assert!((end - ts - tf).abs() < 4.0 * tol, "taut at {end} vs {}", ts + tf);
+    assert_eq!(e.duration_s, end - e.start_s);
+    // Its only rope slack: nothing holds the mass, which falls freely.
+    assert!(e.all_slack && e.max_slack == 1, "{e:?}");
+    assert_eq!((e.segments.clone(), e.load_cells.clone()), (vec!["segment_rope_1".to_string()], vec!["load_cell_rope".to_string()]));
+    let p = e.snap_peak_n.unwrap();
+    assert!((p - peak).abs() < 1e-4 * peak + 2.0, "snap peak {p} vs {peak}");
+    assert_eq!(e.snap_peak_segment.as_deref(), Some("segment_rope_1"));
+    // The window: one period of the only mode (2 pi / w = 0.1987 s) after retightening
+    // unless the mass leaves the rope first: after retightening the elongation is
+    // s + A sin(w tau - phi) with sin(phi) = s / A, zero again at w tau = pi + 2 phi.
+    let w = (K / M).sqrt();
+    let a = ((G / (w * w)).powi(2) + (V * (w * ts).cos() / w).powi(2)).sqrt();
+    let again = (std::f64::consts::PI + 2.0 * (G / (w * w) / a).asin()) / w;
+    assert!((run.snap_window_s - 2.0 * std::f64::consts::PI / w).abs() < 1e-12);
+    assert!(again < run.snap_window_s, "{again}");
+    assert!((e.window_end_s.unwrap() - (end + again)).abs() < 1e-5, "window end {:?} vs {}", e.window_end_s, end + again);
+    assert_eq!(e.window_end_s, Some(run.slack_events[1].start_s), "the window ends where the next event starts");
+    // The mass bounces: more events, each a free fall, and every output finite; the load
+    // cell reads exactly 0 at the samples inside an event.
+    assert!(run.slack_events.len() >= 3 && run.slack_events.iter().all(|e| e.all_slack));
+    let cell = run.output("load_cell_rope").unwrap();
+    let slack = run.output("slack_segments").unwrap();
+    for o in &run.outputs {
+        assert!(o.values.iter().all(|v| v.is_finite()), "{}", o.name);
+        assert_eq!(o.values.len(), 51);
+    }
+    for (i, (&c, &s)) in cell.iter().zip(slack).enumerate() {
+        let t = i as f64 * 0.01;
+        let inside = run.slack_events.iter().any(|e| e.start_s < t && e.end_s.is_none_or(|x| t < x));
+        assert_eq!(s == 1.0, inside, "t = {t}");
+        if inside {
+            assert_eq!(c, 0.0, "t = {t}");
+        }
+    }
+    // The CSV carries the same numbers.
+    let csv = run.slack_events_csv();
+    let first: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[0].parse::<f64>().unwrap(), e.start_s);
+    assert_eq!(first[1].parse::<f64>().unwrap(), end);
+    assert_eq!(first[6], "true");
+    assert_eq!(first[7].parse::<f64>().unwrap(), p);
+}
+
+#[test]
+fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_last_row() {
+    let options = SwitchingOptions { slack: true, peak_tolerance: 1.0, ..Default::default() };
+    let m = model(&options);
+    let rec = drop_record(0.01, 0.5);
+    let all = m.run(&rec, 1, &|_, _| {}).unwrap();
+    let some = m.run(&rec, 5, &|_, _| {}).unwrap();
+    assert_eq!(all.slack_events, some.slack_events);
+    assert_eq!(some.outputs[0].values.len(), 11);
+    let (pa, ps) = (all.output("peak_tension").unwrap(), some.output("peak_tension").unwrap());
+    for k in 1..11 {
+        let most = pa[5 * k - 4..=5 * k].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(ps[k], most, "row {k}");
+        assert_eq!(some.output("load_cell_rope").unwrap()[k], all.output("load_cell_rope").unwrap()[5 * k]);
+    }
+}
+
+#[test]
+fn a_step_with_more_switches_than_allowed_is_an_error_naming_the_step() {
+    // One 0.5 s step holds a slack and a taut switch; one is allowed.
+    let options = SwitchingOptions { slack: true, max_events_per_step: 1, ..Default::default() };
+    let e = model(&options).run(&drop_record(0.5, 1.0), 1, &|_, _| {}).unwrap_err().to_string();
+    assert!(
+        e.contains("the switching model (slack on, friction off) failed in the step from t = 0 s to 0.5 s") && e.contains("(chattering)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_options_and_maps_are_refused() {
+    let lm = hanging_mass();
+    let map = || OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
+    for (o, flag) in [
+        (SwitchingOptions { slack: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -0.000001: must be a positive number of seconds"),
+        (SwitchingOptions { slack: true, event_tolerance: f64::NAN, ..Default::default() }, "--event-tolerance NaN"),
+        (SwitchingOptions { slack: true, peak_tolerance: 0.0, ..Default::default() }, "--peak-tolerance 0: must be a positive number of newtons"),
+        (SwitchingOptions { slack: false, friction: false, ..Default::default() }, "needs --slack or --friction"),
+    ] {
+        let e = SwitchingModel::new(&lm, map(), &o).unwrap_err().to_string();
+        assert!(e.contains(flag), "{e}");
+    }
+    // A tolerance not below the record's step.
+    let m = model(&SwitchingOptions { slack: true, event_tolerance: 0.01, ..Default::default() });
+    let e = m.run(&drop_record(0.01, 0.1), 1, &|_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("--event-tolerance 0.01 s: must be smaller than the step of the FL inputs (0.01 s)"), "{e}");
+    // A map whose combination is not the output row.
+    let e = OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 2.0)])]).unwrap_err().to_string();
+    assert!(e.contains("output load_cell_rope is not the combination"), "{e}");
+    let e = OutputMap::new(&lm, vec![("total_force".into(), vec![(0, 1.0)])]).unwrap_err().to_string();
+    assert!(e.contains("where the model has output load_cell_rope"), "{e}");
+}
