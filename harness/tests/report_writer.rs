@@ -268,3 +268,88 @@ fn attachments_are_written_with_the_page_and_bad_names_refused() {
     }
     assert_eq!(entries(dir.path()), vec!["study".to_string()]);
 }
+
+/// Time traces over shaded intervals: well-formed SVG with the shading, bad intervals named.
+#[test]
+fn shaded_time_traces_render_and_bad_intervals_are_named() {
+    use hangoff::report::Span;
+    let t: Vec<f64> = (0..600).map(|i| i as f64 * 0.05).collect();
+    let y: Vec<f64> = t.iter().map(|t| (10.0 + 60.0 * (2.5 * t).sin()).max(0.0)).collect();
+    let shaded = vec![Span { from: 1.2, to: 2.5 }, Span { from: 3.7, to: 3.7 }, Span { from: 26.0, to: 40.0 }];
+    let fig = Figure::new(
+        "slack",
+        "Tensions & slack <events>",
+        Plot::ShadedTimeTraces {
+            x_label: "time [s]".into(),
+            y_label: "tension [kN]".into(),
+            series: vec![Series::new("load_cell_main", t.clone(), y)],
+            shaded: shaded.clone(),
+            shaded_label: "slack event".into(),
+            points: Some(Series::new("snap peak", vec![2.5, 7.5], vec![64.0, 70.0])),
+        },
+    );
+    let svg = render_svg(&fig, PlotSize::default()).unwrap();
+    let names = xml_elements(&svg, "slack");
+    assert!(names.iter().any(|n| n == "text"));
+    assert!(svg.contains("slack event") && svg.contains("snap peak"), "legend entries");
+    // One filled and one outlined rectangle per interval inside the x range (three), plus
+    // the legend's swatch and box: more rectangles than without shading.
+    let mut bare = fig.clone();
+    if let Plot::ShadedTimeTraces { shaded, .. } = &mut bare.plot {
+        shaded.clear();
+    }
+    let rects = |s: &str| s.matches("<rect").count();
+    assert_eq!(rects(&svg), rects(&render_svg(&bare, PlotSize::default()).unwrap()) + 2 * 3 + 1);
+    let json = serde_json::to_value(&fig).unwrap();
+    assert_eq!(json["plot"]["kind"], "shaded_time_traces");
+    assert_eq!(json["plot"]["shaded"][2]["to"], 40.0);
+    let mut bad = fig.clone();
+    if let Plot::ShadedTimeTraces { shaded, .. } = &mut bad.plot {
+        shaded[1] = Span { from: 4.0, to: 3.0 };
+    }
+    let e = render_svg(&bad, PlotSize::default()).unwrap_err().to_string();
+    assert!(e.contains("`slack`") && e.contains("shaded interval 1"), "{e}");
+}
+
+/// Tables: before the figures, escaped, an empty one shows its caption instead; in
+/// figures.json only when there are any; a row of the wrong length is refused.
+#[test]
+fn tables_are_shown_escaped_and_checked() {
+    use hangoff::report::Table;
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = Report::new("tables");
+    r.note("a note");
+    r.table(Table {
+        id: "events".into(),
+        title: "Slack events".into(),
+        columns: vec!["#".into(), "start [s]".into(), "segments".into()],
+        rows: vec![vec!["1".into(), "0.389788".into(), "a<b & c".into()], vec!["2".into(), "1.559050".into(), "d".into()]],
+        caption: "One row per event.".into(),
+    });
+    r.table(Table { id: "none".into(), title: "Nothing".into(), columns: vec!["x".into()], rows: vec![], caption: "None: nothing happened.".into() });
+    r.figure(all_kinds().swap_remove(5));
+    let written = r.write(&dir.path().join("t"), &WriteOptions::default()).unwrap();
+    let html = std::fs::read_to_string(&written.html).unwrap();
+    xml_elements(html.trim_start_matches("<!DOCTYPE html>"), "index.html");
+    let at = |s: &str| html.find(s).unwrap_or_else(|| panic!("no {s}"));
+    assert!(at("id=\"notes\"") < at("id=\"tables\"") && at("id=\"tables\"") < at("id=\"figures\""));
+    assert!(html.contains("<section class=\"table\" id=\"table-events\">") && html.contains("<th>start [s]</th>"));
+    assert!(html.contains("<td>a&lt;b &amp; c</td>") && html.contains("<p class=\"caption\">One row per event.</p>"));
+    let none = &html[at("id=\"table-none\"")..];
+    assert!(none[..none.find("</section>").unwrap()].contains("<p class=\"empty\">None: nothing happened.</p>") && !none[..none.find("</section>").unwrap()].contains("<table"));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&written.json).unwrap()).unwrap();
+    assert_eq!(json["tables"][0]["rows"][0][2], "a<b & c");
+    assert_eq!(json["tables"].as_array().unwrap().len(), 2);
+    // Without tables: no section and no key (the pages of before are unchanged).
+    let plain = report().write(&dir.path().join("p"), &WriteOptions::default()).unwrap();
+    assert!(!std::fs::read_to_string(&plain.html).unwrap().contains("id=\"tables\""));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plain.json).unwrap()).unwrap();
+    assert!(json.get("tables").is_none());
+    // A short row.
+    let mut bad = Report::new("bad");
+    bad.table(Table { id: "events".into(), title: "t".into(), columns: vec!["a".into(), "b".into()], rows: vec![vec!["1".into(), "2".into()], vec!["3".into()]], caption: String::new() });
+    let target = dir.path().join("bad");
+    let e = bad.write(&target, &WriteOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("table `events`: row 1 has 1 cells for 2 columns"), "{e}");
+    assert!(!target.exists());
+}
