@@ -30,7 +30,7 @@ use crate::analyses::timedomain::{simulate, Derivatives, InputHold, MotionRecord
 use crate::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use crate::analyses::uplift::{min_tension_bounds, rice_poisson, trace_uplift, UpliftEstimate};
 use crate::analyses::study::{study, SeaStudy, StudyInputs};
-use crate::cli::pipeline::{with_spinner, FilterArgs};
+use crate::cli::pipeline::{with_spinner, FilterArgs, SwitchingArgs};
 use crate::pipeline::InputSource;
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use crate::report::WriteOptions;
@@ -324,6 +324,8 @@ pub enum AnalysesCommand {
         skip_malformed: bool,
         #[command(flatten)]
         filter: FilterArgs,
+        #[command(flatten)]
+        switching: SwitchingArgs,
         /// Fraction by which the sensitivity reduces each parameter and motion.
         #[arg(long, default_value_t = 0.02)]
         fraction: f64,
@@ -895,10 +897,11 @@ impl AnalysesCommand {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, input, report, set, modal_set, channels, skip_malformed, filter, fraction, skip, sea, threshold, duration, overwrite, png } => {
+            AnalysesCommand::Study { reeving, input, report, set, modal_set, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
+                let switching = switching.options()?;
                 let sea = match (sea.given(), threshold) {
                     (false, None) => None,
                     (false, Some(_)) => bail!("--threshold needs a sea state (--rao with --hs and --tp, or --spectrum)"),
@@ -918,6 +921,7 @@ impl AnalysesCommand {
                     source: InputSource::detect(&input, channels.as_deref(), skip_malformed)?,
                     preprocess: filter.options()?,
                     upsample: filter.upsample,
+                    switching,
                     fraction,
                     skip_s: skip,
                     sea,

@@ -7,6 +7,7 @@ use clap::{Args, Subcommand};
 
 use crate::logger::{read_logger_file, ChannelMap, ReadOptions};
 use crate::master::TimeTable;
+use crate::models::switching::SwitchingOptions;
 use crate::pipeline::report::{write_review_report, write_run_report};
 use crate::pipeline::{preprocess, run_with_progress, InputSource, PreprocessOptions, RunResult};
 use crate::review::{review, ReviewOptions};
@@ -60,6 +61,37 @@ impl FilterArgs {
     }
 }
 
+/// The switching-model options shared by `run` and `study` (docs/hybrid.md).
+#[derive(Args, Debug, Clone)]
+pub struct SwitchingArgs {
+    /// Ropes go slack instead of pushing: the FL prediction comes from the switching model,
+    /// and the report lists every slack event with the snap-load peak after it.
+    #[arg(long)]
+    pub slack: bool,
+    /// Coulomb bearing friction with sticking (the reeving's [friction] constants).
+    #[arg(long)]
+    pub friction: bool,
+    /// With --slack or --friction: switching instants are located to within this [s].
+    #[arg(long, default_value_t = SwitchingOptions::default().event_tolerance, allow_hyphen_values = true)]
+    pub event_tolerance: f64,
+    /// With --slack or --friction: peak tensions are located to within this [N].
+    #[arg(long, default_value_t = SwitchingOptions::default().peak_tolerance, allow_hyphen_values = true)]
+    pub peak_tolerance: f64,
+}
+
+impl SwitchingArgs {
+    /// The options, checked (a bad tolerance is refused even with both options off).
+    pub fn options(&self) -> Result<SwitchingOptions> {
+        let o = SwitchingOptions { slack: self.slack, friction: self.friction, event_tolerance: self.event_tolerance, peak_tolerance: self.peak_tolerance, ..SwitchingOptions::default() };
+        o.check()?;
+        let d = SwitchingOptions::default();
+        if !o.on() && (o.event_tolerance != d.event_tolerance || o.peak_tolerance != d.peak_tolerance) {
+            eprintln!("note: --event-tolerance and --peak-tolerance have no effect without --slack or --friction");
+        }
+        Ok(o)
+    }
+}
+
 #[derive(Subcommand)]
 pub enum PipelineCommand {
     /// Read a logger export, resample, filter and differentiate it into the model's nine
@@ -91,11 +123,14 @@ pub enum PipelineCommand {
         channels: Option<PathBuf>,
         #[arg(long)]
         skip_malformed: bool,
-        /// Where to write the report (index.html, summary.json, predictions.csv).
+        /// Where to write the report (index.html, summary.json, predictions.csv, and
+        /// slack_events.csv with --slack or --friction).
         #[arg(long)]
         report: PathBuf,
         #[command(flatten)]
         filter: FilterArgs,
+        #[command(flatten)]
+        switching: SwitchingArgs,
     },
     /// Review a predicted force trace against a measured one with the thesis's seven methods.
     Review {
@@ -146,8 +181,9 @@ fn run_shown(
     source: &InputSource,
     options: &PreprocessOptions,
     upsample: Option<usize>,
+    switching: &SwitchingOptions,
 ) -> Result<RunResult> {
-    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, stage))
+    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, switching, stage))
 }
 
 fn workspace_file(rel: &str) -> PathBuf {
@@ -183,9 +219,11 @@ impl PipelineCommand {
                 record.write_csv(&output)?;
                 println!("wrote {} ({} samples at {} s)", output.display(), record.len(), record.dt);
             }
-            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, report, filter } => {
+            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, report, filter, switching } => {
+                let switching = switching.options()?;
+                let options = filter.options()?;
                 let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
-                let result = run_shown(&reeving, set.as_deref(), &source, &filter.options()?, filter.upsample)?;
+                let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching)?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }
@@ -208,7 +246,7 @@ impl PipelineCommand {
                 let logger = workspace_file("data/logger/synthetic_audacia.csv");
                 let source = InputSource::detect(&logger, None, false)?;
                 eprintln!("demo: {} with {} (synthetic, see data/README.md)", logger.display(), reeving.display());
-                let result = run_shown(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None)?;
+                let result = run_shown(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default())?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }

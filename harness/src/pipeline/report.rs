@@ -9,7 +9,8 @@ use serde_json::json;
 
 use super::run::RunResult;
 use crate::master::TimeTable;
-use crate::report::{Figure, Plot, Report, Series, WriteOptions};
+use crate::models::switching::SwitchingRun;
+use crate::report::{Figure, Plot, Report, Series, Span, Table, WriteOptions};
 use crate::review::{cross_covariance, find_peaks, pair_peaks, ReviewOptions, ReviewReport};
 use crate::signal::spectrogram::{spectrogram, SpectrogramOptions};
 use crate::signal::spectrum::{energy_spectrum, SpectrumOptions};
@@ -150,6 +151,123 @@ pub fn comparison_figures(measured: &Trace, predictions: &[(&str, &Trace)], opti
     figures
 }
 
+/// Most slack events listed in the page (all of them are in `slack_events.csv`).
+pub const MAX_TABLE_ROWS: usize = 500;
+
+/// The switching model's part of a report (`--slack`, `--friction`): a note with the
+/// counts, the slack-event table (when slack is on) and the tensions with the slack events
+/// shaded. `t0`, `dt`: the grid of the recorded outputs.
+pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt: f64) {
+    let s = sw.summary();
+    let (stick, slip) = (s.stick_switches, s.slip_switches);
+    let span = sw.t_end - sw.t_start;
+    if sw.options.friction {
+        report.note(format!(
+            "Bearing friction on (--friction; the reeving's friction coefficient and bore diameter, thesis eq. 7.51-7.53): {stick} stick and {slip} slip switches of the sheave bearings over the record."
+        ));
+    }
+    if !sw.options.slack {
+        report.note("Slack ropes off: the ropes cannot go slack in this run (give --slack for the slack events).");
+        return;
+    }
+    let min_tension = sw.output("min_tension").map_or(f64::NAN, |v| v.iter().copied().fold(f64::INFINITY, f64::min));
+    if sw.slack_events.is_empty() {
+        report.note(format!(
+            "Slack ropes on (--slack): no rope segment went slack during the record (smallest segment tension {:.1} kN at the recorded samples), so there are no slack events and no snap loads.",
+            min_tension * KN
+        ));
+    } else {
+        let largest = sw.largest_snap();
+        report.note(format!(
+            "Slack ropes on (--slack): {} slack events (some segment slack), {:.3} s slack in all ({:.2} % of the record); {} with every segment slack at once (the stinger unsupported, falling freely until the ropes take load again){}. Largest snap-load peak: {}.",
+            s.slack_events,
+            s.total_slack_time_s,
+            100.0 * s.total_slack_time_s / span.max(f64::MIN_POSITIVE),
+            s.free_fall_events,
+            if s.slack_at_end { "; the record ends with a segment slack" } else { "" },
+            largest.map_or("none (no event ended)".to_string(), |e| format!(
+                "{:.1} kN in {} after the event starting at {:.6} s",
+                e.snap_peak_n.unwrap_or(f64::NAN) * KN,
+                e.snap_peak_segment.as_deref().unwrap_or("?"),
+                e.start_s
+            ))
+        ));
+    }
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("-".to_string(), f);
+    let rows: Vec<Vec<String>> = sw
+        .slack_events
+        .iter()
+        .take(MAX_TABLE_ROWS)
+        .enumerate()
+        .map(|(i, e)| {
+            vec![
+                (i + 1).to_string(),
+                format!("{:.6}", e.start_s),
+                opt(e.end_s, &|x| format!("{x:.6}")),
+                format!("{:.6}", e.duration_s),
+                e.segments.join(", "),
+                if e.load_cells.is_empty() { "-".into() } else { e.load_cells.join(", ") },
+                e.max_slack.to_string(),
+                if e.all_slack { "yes".into() } else { "no".into() },
+                opt(e.snap_peak_n, &|x| format!("{:.1}", x * KN)),
+                e.snap_peak_segment.clone().unwrap_or_else(|| "-".into()),
+                opt(e.window_end_s, &|x| format!("{x:.6}")),
+            ]
+        })
+        .collect();
+    let caption = if sw.slack_events.is_empty() {
+        "None: no rope segment went slack during the record.".to_string()
+    } else {
+        format!(
+            "One row per slack event: a maximal interval with at least one rope segment slack; times are record times, located to {} s. \
+             Free fall: every segment slack at once. Snap peak: the largest segment tension {} ({:.3} s here), found to {} N{}. All rows: slack_events.csv.",
+            sw.options.event_tolerance,
+            crate::models::switching::SNAP_WINDOW,
+            sw.snap_window_s,
+            sw.options.peak_tolerance,
+            if sw.slack_events.len() > MAX_TABLE_ROWS { format!("; the first {MAX_TABLE_ROWS} of {} are shown", sw.slack_events.len()) } else { String::new() }
+        )
+    };
+    report.table(Table {
+        id: "slack-events".into(),
+        title: "Slack events".into(),
+        columns: [
+            "#", "start [s]", "end [s]", "duration [s]", "slack segments", "load cells", "most slack at once", "free fall", "snap peak [kN]", "peak in", "window end [s]",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+        caption,
+    });
+    let mut series: Vec<Series> = sw
+        .outputs
+        .iter()
+        .filter(|o| o.name.starts_with("load_cell_"))
+        .map(|o| Series::uniform(o.name.clone(), t0, dt, kn(&o.values)))
+        .collect();
+    if let Some(p) = sw.output("peak_tension") {
+        series.push(Series::uniform("largest segment tension since the previous sample", t0, dt, kn(p)));
+    }
+    let snaps: Vec<(f64, f64)> = sw.slack_events.iter().filter_map(|e| Some((e.end_s?, e.snap_peak_n? * KN))).collect();
+    report.figure(
+        Figure::new(
+            "slack-events",
+            "Rope tensions with the slack events shaded",
+            Plot::ShadedTimeTraces {
+                x_label: "time [s]".into(),
+                y_label: "tension [kN]".into(),
+                series,
+                shaded: sw.slack_events.iter().map(|e| Span { from: e.start_s, to: e.end_s.unwrap_or(sw.t_end) }).collect(),
+                shaded_label: "slack event".into(),
+                points: (!snaps.is_empty()).then(|| Series::new("snap peak (at the retightening instant)", snaps.iter().map(|p| p.0).collect(), snaps.iter().map(|p| p.1).collect())),
+            },
+        )
+        .with_caption(format!(
+            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, drawn at its retightening instant (the peak itself comes within the window after it)."
+        )),
+    );
+}
+
 /// Write the report of `hangoff run` into `dir` (atomically) and return its index.html.
 pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     let rec = &result.record;
@@ -161,9 +279,19 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
         result.reeving.display(),
         result.set.as_deref().map_or(String::new(), |s| format!(" (set {s})"))
     ));
+    let fl_what = match &result.switching {
+        None => "flexible-links model through its FMU and the harness (exact for piecewise-linear inputs, started at static equilibrium)".to_string(),
+        Some(sw) => format!(
+            "flexible-links model with {} (the switching model, docs/hybrid.md: exact between switches for piecewise-linear inputs, started at static equilibrium)",
+            match (sw.options.slack, sw.options.friction) {
+                (true, true) => "slack ropes and bearing friction",
+                (true, false) => "slack ropes",
+                _ => "bearing friction",
+            }
+        ),
+    };
     report.note(format!(
-        "{} samples at {} s ({:.2} h). FL: flexible-links model through its FMU and the harness (exact for \
-         piecewise-linear inputs, started at static equilibrium). RL: rigid-links moment balance (docs/rigid-links.md).",
+        "{} samples at {} s ({:.2} h). FL: {fl_what}. RL: rigid-links moment balance (docs/rigid-links.md).",
         rec.len(),
         rec.dt,
         rec.len() as f64 * rec.dt / 3600.0
@@ -203,6 +331,9 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
         let lowest = min.iter().copied().fold(f64::INFINITY, f64::min);
         report.note(format!("Smallest rope tension over the record (FL): {:.1} kN.", lowest * KN));
     }
+    if let Some(sw) = &result.switching {
+        add_switching_section(&mut report, sw, rec.t0, rec.dt);
+    }
     // Machine-readable companions.
     let mut cols: Vec<(String, Vec<f64>)> = Vec::new();
     if let Some(m) = &result.measured_total {
@@ -213,7 +344,7 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     }
     cols.push(("rl_total_force".into(), result.rl_total.clone()));
     let table = TimeTable::from_columns(rec.times(), cols)?;
-    let summary = json!({
+    let mut summary = json!({
         "reeving": result.reeving,
         "set": result.set,
         "samples": rec.len(),
@@ -222,9 +353,15 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
         "review_fl": result.review_fl.as_ref().map_err(|e| json!({"not_computed": e})).map(|r| json!(r)).unwrap_or_else(|e| e),
         "review_rl": result.review_rl.as_ref().map_err(|e| json!({"not_computed": e})).map(|r| json!(r)).unwrap_or_else(|e| e),
     });
+    if let Some(sw) = &result.switching {
+        summary["switching"] = json!(sw.summary());
+    }
     write_with(&report, dir, |tmp| {
         table.write_csv(&tmp.join("predictions.csv"))?;
         std::fs::write(tmp.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+        if let Some(sw) = &result.switching {
+            std::fs::write(tmp.join("slack_events.csv"), sw.slack_events_csv())?;
+        }
         Ok(())
     })
 }

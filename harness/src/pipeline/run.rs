@@ -13,6 +13,7 @@ use crate::fmi::Fmu;
 use crate::logger::{read_logger_file, ChannelMap, ReadOptions};
 use crate::master::{simulate, SimulationOptions};
 use crate::models::rigid_links::RigidLinks;
+use crate::models::switching::{SwitchingModel, SwitchingOptions, SwitchingRun};
 use crate::package::{build_fmu, PackageOptions};
 use crate::review::{review, ReviewOptions, ReviewReport};
 use crate::signal::Trace;
@@ -90,8 +91,11 @@ pub struct RunResult {
     pub fl_record: MotionRecord,
     pub upsample: usize,
     pub notes: Vec<String>,
-    /// Flexible-links outputs through the FMU: load cells, total_force, phi, min_tension.
+    /// Flexible-links outputs: load cells, total_force, phi, min_tension, ... through the
+    /// FMU (linear model), or from the switching model with `--slack`/`--friction`.
     pub fl: Vec<Series>,
+    /// The switching model's run (its switches and slack events) when it gave `fl`.
+    pub switching: Option<SwitchingRun>,
     /// Rigid-links total force.
     pub rl_total: Vec<f64>,
     /// Measured total force, when the record has it or its load cells.
@@ -187,22 +191,31 @@ pub fn run(
     options: &PreprocessOptions,
     upsample: Option<usize>,
 ) -> Result<RunResult> {
-    run_with_progress(reeving_path, set, source, options, upsample, &|_| {})
+    run_with_progress(reeving_path, set, source, options, upsample, &SwitchingOptions::default(), &|_| {})
 }
 
-/// [`run`], telling `stage` what it is doing (for a progress display).
+/// [`run`] with the switching options (`--slack`, `--friction`: the FL prediction then
+/// comes from the switching model, [`crate::models::switching`], on the same inputs and
+/// from the same static equilibrium; with both off the FMU gives it as in [`run`]),
+/// telling `stage` what it is doing (for a progress display).
 pub fn run_with_progress(
     reeving_path: &Path,
     set: Option<&str>,
     source: &InputSource,
     options: &PreprocessOptions,
     upsample: Option<usize>,
+    switching: &SwitchingOptions,
     stage: &dyn Fn(&str),
 ) -> Result<RunResult> {
+    switching.check()?;
     stage("reading the reeving file");
     let reeving = Reeving::load(reeving_path)?;
     let set_ref = reeving.set(set)?;
     let model = reeving.linear_model(set_ref);
+    let switching_model = switching
+        .on()
+        .then(|| SwitchingModel::for_cables(&model, &reeving.model.cables, switching).with_context(|| reeving_path.display().to_string()))
+        .transpose()?;
     let factor = match (upsample, source) {
         // A motion record is used as it is: it was resampled when it was written.
         (None, InputSource::Motions(_)) => 1,
@@ -226,8 +239,31 @@ pub fn run_with_progress(
             record.dt
         ));
     }
-    stage("building the FMU and running the FL model");
-    let fl = predict_fl(reeving_path, set, &fine, record.dt)?;
+    let (fl, switching_run) = match &switching_model {
+        None => {
+            stage("building the FMU and running the FL model");
+            (predict_fl(reeving_path, set, &fine, record.dt)?, None)
+        }
+        Some(m) => {
+            let what = m.options().describe();
+            stage(&format!("running the switching model ({what})"));
+            let progress = |done: usize, total: usize| {
+                stage(&format!("running the switching model ({what}): {:.0} of {:.0} s", done as f64 * fine.dt, total as f64 * fine.dt));
+            };
+            let r = m.run(&fine, factor, &progress)?;
+            notes.push(format!(
+                "FL: the switching model ({what}; docs/hybrid.md) on the interpreted model of the reeving file, from the static \
+                 equilibrium for the first inputs, instead of the linear FMU; switches located to {} s, peaks to {} N. \
+                 {} switches, {} slack events, {} pattern systems decomposed.",
+                m.options().event_tolerance,
+                m.options().peak_tolerance,
+                r.switches.len(),
+                r.slack_events.len(),
+                r.patterns_built
+            ));
+            (r.outputs.clone(), Some(r))
+        }
+    };
     if fl.iter().any(|s| s.values.len() != record.len()) {
         bail!("the FMU returned a different number of samples than the record has ({})", record.len());
     }
@@ -254,6 +290,7 @@ pub fn run_with_progress(
         upsample: factor,
         notes,
         fl,
+        switching: switching_run,
         rl_total,
         measured_total: measured.ok(),
         review_fl,

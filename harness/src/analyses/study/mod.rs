@@ -45,6 +45,7 @@ use serde::Serialize;
 use super::sensitivity::SensitivityResult;
 use super::uncertainty::UncertaintyResult;
 use super::ModelSetup;
+use crate::models::switching::{SwitchingOptions, SwitchingSummary};
 use crate::pipeline::{run_with_progress, InputSource, PreprocessOptions};
 use crate::report::Report;
 
@@ -64,6 +65,9 @@ pub struct StudyInputs {
     pub preprocess: PreprocessOptions,
     /// Upsampling of a logger export for the FMU (`None`: automatic, as `hangoff run`).
     pub upsample: Option<usize>,
+    /// Slack ropes and bearing friction for the FL prediction (`--slack`, `--friction`;
+    /// both off: the linear FMU).
+    pub switching: SwitchingOptions,
     /// Fraction by which the sensitivity reduces each parameter and motion [-].
     pub fraction: f64,
     /// Start-up left out of every statistic [s].
@@ -149,6 +153,10 @@ pub struct StudySummary {
     pub q4_most_influential: String,
     pub q5: MotionAnswer,
     pub sea: Option<SeaAnswer>,
+    /// The switching model's counts and slack events (`--slack`, `--friction`; absent
+    /// without them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub switching: Option<SwitchingSummary>,
 }
 
 /// The report and its numbers.
@@ -168,6 +176,7 @@ fn source_name(source: &InputSource) -> String {
 /// Run the study (module documentation); `stage` is told what is being done.
 pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study> {
     super::positive("--fraction", inputs.fraction)?;
+    inputs.switching.check()?;
     if !(inputs.fraction < 1.0) {
         anyhow::bail!("--fraction {}: must lie strictly between 0 and 1", inputs.fraction);
     }
@@ -180,7 +189,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
         Some(s) => Some(s.transfer(&setup.model())?),
         None => None,
     };
-    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.preprocess, inputs.upsample, stage)?;
+    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.preprocess, inputs.upsample, &inputs.switching, stage)?;
     let mut report = Report::new(format!("Research questions: {}", setup.label()));
     report.meta("reeving file", setup.label());
     report.meta("record", source_name(&inputs.source));
@@ -190,6 +199,12 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
     }
     stage("answering the research questions");
     let answers = questions::answer(&setup, inputs, &run, &mut report)?;
+    if let Some(sw) = &run.switching {
+        report.note(
+            "The FL prediction of question 1 (FL (switching)) and the slack events come from the switching model (--slack/--friction, docs/hybrid.md); FL direct, FL modal and questions 2-5 use the linear model.",
+        );
+        crate::pipeline::report::add_switching_section(&mut report, sw, run.record.t0, run.record.dt);
+    }
     let sea = match (&inputs.sea, &sea_transfer) {
         (Some(s), Some(t)) => {
             stage("sea state: uplift and operability");
@@ -211,8 +226,12 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
         q4: answers.q4,
         q5: answers.q5,
         sea,
+        switching: run.switching.as_ref().map(|sw| sw.summary()),
     };
     report.attach("summary.json", serde_json::to_string_pretty(&summary).context("serialising the summary")?);
+    if let Some(sw) = &run.switching {
+        report.attach("slack_events.csv", sw.slack_events_csv());
+    }
     let mut record = run.record.clone();
     if let (Some(m), None) = (&run.measured_total, run.record.measured("total_force")) {
         record.measured.push(("total_force".into(), m.clone()));

@@ -85,7 +85,9 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
             .remove(0),
     )?;
     let fl_fmu = run.fl("total_force").context("the FMU has no total_force output")?.to_vec();
-    let predictions: [(&str, &[f64]); 4] = [("FL (FMU)", &fl_fmu), ("FL direct", &fl_direct), ("FL modal", &fl_modal), ("RL", &run.rl_total)];
+    // With --slack/--friction the pipeline's FL prediction is the switching model's.
+    let fl_name = if run.switching.is_some() { "FL (switching)" } else { "FL (FMU)" };
+    let predictions: [(&str, &[f64]); 4] = [(fl_name, &fl_fmu), ("FL direct", &fl_direct), ("FL modal", &fl_modal), ("RL", &run.rl_total)];
     let measured = run.measured_total.as_deref();
 
     // --- Question 1.
@@ -185,7 +187,8 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
     let m1 = &frf.modes[0];
     if run.upsample == 1 && automatic_upsampling(dt, m1.frequency_hz) > 1 {
         report.note(format!(
-            "The FMU ran on the record's own samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s): straight lines between them excite that mode, so the FL (FMU) prediction carries an interpolation error (docs/pipeline.md; a logger export is upsampled for it). FL direct and FL modal use the band-limited hold of docs/analyses.md instead.",
+            "The {} ran on the record's own samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s): straight lines between them excite that mode, so the {fl_name} prediction carries an interpolation error (docs/pipeline.md; a logger export is upsampled for it). FL direct and FL modal use the band-limited hold of docs/analyses.md instead.",
+            if run.switching.is_some() { "switching model" } else { "FMU" },
             1.0 / m1.frequency_hz
         ));
     }
