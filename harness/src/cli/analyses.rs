@@ -306,7 +306,8 @@ pub enum AnalysesCommand {
         reeving: PathBuf,
         /// A logger export (thesis appendix A format) or a motion record (`hangoff preprocess` output).
         input: PathBuf,
-        /// The report directory (index.html, figures.json, summary.json, record.csv).
+        /// The report directory (index.html, figures.json, summary.json, record.csv, and
+        /// slack_events.csv with --slack or --friction).
         #[arg(long)]
         report: PathBuf,
         /// Parameter set of the reeving file (default: the file's own values).

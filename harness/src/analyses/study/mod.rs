@@ -33,6 +33,11 @@
 //! `measured_total_force` column [N]), so that each analysis can be repeated on its own
 //! (`hangoff sensitivity REEVING record.csv`, `hangoff uncertainty REEVING record.csv
 //! --measured measured_total_force`).
+//!
+//! With `--slack` or `--friction` ([`StudyInputs::switching`]) the FL prediction of
+//! question 1 is the switching model's ([`crate::models::switching`]), and the report gains
+//! the slack events as `hangoff run` reports them (table, figure, `slack_events.csv`, the
+//! `switching` object of `summary.json`); the other predictions and questions stay linear.
 
 pub mod questions;
 pub mod sea;
