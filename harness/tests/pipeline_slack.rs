@@ -3,22 +3,24 @@
 //! violent (accelerations above g) that its rope goes slack, partly and wholly, again and
 //! again:
 //! - the slack-event table against the switching model's own Slack/Taut switches, found
-//!   here by driving `hangoff_linear::hybrid::HybridPropagator` directly step by step;
+//!   here by driving `hangoff_linear::switching::SwitchingPropagator` (quasi-static sheaves,
+//!   what the commands use by default) directly step by step;
 //! - each snap-load peak against the tensions of a run sampled 200 times finer, over the
 //!   window the table states (which is checked against its definition);
 //! - free fall (every segment slack) reported as such, with finite outputs;
-//! - with nothing slack the report says so; friction is visible (and on this reeving's
-//!   light sheaves it chatters: a clear error, no report);
+//! - with nothing slack the report says so; friction is visible, runs on a moving ship
+//!   with quasi-static sheaves, and with `--sheave-inertia` this reeving's light sheaves
+//!   chatter: a clear error, no report;
 //! - both options off: the outputs byte for byte those of a run without the flags;
 //! - bad options: exit 1, the flag named, nothing written.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::Arc;
 
 use hangoff::pipeline::MotionRecord;
 use hangoff_generator::Reeving;
-use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::hybrid::{EventKind, HybridOptions};
+use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::statics::static_equilibrium;
 use nalgebra::DVector;
 use serde_json::Value;
@@ -142,9 +144,9 @@ fn drive(record: &MotionRecord, pieces: usize, cuts: &[f64]) -> Driven {
     let u0 = record.input_row(0);
     let q = static_equilibrium(&m, &DVector::from_row_slice(&u0)).unwrap();
     let options = HybridOptions { slack: true, friction: false, ..HybridOptions::default() };
-    let mut p = HybridPropagator::new(Arc::new(HybridModel::from_linear(&m).unwrap()), options).unwrap();
+    let mut p = SwitchingPropagator::new(&m, options, SheaveModel::QuasiStatic).unwrap();
     p.set_state(&q, &DVector::zeros(q.len()), &u0).unwrap();
-    assert_eq!(p.pattern().n_slack(), 0, "taut at rest");
+    assert!(p.slack_segments().iter().all(|&s| !s), "taut at rest");
     let (mut events, mut tensions) = (Vec::new(), Vec::new());
     let h = record.dt;
     for i in 0..record.len() - 1 {
@@ -300,14 +302,16 @@ fn check_table(amp: f64, seen: &mut Seen) {
 
 #[test]
 fn the_slack_event_table_is_the_switching_models_own_and_each_snap_peak_holds_its_window() {
-    // Heave 2 m: free falls with bounces between them (the next event ends the window)
-    // and brief slack of single segments; 1.8 m: free falls only, the rope taut long
-    // enough after each for a whole first-mode period.
+    // Heave 2 m: free falls with bounces between them (the next event ends the window);
+    // 1.8 m: free falls with the rope taut long enough after each for a whole first-mode
+    // period.
     let mut seen = Seen::default();
     for amp in [2.0, 1.8] {
         check_table(amp, &mut seen);
     }
-    assert!(seen.whole >= 20 && seen.partial >= 3 && seen.by_next >= 10 && seen.by_period >= 5, "{seen:?}");
+    // With quasi-static sheaves (the default) a rope goes slack as a whole (docs/hybrid.md):
+    // this reeving has one rope, so every event has every segment slack.
+    assert!(seen.whole >= 20 && seen.partial == 0 && seen.by_next >= 10 && seen.by_period >= 5, "{seen:?}");
 }
 
 #[test]
@@ -333,12 +337,14 @@ fn free_fall_keeps_every_output_finite_and_the_load_cell_at_zero() {
     assert!(falling.windows(2).any(|w| w[1] == w[0] + 1 && phi[w[1]] != phi[w[0]]));
     let rows = table(&report);
     assert!(rows.iter().any(|r| r.all_slack && r.max_slack == 4));
-    // The record ends in free fall (9.99 s to 10.32 s in the 30 s record): its event has
-    // no end and no snap peak, and lasts to the end of the record.
+    // The record ends in free fall: its event has no end and no snap peak, lasts to the end
+    // of the record, and starts where the switching model driven here lets the rope go.
     let last = rows.last().unwrap();
     assert!(last.open && last.all_slack && rows[..rows.len() - 1].iter().all(|r| !r.open), "{last:?}");
     assert_eq!(last.duration, 10.0 - last.start);
-    assert!((last.start - 9.9935).abs() < 1e-3, "{last:?}");
+    let (events, _, _) = drive(&MotionRecord::read_csv(&input).unwrap(), 1, &[]);
+    let went = events.iter().rev().find(|(_, k)| matches!(k, EventKind::Slack(_))).expect("a slack switch").0;
+    assert!((last.start - went).abs() <= 1e-9 && last.start > 9.9, "{last:?} vs {went}");
     let sw = &json(&report.join("summary.json"))["switching"];
     assert_eq!(sw["slack_at_end"], Value::Bool(true));
     assert!(std::fs::read_to_string(report.join("index.html")).unwrap().contains("the record ends with a segment slack"));
@@ -395,13 +401,20 @@ fn options_off_change_nothing_and_slack_without_slack_is_the_linear_model() {
     assert!(json(&a.join("figures.json")).get("tables").is_none());
     assert!(!std::fs::read_to_string(a.join("index.html")).unwrap().contains("slack event"));
 
-    ok(&["run", s(&reeving()), s(&input), "--report", s(&c), "--slack"]);
-    for name in ["fl_load_cell_main", "fl_total_force", "fl_phi", "fl_min_tension"] {
-        let (lin, sw) = (column(&a.join("predictions.csv"), name), column(&c.join("predictions.csv"), name));
-        assert_eq!(lin.len(), sw.len());
-        let scale = lin.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        for (i, (x, y)) in lin.iter().zip(&sw).enumerate() {
-            assert!((x - y).abs() <= 1e-8 * scale, "{name} at sample {i}: FMU {x}, switching {y}");
+    // With nothing slack the full switching model is the linear model; quasi-static
+    // sheaves differ from it by the sheaves' own dynamics, which they leave out (measured
+    // 1.1e-4 of the force on this reeving).
+    let d = dir.path().join("d");
+    ok(&["run", s(&reeving()), s(&input), "--report", s(&c), "--slack", "--sheave-inertia"]);
+    ok(&["run", s(&reeving()), s(&input), "--report", s(&d), "--slack"]);
+    for (report, tolerance) in [(&c, 1e-8), (&d, 1e-3)] {
+        for name in ["fl_load_cell_main", "fl_total_force", "fl_phi", "fl_min_tension"] {
+            let (lin, sw) = (column(&a.join("predictions.csv"), name), column(&report.join("predictions.csv"), name));
+            assert_eq!(lin.len(), sw.len());
+            let scale = lin.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (i, (x, y)) in lin.iter().zip(&sw).enumerate() {
+                assert!((x - y).abs() <= tolerance * scale, "{name} at sample {i}: FMU {x}, switching {y} ({})", report.display());
+            }
         }
     }
 }
@@ -433,10 +446,11 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
     }
 }
 
-/// Friction on this reeving's 40 kg sheaves sticks and slips faster than the switch cap
-/// allows under any motion (docs/hybrid.md): the run fails naming the step and why, with
-/// a non-zero exit, and an earlier report in the directory is left as it was. At rest it
-/// runs and the report shows the option.
+/// Friction: at rest it runs and the report shows the option; on a moving ship it runs
+/// with quasi-static sheaves (the default) and its switches are counted; with
+/// `--sheave-inertia` this reeving's 40 kg sheaves stick and slip faster than the switch
+/// cap allows (docs/hybrid.md): the run fails naming the step and why, with a non-zero
+/// exit, and an earlier report in the directory is left as it was.
 #[test]
 fn friction_is_reported_and_its_chattering_is_a_clear_error_leaving_no_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -453,16 +467,21 @@ fn friction_is_reported_and_its_chattering_is_a_clear_error_leaving_no_report() 
     let before: Vec<(String, Vec<u8>)> = ["index.html", "summary.json", "predictions.csv"].map(|f| (f.to_string(), std::fs::read(report.join(f)).unwrap())).to_vec();
 
     let moving = heave_record(dir.path(), 0.3, 5.0);
+    let quasi_static = dir.path().join("quasi_static");
+    ok(&["run", s(&reeving()), s(&moving), "--report", s(&quasi_static), "--friction"]);
+    let sw = &json(&quasi_static.join("summary.json"))["switching"];
+    assert!(sw["stick_switches"].as_u64().unwrap() > 0 && sw["slip_switches"].as_u64().unwrap() > 0, "{sw}");
+    assert_eq!(sw["sheave_inertia"].as_bool(), Some(false));
     for command in ["run", "study"] {
         let reeving = reeving();
-        let mut args = vec![command, s(&reeving), s(&moving), "--report", s(&report), "--friction"];
+        let mut args = vec![command, s(&reeving), s(&moving), "--report", s(&report), "--friction", "--sheave-inertia"];
         if command == "study" {
             args.push("--overwrite");
         }
         let (code, _, err) = hangoff(&args);
         assert_eq!(code, Some(1), "{command}: {err}");
         assert!(
-            err.contains("the switching model (slack off, friction on) failed in the step from t = ") && err.contains("(chattering)"),
+            err.contains("the switching model (slack off, friction on, sheave inertia) failed in the step from t = ") && err.contains("(chattering)"),
             "{command}: {err}"
         );
         for (f, bytes) in &before {

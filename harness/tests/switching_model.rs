@@ -6,6 +6,10 @@
 //! `v_r = v cos(w t_s)`, stretches to `g/w^2 + sqrt((g/w^2)^2 + (v_r/w)^2)` (energy balance),
 //! which is the snap-load peak. Also: chattering is an error naming the step, and an
 //! output map that does not reproduce the model's output rows is refused.
+//!
+//! The mass is no stinger: its rope's elongation follows the heave, which the quasi-static
+//! sheave model cannot take (it is refused, naming why), so these runs use the full
+//! switching model (`sheave_inertia`).
 
 use hangoff::models::switching::{OutputMap, SwitchingModel, SwitchingOptions};
 use hangoff::pipeline::MotionRecord;
@@ -75,7 +79,7 @@ fn closed_form() -> (f64, f64, f64) {
 #[test]
 fn the_dropped_mass_gives_the_closed_form_event_and_snap_peak() {
     let tol = 1e-7;
-    let options = SwitchingOptions { slack: true, event_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
     let m = model(&options);
     let run = m.run(&drop_record(0.01, 0.5), 1, &|_, _| {}).unwrap();
     let (ts, tf, peak) = closed_form();
@@ -130,7 +134,7 @@ fn the_dropped_mass_gives_the_closed_form_event_and_snap_peak() {
 
 #[test]
 fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_last_row() {
-    let options = SwitchingOptions { slack: true, peak_tolerance: 1.0, ..Default::default() };
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 1.0, ..Default::default() };
     let m = model(&options);
     let rec = drop_record(0.01, 0.5);
     let all = m.run(&rec, 1, &|_, _| {}).unwrap();
@@ -148,10 +152,10 @@ fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_las
 #[test]
 fn a_step_with_more_switches_than_allowed_is_an_error_naming_the_step() {
     // One 0.5 s step holds a slack and a taut switch; one is allowed.
-    let options = SwitchingOptions { slack: true, max_events_per_step: 1, ..Default::default() };
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, ..Default::default() };
     let e = model(&options).run(&drop_record(0.5, 1.0), 1, &|_, _| {}).unwrap_err().to_string();
     assert!(
-        e.contains("the switching model (slack on, friction off) failed in the step from t = 0 s to 0.5 s") && e.contains("(chattering)"),
+        e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s") && e.contains("(chattering)"),
         "{e}"
     );
 }
@@ -161,16 +165,16 @@ fn bad_options_and_maps_are_refused() {
     let lm = hanging_mass();
     let map = || OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
     for (o, flag) in [
-        (SwitchingOptions { slack: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -0.000001: must be a positive number of seconds"),
-        (SwitchingOptions { slack: true, event_tolerance: f64::NAN, ..Default::default() }, "--event-tolerance NaN"),
-        (SwitchingOptions { slack: true, peak_tolerance: 0.0, ..Default::default() }, "--peak-tolerance 0: must be a positive number of newtons"),
+        (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -0.000001: must be a positive number of seconds"),
+        (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: f64::NAN, ..Default::default() }, "--event-tolerance NaN"),
+        (SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 0.0, ..Default::default() }, "--peak-tolerance 0: must be a positive number of newtons"),
         (SwitchingOptions { slack: false, friction: false, ..Default::default() }, "needs --slack or --friction"),
     ] {
         let e = SwitchingModel::new(&lm, map(), &o).unwrap_err().to_string();
         assert!(e.contains(flag), "{e}");
     }
     // A tolerance not below the record's step.
-    let m = model(&SwitchingOptions { slack: true, event_tolerance: 0.01, ..Default::default() });
+    let m = model(&SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: 0.01, ..Default::default() });
     let e = m.run(&drop_record(0.01, 0.1), 1, &|_, _| {}).unwrap_err().to_string();
     assert!(e.contains("--event-tolerance 0.01 s: must be smaller than the step of the FL inputs (0.01 s)"), "{e}");
     // A map whose combination is not the output row.
@@ -178,4 +182,13 @@ fn bad_options_and_maps_are_refused() {
     assert!(e.contains("output load_cell_rope is not the combination"), "{e}");
     let e = OutputMap::new(&lm, vec![("total_force".into(), vec![(0, 1.0)])]).unwrap_err().to_string();
     assert!(e.contains("where the model has output load_cell_rope"), "{e}");
+}
+
+#[test]
+fn the_quasi_static_model_refuses_a_rope_that_follows_the_heave() {
+    let options = SwitchingOptions { slack: true, ..Default::default() };
+    let lm = hanging_mass();
+    let map = OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
+    let e = format!("{:#}", SwitchingModel::new(&lm, map, &options).unwrap_err());
+    assert!(e.contains("quasi-static sheaves") && e.contains("segment_rope_1's elongation depends on the ship's motion other than through phi - pitch"), "{e}");
 }

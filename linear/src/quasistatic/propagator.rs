@@ -339,8 +339,11 @@ impl QuasiStaticPropagator {
             // the homogeneous motion, so each zero is bracketed between two of them. Walk the
             // pieces in order and stop at the first switch.
             osc.inflections(rest, &mut self.inflections);
-            let level_on = |start: f64, end: f64, psi_a: f64, psi_b: f64| -> Option<(f64, Stop)> {
-                let level = if psi_b > psi_a && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if psi_b < psi_a && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
+            let level_on = |start: f64, end: f64, _psi_a: f64, psi_b: f64| -> Option<(f64, Stop)> {
+                // The direction from psi' inside the piece: over a very short piece the
+                // difference of the two ends is rounding.
+                let rising = psid(0.5 * (start + end));
+                let level = if rising > 0.0 && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if rising < 0.0 && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
                 level.map(|(lv, r, g)| {
                     let f = |s: f64| psi(s) - lv;
                     (bracketed_root(f, start, end, f(start), f(end), tol), Stop::Level(r, g))
@@ -491,6 +494,7 @@ impl QuasiStaticPropagator {
     /// `only`: the one rope that can be out of line (all when `None`).
     fn resolve(&mut self, psi: f64, rate: f64, accel: f64, t: f64, only: Option<usize>) -> Result<(), LinearError> {
         let dir = if rate != 0.0 { rate.signum() } else if accel != 0.0 { accel.signum() } else { 0.0 };
+        let psi_tol = rate.abs() * self.options.time_tolerance;
         let model = self.model.clone();
         for r in 0..self.ropes.len() {
             if only.is_some_and(|o| o != r) {
@@ -507,8 +511,11 @@ impl QuasiStaticPropagator {
                     if !self.options.slack && matches!(g, Guard::Tension(_) | Guard::Taut) {
                         continue;
                     }
+                    // A switch is located to the time tolerance, so psi is known to
+                    // |psi'| time_tolerance: a guard that close to zero is at its level, and
+                    // the direction psi moves in decides.
                     let v = c1 * psi + c0;
-                    let tol = 1e-10 * (c1.abs() * psi.abs() + c0.abs());
+                    let tol = c1.abs() * psi_tol + 1e-10 * (c1.abs() * psi.abs() + c0.abs());
                     if v < -tol || (v <= tol && c1 * dir < 0.0) {
                         self.switch(r, g, psi, t)?;
                         changed += 1;
