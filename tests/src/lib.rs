@@ -6,9 +6,10 @@
 //! works on a fresh machine that reaches PyPI. When no Python can be had, those tests fail
 //! (they never skip silently).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 /// The workspace root (the folder holding `vessels/`).
 pub fn workspace_root() -> PathBuf {
@@ -58,4 +59,25 @@ pub fn python() -> PathBuf {
         Ok(p) => p.clone(),
         Err(e) => panic!("no Python with fmpy for the cross-check tests: {e}"),
     }
+}
+
+/// The FMU of `reeving` (its own parameter values), packaged with `hangoff build-fmu`'s
+/// library function once per test process into a directory that lives as long as the
+/// process; the path of the .fmu. Panics with the reason when packaging fails, so the
+/// calling test fails.
+pub fn packaged_fmu(reeving: &Path) -> PathBuf {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    static BUILT: Mutex<Option<HashMap<PathBuf, PathBuf>>> = Mutex::new(None);
+    let dir = DIR.get_or_init(|| tempfile::tempdir().expect("a temporary directory for the FMUs"));
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    let built = built.get_or_insert_with(HashMap::new);
+    if let Some(p) = built.get(reeving) {
+        return p.clone();
+    }
+    let name = reeving.file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
+    let output = dir.path().join(format!("{}-{name}.fmu", built.len()));
+    let options = hangoff::package::PackageOptions { reeving: reeving.to_path_buf(), set: None, output: output.clone(), workspace: Some(workspace_root()), verbose: false };
+    hangoff::package::build_fmu(&options).unwrap_or_else(|e| panic!("packaging the FMU of {}: {e:#}", reeving.display()));
+    built.insert(reeving.to_path_buf(), output.clone());
+    output
 }

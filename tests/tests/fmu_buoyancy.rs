@@ -7,39 +7,15 @@
 
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
 
 use hangoff::fmi::Fmu;
-use hangoff::package::{build_fmu, PackageOptions};
 use hangoff_generator::Reeving;
 use hangoff_linear::statics::static_equilibrium;
-use hangoff_tests::{python, workspace_root};
+use hangoff_tests::{packaged_fmu, python, workspace_root};
 use nalgebra::DVector;
 
 fn reeving_path() -> PathBuf {
     workspace_root().join("generator").join("tests").join("data").join("paper_buoyant.toml")
-}
-
-struct Built {
-    _dir: tempfile::TempDir,
-    fmu: PathBuf,
-}
-
-fn built() -> &'static Built {
-    static BUILT: OnceLock<Built> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let output = dir.path().join("paper_buoyant.fmu");
-        let opts = PackageOptions {
-            reeving: reeving_path(),
-            set: None,
-            output: output.clone(),
-            workspace: Some(workspace_root()),
-            verbose: false,
-        };
-        build_fmu(&opts).unwrap_or_else(|e| panic!("building the FMU of paper_buoyant.toml: {e:#}"));
-        Built { _dir: dir, fmu: output }
-    })
 }
 
 /// The interpreter's static total_force for the file's values with `water_level`.
@@ -55,7 +31,7 @@ fn interpreted(level: f64) -> f64 {
 
 #[test]
 fn the_fmus_static_force_follows_the_water_level_like_the_interpreter() {
-    let fmu = Fmu::open(&built().fmu).unwrap();
+    let fmu = Fmu::open(&packaged_fmu(&reeving_path())).unwrap();
     let md = fmu.model_description();
     for (name, start, want_unit) in
         [("friction_coefficient", 0.002, "1"), ("bore_diameter", 0.12, "m"), ("water_level", -1.0, "m"), ("water_density", 1025.0, "kg/m3")]
@@ -88,7 +64,7 @@ fn the_fmus_static_force_follows_the_water_level_like_the_interpreter() {
 
 #[test]
 fn bad_friction_and_buoyancy_values_are_refused_at_exit_initialization() {
-    let fmu = Fmu::open(&built().fmu).unwrap();
+    let fmu = Fmu::open(&packaged_fmu(&reeving_path())).unwrap();
     for (name, value, why) in [
         ("friction_coefficient", -0.001, "must not be negative"),
         ("bore_diameter", -0.1, "must not be negative"),
@@ -112,7 +88,7 @@ fn bad_friction_and_buoyancy_values_are_refused_at_exit_initialization() {
 #[test]
 fn fmpy_validates_the_buoyant_fmu() {
     let script = workspace_root().join("tests").join("python").join("fmu_run.py");
-    let out = Command::new(python()).arg(&script).args(["validate", built().fmu.to_str().unwrap()]).output().expect("running python");
+    let out = Command::new(python()).arg(&script).args(["validate", packaged_fmu(&reeving_path()).to_str().unwrap()]).output().expect("running python");
     assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_str(String::from_utf8(out.stdout).unwrap().trim()).unwrap();
     assert_eq!(report["problems"], serde_json::json!([]));

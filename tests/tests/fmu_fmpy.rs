@@ -5,50 +5,15 @@
 //! fmpy runs in the Python of `hangoff_tests::python()` (`$HANGOFF_PYTHON`, else `.venv/`,
 //! created from tests/python/requirements.txt); without one these tests fail.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::sync::OnceLock;
 
 use hangoff::fmi::Fmu;
-use hangoff::package::{build_fmu, PackageOptions};
 use hangoff_generator::{DampingKind, Reeving};
 use hangoff_linear::frequency::{steady_state, MotionChannel};
 use hangoff_linear::statics::static_equilibrium;
-use hangoff_tests::{python, vessel, workspace_root};
+use hangoff_tests::{packaged_fmu, python, vessel, workspace_root};
 use nalgebra::DVector;
-
-struct Built {
-    _dir: tempfile::TempDir,
-    audacia: PathBuf,
-    coastal: PathBuf,
-}
-
-/// Both vessels' FMUs, built once per test binary.
-fn built() -> &'static Built {
-    static BUILT: OnceLock<Built> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let build = |file: &str, out: &str| {
-            let output = dir.path().join(out);
-            let opts = PackageOptions {
-                reeving: vessel(file),
-                set: None,
-                output: output.clone(),
-                workspace: Some(workspace_root()),
-                verbose: false,
-            };
-            build_fmu(&opts).unwrap_or_else(|e| panic!("building the FMU of {file}: {e:#}"));
-            output
-        };
-        let audacia = build("audacia.toml", "audacia.fmu");
-        let coastal = build("coastal_lay.toml", "coastal_lay.fmu");
-        Built {
-            _dir: dir,
-            audacia,
-            coastal,
-        }
-    })
-}
 
 fn fmu_run(args: &[&str]) -> String {
     let script = workspace_root()
@@ -72,8 +37,8 @@ fn fmu_run(args: &[&str]) -> String {
 #[test]
 fn fmpy_validates_both_vessels_fmus_with_no_problems() {
     for (fmu, id, toml) in [
-        (&built().audacia, "hangoff_audacia", "audacia.toml"),
-        (&built().coastal, "hangoff_coastal_lay", "coastal_lay.toml"),
+        (&packaged_fmu(&vessel("audacia.toml")), "hangoff_audacia", "audacia.toml"),
+        (&packaged_fmu(&vessel("coastal_lay.toml")), "hangoff_coastal_lay", "coastal_lay.toml"),
     ] {
         let report: serde_json::Value =
             serde_json::from_str(fmu_run(&["validate", fmu.to_str().unwrap()]).trim()).unwrap();
@@ -207,18 +172,18 @@ fn harmonic_vs_frequency_response(
 fn fmpy_harmonic_pitch_matches_the_frequency_response_to_0_1_percent() {
     let cases = [
         (
-            &built().audacia,
+            &packaged_fmu(&vessel("audacia.toml")),
             "audacia.toml",
             Some(DampingKind::Modal),
             0.6,
         ),
         (
-            &built().audacia,
+            &packaged_fmu(&vessel("audacia.toml")),
             "audacia.toml",
             Some(DampingKind::Modal),
             1.0,
         ),
-        (&built().coastal, "coastal_lay.toml", None, 0.6),
+        (&packaged_fmu(&vessel("coastal_lay.toml")), "coastal_lay.toml", None, 0.6),
     ];
     for (fmu, file, kind, factor) in cases {
         let err = harmonic_vs_frequency_response(fmu, file, kind, factor, "explicit", 1000.0);
@@ -234,7 +199,7 @@ fn fmpy_harmonic_pitch_matches_the_frequency_response_to_0_1_percent() {
 fn fmpy_simulate_fmu_runs_the_fmu_with_held_inputs() {
     // fmpy's own master, values only (held over each step: a delay of h/2 in the inputs).
     let err = harmonic_vs_frequency_response(
-        &built().audacia,
+        &packaged_fmu(&vessel("audacia.toml")),
         "audacia.toml",
         Some(DampingKind::Modal),
         0.6,
@@ -310,8 +275,8 @@ impl<'a> Run<'a> {
 
 #[test]
 fn two_vessels_fmus_run_side_by_side_in_one_process() {
-    let a = Fmu::open(&built().audacia).unwrap();
-    let c = Fmu::open(&built().coastal).unwrap();
+    let a = Fmu::open(&packaged_fmu(&vessel("audacia.toml"))).unwrap();
+    let c = Fmu::open(&packaged_fmu(&vessel("coastal_lay.toml"))).unwrap();
     let (ma, mc) = (a.model_description(), c.model_description());
     assert_ne!(ma.guid, mc.guid);
     assert_ne!(
@@ -340,8 +305,8 @@ fn two_vessels_fmus_run_side_by_side_in_one_process() {
 #[test]
 fn the_packaged_model_description_is_the_generators() {
     for (fmu, file) in [
-        (&built().audacia, "audacia.toml"),
-        (&built().coastal, "coastal_lay.toml"),
+        (&packaged_fmu(&vessel("audacia.toml")), "audacia.toml"),
+        (&packaged_fmu(&vessel("coastal_lay.toml")), "coastal_lay.toml"),
     ] {
         let unpacked = hangoff::fmi::UnpackedFmu::unpack(fmu).unwrap();
         let packaged =

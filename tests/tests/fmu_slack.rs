@@ -22,43 +22,20 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use hangoff::fmi::{Causality, Fmu, Initial, Instance, Value, Variability, VariableKind};
-use hangoff::package::{build_fmu, PackageOptions};
 use hangoff_generator::Reeving;
 use hangoff_linear::hybrid::HybridOptions;
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::statics::static_equilibrium;
-use hangoff_tests::{python, workspace_root};
+use hangoff_tests::{packaged_fmu, python, workspace_root};
 use nalgebra::DVector;
 
 fn reeving_path() -> PathBuf {
     workspace_root().join("generator").join("tests").join("data").join("paper_slack.toml")
 }
 
-struct Built {
-    _dir: tempfile::TempDir,
-    fmu: PathBuf,
-}
-
-fn built() -> &'static Built {
-    static BUILT: OnceLock<Built> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let output = dir.path().join("paper_slack.fmu");
-        let opts = PackageOptions {
-            reeving: reeving_path(),
-            set: None,
-            output: output.clone(),
-            workspace: Some(workspace_root()),
-            verbose: false,
-        };
-        build_fmu(&opts).unwrap_or_else(|e| panic!("building the FMU of paper_slack.toml: {e:#}"));
-        Built { _dir: dir, fmu: output }
-    })
-}
-
 fn fmu() -> &'static Fmu {
     static FMU: OnceLock<Fmu> = OnceLock::new();
-    FMU.get_or_init(|| Fmu::open(&built().fmu).unwrap())
+    FMU.get_or_init(|| Fmu::open(&packaged_fmu(&reeving_path())).unwrap())
 }
 
 /// Heave amplitude [m] and frequency [rad/s]: peak acceleration 12.5 m/s2 > g.
@@ -489,7 +466,7 @@ fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
 #[test]
 fn fmpy_validates_the_slack_fmu() {
     let script = workspace_root().join("tests").join("python").join("fmu_run.py");
-    let out = Command::new(python()).arg(&script).args(["validate", built().fmu.to_str().unwrap()]).output().expect("running python");
+    let out = Command::new(python()).arg(&script).args(["validate", packaged_fmu(&reeving_path()).to_str().unwrap()]).output().expect("running python");
     assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_str(String::from_utf8(out.stdout).unwrap().trim()).unwrap();
     assert_eq!(report["problems"], serde_json::json!([]));
@@ -505,7 +482,7 @@ fn fmpy_reads_any_slack_as_a_boolean() {
     let script = workspace_root().join("tests").join("python").join("fmu_run.py");
     let out = Command::new(python())
         .arg(&script)
-        .args(["slack", built().fmu.to_str().unwrap()])
+        .args(["slack", packaged_fmu(&reeving_path()).to_str().unwrap()])
         .args(["--amplitude", &AMP.to_string(), "--omega", &W.to_string(), "--step", "0.1", "--stop", "20"])
         .arg("--out")
         .arg(&out_path)
