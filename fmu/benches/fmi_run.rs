@@ -5,7 +5,11 @@
 //! and the direct integrator.
 //!
 //! A variant reads only the load cells and `total_force` (no `phi`, no `min_tension`), and
-//! "set-up only" times instantiation, initialisation and freeing without any step.
+//! "set-up only" times instantiation, initialisation and freeing without any step. The
+//! "slack" and "slack+friction" cases switch those options on (quasi-static sheaves, the
+//! default damping model) in a JONSWAP seaway that slackens Audacia's ropes again and
+//! again (`hangoff_linear::synthetic::JonswapSea`, Tp 9 s, heave 1.6 m and pitch 1.6
+//! degrees standard deviation: issue 7's benchmark through the FMI layer).
 //!
 //! `cargo bench -p hangoff-fmu --bench fmi_run` prints a summary table (best and median of
 //! `HANGOFF_BENCH_RUNS` runs, default 21, after a warm-up run: wall time, ratio to real
@@ -62,6 +66,8 @@ struct Setup {
     force_vrs: Vec<u32>,
     damping_vr: u32,
     integrator_vr: u32,
+    slack_vr: u32,
+    friction_vr: u32,
 }
 
 fn setup() -> Setup {
@@ -93,14 +99,24 @@ fn setup() -> Setup {
             .collect(),
         damping_vr: vr("damping_model"),
         integrator_vr: vr("integrator"),
+        slack_vr: vr("slack"),
+        friction_vr: vr("friction"),
     }
 }
 
 /// The input record at every communication point (computed before timing: the bench
 /// measures the FMU, not the signal generator).
-fn record(h: f64) -> Vec<[f64; 9]> {
+fn record(h: f64, motion: impl Fn(f64) -> [f64; 9]) -> Vec<[f64; 9]> {
     let n = (DURATION / h).round() as usize;
     (0..=n).map(|k| motion(k as f64 * h)).collect()
+}
+
+/// Which switching options a case sets (both off: the linear model).
+#[derive(Clone, Copy, PartialEq)]
+enum Options {
+    Linear,
+    Slack,
+    SlackFriction,
 }
 
 /// Which outputs the master reads after each step.
@@ -150,6 +166,7 @@ fn run(
     damping: i32,
     integrator: i32,
     reads: Reads,
+    options: Options,
 ) -> (Duration, Option<Duration>, f64) {
     let cb = fmi2CallbackFunctions {
         // SAFETY: same C ABI (fmi2Status is a C int).
@@ -200,6 +217,13 @@ fn run(
             fmi::fmi2SetInteger(c, &s.integrator_vr, 1, &integrator),
             Status::Ok
         );
+        let on = [FMI2_TRUE];
+        if options != Options::Linear {
+            assert_eq!(fmi::fmi2SetBoolean(c, &s.slack_vr, 1, on.as_ptr()), Status::Ok);
+        }
+        if options == Options::SlackFriction {
+            assert_eq!(fmi::fmi2SetBoolean(c, &s.friction_vr, 1, on.as_ptr()), Status::Ok);
+        }
         assert_eq!(
             fmi::fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, DURATION),
             Status::Ok
@@ -223,7 +247,7 @@ fn run(
                 slope.as_ptr(),
             );
             let st = fmi::fmi2DoStep(c, t, h, 1);
-            debug_assert_eq!(st, Status::Ok);
+            assert_eq!(st, Status::Ok, "fmi2DoStep at t = {t} s");
             fmi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
             checksum += out[0];
         }
@@ -245,31 +269,18 @@ fn filter() -> Option<String> {
 fn main() {
     let s = setup();
     let modal = damping_index("modal");
-    // (step label, h, integrator label, damping, integrator, reads, reads label)
+    let default_damping = generated::DEFAULT_DAMPING_MODEL;
+    // (step label, h, integrator label, damping, integrator, reads, reads label, options)
     let cases = [
-        ("1.0 s", 1.0, "modal (2)", modal, 2, Reads::All, "all"),
-        ("1.0 s", 1.0, "modal (2)", modal, 2, Reads::Forces, "forces"),
-        ("1.0 s", 1.0, "direct (1)", modal, 1, Reads::All, "all"),
-        ("0.1 s", 0.1, "modal (2)", modal, 2, Reads::All, "all"),
-        ("0.1 s", 0.1, "direct (1)", modal, 1, Reads::All, "all"),
-        (
-            "-",
-            1.0,
-            "modal (2)",
-            modal,
-            2,
-            Reads::SetupOnly,
-            "set-up only",
-        ),
-        (
-            "-",
-            1.0,
-            "direct (1)",
-            modal,
-            1,
-            Reads::SetupOnly,
-            "set-up only",
-        ),
+        ("1.0 s", 1.0, "modal (2)", modal, 2, Reads::All, "all", Options::Linear),
+        ("1.0 s", 1.0, "modal (2)", modal, 2, Reads::Forces, "forces", Options::Linear),
+        ("1.0 s", 1.0, "direct (1)", modal, 1, Reads::All, "all", Options::Linear),
+        ("0.1 s", 0.1, "modal (2)", modal, 2, Reads::All, "all", Options::Linear),
+        ("0.1 s", 0.1, "direct (1)", modal, 1, Reads::All, "all", Options::Linear),
+        ("-", 1.0, "modal (2)", modal, 2, Reads::SetupOnly, "set-up only", Options::Linear),
+        ("-", 1.0, "direct (1)", modal, 1, Reads::SetupOnly, "set-up only", Options::Linear),
+        ("1.0 s", 1.0, "slack", default_damping, 0, Reads::All, "all", Options::Slack),
+        ("1.0 s", 1.0, "slack+friction", default_damping, 0, Reads::All, "all", Options::SlackFriction),
     ];
     let name = |label: &str, integ: &str, reads: &str| format!("{label} {integ} {reads}");
     let filter = filter();
@@ -279,7 +290,7 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(21)
         .max(1);
-    println!("{} FMU ({} DOFs), {DURATION} s simulated, modal damping, inputs piecewise linear; reads: all = every output each step, forces = load cells and total_force only", generated::MODEL_IDENTIFIER, generated::DOF_NAMES.len());
+    println!("{} FMU ({} DOFs), {DURATION} s simulated, modal damping (slack cases: the default damping model, quasi-static sheaves, a JONSWAP seaway), inputs piecewise linear; reads: all = every output each step, forces = load cells and total_force only", generated::MODEL_IDENTIFIER, generated::DOF_NAMES.len());
     println!("best and median of {runs} runs after a warm-up run");
     println!(
         "{:<6} {:<11} {:<12} {:>10} {:>10} {:>14} {:>10} {:>10} {:>10} {:>10}",
@@ -298,16 +309,21 @@ fn main() {
         "{:<31} {:>10} {:>10} {:>14} {:>21} {:>21}",
         "", "wall", "wall", "(best)", "per step (wall)", "CPU time [ms]"
     );
-    let records = [record(1.0), record(0.1)];
-    let inputs = |h: f64| if h == 1.0 { &records[0] } else { &records[1] };
-    for (label, h, integ_name, damping, integrator, reads, reads_name) in cases {
+    let sea = hangoff_linear::synthetic::JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let records = [record(1.0, motion), record(0.1, motion), record(1.0, |t| sea.at(t))];
+    let inputs = |h: f64, o: Options| match (h == 1.0, o) {
+        (true, Options::Linear) => &records[0],
+        (false, _) => &records[1],
+        (true, _) => &records[2],
+    };
+    for (label, h, integ_name, damping, integrator, reads, reads_name, options) in cases {
         if !selected(&name(label, integ_name, reads_name)) {
             continue;
         }
-        let _ = run(&s, h, inputs(h), damping, integrator, reads); // warm-up
+        let _ = run(&s, h, inputs(h, options), damping, integrator, reads, options); // warm-up
         let (mut times, mut cpu_times): (Vec<f64>, Vec<Option<f64>>) = (0..runs)
             .map(|_| {
-                let (wall, cpu, _) = run(&s, h, inputs(h), damping, integrator, reads);
+                let (wall, cpu, _) = run(&s, h, inputs(h, options), damping, integrator, reads, options);
                 (wall.as_secs_f64(), cpu.map(|c| c.as_secs_f64()))
             })
             .unzip();
@@ -352,9 +368,9 @@ fn main() {
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500));
     let mut g = c.benchmark_group("fmi_run_10800s");
-    for (label, h, integ_name, damping, integrator, reads, reads_name) in cases {
+    for (label, h, integ_name, damping, integrator, reads, reads_name, options) in cases {
         g.bench_function(name(label, integ_name, reads_name), |b| {
-            b.iter(|| run(&s, h, inputs(h), damping, integrator, reads))
+            b.iter(|| run(&s, h, inputs(h, options), damping, integrator, reads, options))
         });
     }
     g.finish();

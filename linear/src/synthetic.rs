@@ -209,3 +209,56 @@ pub fn thesis_table_7_15_damping() -> Vec<crate::ModalRange> {
         crate::ModalRange { first: 6, last: None, zeta: 0.11 },
     ]
 }
+
+/// A ship motion for benchmarks and tests: heave and pitch at the CoG as sums of 120
+/// harmonics between 0.04 and 0.4 Hz with a JONSWAP shape (peak enhancement 3.3), scaled
+/// to the given standard deviations, pitch a quarter period behind heave, phases from the
+/// golden ratio (deterministic). [`JonswapSea::at`] gives the nine inputs (model.md order)
+/// with exact velocities and accelerations; no surge.
+#[derive(Debug, Clone)]
+pub struct JonswapSea {
+    /// (omega [rad/s], amplitude per unit standard deviation, phase [rad]).
+    components: Vec<(f64, f64, f64)>,
+    heave_std: f64,
+    pitch_std: f64,
+}
+
+impl JonswapSea {
+    /// Peak period `tp` [s], heave standard deviation [m], pitch standard deviation [rad].
+    pub fn new(tp: f64, heave_std: f64, pitch_std: f64) -> Self {
+        let fp = 1.0 / tp;
+        let shape = |f: f64| {
+            let sigma = if f <= fp { 0.07 } else { 0.09 };
+            let r = (-((f - fp).powi(2)) / (2.0 * sigma * sigma * fp * fp)).exp();
+            f.powi(-5) * (-1.25 * (fp / f).powi(4)).exp() * 3.3f64.powf(r)
+        };
+        let n = 120;
+        let df = (0.4 - 0.04) / n as f64;
+        let mut components: Vec<(f64, f64, f64)> = (0..n)
+            .map(|k| {
+                let f = 0.04 + (k as f64 + 0.5) * df;
+                (2.0 * std::f64::consts::PI * f, (2.0 * shape(f) * df).sqrt(), 2.0 * std::f64::consts::PI * ((k as f64 * 0.618_033_988_75) % 1.0))
+            })
+            .collect();
+        let std: f64 = components.iter().map(|c| 0.5 * c.1 * c.1).sum::<f64>().sqrt();
+        components.iter_mut().for_each(|c| c.1 /= std);
+        JonswapSea { components, heave_std, pitch_std }
+    }
+
+    /// The nine inputs at time `t` [s].
+    pub fn at(&self, t: f64) -> [f64; 9] {
+        let mut u = [0.0; 9];
+        for &(w, a, ph) in &self.components {
+            let (s, c) = (w * t + ph).sin_cos();
+            let (sp, cp) = (w * t + ph - 0.5 * std::f64::consts::PI).sin_cos();
+            let (ah, ap) = (a * self.heave_std, a * self.pitch_std);
+            u[1] += ah * s;
+            u[4] += ah * w * c;
+            u[7] -= ah * w * w * s;
+            u[2] += ap * sp;
+            u[5] += ap * w * cp;
+            u[8] -= ap * w * w * sp;
+        }
+        u
+    }
+}

@@ -12,7 +12,6 @@
 //! heave by a quarter period); velocities and accelerations are the exact derivatives,
 //! sampled at 1 s and interpolated linearly as an FMU importer would.
 
-use std::f64::consts::PI;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -20,15 +19,10 @@ use hangoff_generator::Reeving;
 use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions};
 use hangoff_linear::quasistatic::{QuasiStaticModel, QuasiStaticPropagator};
 use hangoff_linear::static_equilibrium;
+use hangoff_linear::synthetic::JonswapSea;
 use nalgebra::DVector;
 
 const H: f64 = 1.0;
-
-fn jonswap(f: f64, fp: f64) -> f64 {
-    let sigma = if f <= fp { 0.07 } else { 0.09 };
-    let r = (-((f - fp).powi(2)) / (2.0 * sigma * sigma * fp * fp)).exp();
-    f.powi(-5) * (-1.25 * (fp / f).powi(4)).exp() * 3.3f64.powf(r)
-}
 
 fn main() {
     let env = |name: &str, default: f64| std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default);
@@ -36,33 +30,8 @@ fn main() {
     let repeat = env("HANGOFF_BENCH_REPEAT", 5.0) as usize;
     let scale = env("HANGOFF_BENCH_SCALE", 1.0);
     let steps = (hours * 3600.0 / H) as usize;
-    // Harmonics between 0.04 and 0.4 Hz with the JONSWAP shape, golden-ratio phases.
-    let fp = 1.0 / 9.0;
-    let n_h = 120;
-    let df = (0.4 - 0.04) / n_h as f64;
-    let comps: Vec<(f64, f64, f64)> = (0..n_h)
-        .map(|k| {
-            let f = 0.04 + (k as f64 + 0.5) * df;
-            (2.0 * PI * f, (2.0 * jonswap(f, fp) * df).sqrt(), 2.0 * PI * ((k as f64 * 0.618_033_988_75) % 1.0))
-        })
-        .collect();
-    let var: f64 = comps.iter().map(|c| 0.5 * c.1 * c.1).sum();
-    let (heave_std, pitch_std) = (1.6 * scale, 1.6f64.to_radians() * scale);
-    let u = |t: f64| {
-        let mut u = [0.0; 9];
-        for &(w, a, ph) in &comps {
-            let (s, c) = (w * t + ph).sin_cos();
-            let (sp, cp) = (w * t + ph - 0.5 * PI).sin_cos();
-            let (ah, ap) = (a * heave_std / var.sqrt(), a * pitch_std / var.sqrt());
-            u[1] += ah * s;
-            u[4] += ah * w * c;
-            u[7] -= ah * w * w * s;
-            u[2] += ap * sp;
-            u[5] += ap * w * cp;
-            u[8] -= ap * w * w * sp;
-        }
-        u
-    };
+    let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
+    let u = |t: f64| sea.at(t);
     let record: Vec<([f64; 9], [f64; 9])> = (0..steps)
         .map(|i| {
             let (a, b) = (u(i as f64 * H), u((i + 1) as f64 * H));
