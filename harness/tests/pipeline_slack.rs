@@ -516,3 +516,16 @@ fn study_reports_the_same_slack_events_as_run() {
     let html = std::fs::read_to_string(study_dir.join("index.html")).unwrap();
     assert!(html.contains("id=\"table-slack-events\"") && html.contains("id=\"fig-slack-events\""));
 }
+
+/// `hangoff study` on a reeving without modal damping (its FL modal prediction needs it):
+/// a clear error naming the file and what to add, exit 1, nothing written (not a panic).
+#[test]
+fn study_without_modal_damping_says_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = heave_record(dir.path(), 0.5, 20.0);
+    let report = dir.path().join("study");
+    let (code, _, err) = hangoff(&["study", s(&reeving()), s(&input), "--report", s(&report)]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("paper_slack.toml") && err.contains("needs modal damping") && err.contains("--modal-set"), "{err}");
+    assert!(!report.exists());
+}

@@ -50,6 +50,14 @@ pub fn modal_variant(setup: &ModelSetup, modal_set: Option<&str>) -> anyhow::Res
     match modal_set.map(str::to_string).or(guess) {
         Some(name) => Ok((ModelSetup::from_reeving(setup.reeving.clone(), Some(&name)).context("--modal-set")?, format!("set {name}"))),
         None => {
+            if setup.reeving.model.damping.modal.is_none() {
+                anyhow::bail!(
+                    "{}: the study's FL modal prediction needs modal damping, and the file has no modal damping ranges \
+                     ([damping] modal) and no set {}_modal; add them, or name a set with modal damping with --modal-set",
+                    setup.reeving.model.file.display(),
+                    setup.set.as_deref().unwrap_or("<set>")
+                );
+            }
             let mut s = setup.clone();
             s.damping = DampingKind::Modal;
             Ok((s, format!("{} with modal damping", setup.set.as_deref().map_or("the file's values".to_string(), |n| format!("set {n}")))))
