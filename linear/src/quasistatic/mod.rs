@@ -112,7 +112,7 @@ impl QuasiStaticModel {
             if row.qd.iter().any(|v| v.abs() > tiny) || (3..6).any(|c| row.u[c].abs() > tiny) {
                 return unsupported(format!("segment {} has rope damping (its tension depends on velocities); use the full switching model", row.name));
             }
-            if (0..9).any(|c| c != PITCH && (c < 3 || c >= 6) && row.u[c].abs() > tiny) || (row.u[PITCH] + row.q[0]).abs() > tiny {
+            if (0..9).any(|c| c != PITCH && !(3..6).contains(&c) && row.u[c].abs() > tiny) || (row.u[PITCH] + row.q[0]).abs() > tiny {
                 return unsupported(format!("segment {}'s elongation depends on the ship's motion other than through phi - pitch", row.name));
             }
             segs.push(seg);

@@ -35,7 +35,7 @@ impl Oscillator {
     /// The motion from (x0, v0). `k` must not be zero (a DOF without any stiffness has no
     /// linear particular solution; the model refuses it before it gets here).
     pub fn new(m: f64, d: f64, k: f64, f0: f64, f1: f64, x0: f64, v0: f64) -> Result<Self, LinearError> {
-        if !(m > 0.0) || k == 0.0 || !k.is_finite() || !d.is_finite() {
+        if m.is_nan() || m <= 0.0 || k == 0.0 || !k.is_finite() || !d.is_finite() {
             return Err(LinearError::Numerical(format!("stinger equation m = {m:e}, d = {d:e}, k = {k:e} has no exact solution here")));
         }
         let p1 = f1 / k;

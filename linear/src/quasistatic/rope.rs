@@ -171,7 +171,7 @@ impl Rope {
                 (0.0, 1.0, 0.0, 0.0, st.alpha_fixed[i])
             };
             let denom = diag - lower * prev.0;
-            if !(denom.abs() > 1e-300) || !denom.is_finite() {
+            if !denom.is_finite() || denom.abs() <= 1e-300 {
                 return Err(LinearError::Numerical("the sheaves of a rope have no unique quasi-static position (a sheave without taut rope on it?)".into()));
             }
             cp[i] = upper / denom;
