@@ -61,7 +61,7 @@ use crate::hybrid::HybridModel;
 use crate::LinearError;
 use rope::{Rope, RopeSegment, RopeSheave};
 
-/// Index of pitch [rad] among the inputs, and of its velocity and acceleration.
+/// Index of pitch [rad] among the inputs, and of its velocity.
 const PITCH: usize = 2;
 const PITCH_VEL: usize = 5;
 

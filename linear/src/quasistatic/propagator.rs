@@ -339,7 +339,7 @@ impl QuasiStaticPropagator {
             // the homogeneous motion, so each zero is bracketed between two of them. Walk the
             // pieces in order and stop at the first switch.
             osc.inflections(rest, &mut self.inflections);
-            let level_on = |start: f64, end: f64, _psi_a: f64, psi_b: f64| -> Option<(f64, Stop)> {
+            let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
                 // The direction from psi' inside the piece: over a very short piece the
                 // difference of the two ends is rounding.
                 let rising = psid(0.5 * (start + end));
@@ -350,7 +350,7 @@ impl QuasiStaticPropagator {
                 })
             };
             let mut stop = None;
-            let (mut start, mut psi_a) = (0.0, psi_now);
+            let mut start = 0.0;
             let (mut a, mut fa) = (0.0, psid(0.0));
             let n_inflections = self.inflections.len();
             for k in 0..=n_inflections {
@@ -359,7 +359,7 @@ impl QuasiStaticPropagator {
                 if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
                     let c = bracketed_root(psid, a, b, fa, fb, tol * 1e-3);
                     let psi_c = psi(c);
-                    if let Some(found) = level_on(start, c, psi_a, psi_c) {
+                    if let Some(found) = level_on(start, c, psi_c) {
                         stop = Some(found);
                         break;
                     }
@@ -368,15 +368,15 @@ impl QuasiStaticPropagator {
                         stop = Some((c, Stop::Reversal));
                         break;
                     }
-                    (start, psi_a) = (c, psi_c);
+                    start = c;
                 }
                 let psi_b = psi(b);
-                if let Some(found) = level_on(start, b, psi_a, psi_b) {
+                if let Some(found) = level_on(start, b, psi_b) {
                     stop = Some(found);
                     break;
                 }
                 peaks.push(psi_b);
-                (start, psi_a) = (b, psi_b);
+                start = b;
                 (a, fa) = (b, fb);
             }
             for &p in &peaks {
