@@ -13,8 +13,7 @@
 
 use hangoff::models::switching::{OutputMap, SwitchingModel, SwitchingOptions};
 use hangoff::pipeline::MotionRecord;
-use hangoff_linear::{DampingModel, LinearModel, OutputRow};
-use nalgebra::{DMatrix, DVector};
+use hangoff_linear::LinearModel;
 
 const G: f64 = 9.81;
 const HEAVE: usize = 1;
@@ -22,35 +21,12 @@ const M: f64 = 1000.0;
 const K: f64 = 1.0e6;
 const V: f64 = 0.5;
 
-/// The hanging mass (DOF y, the mass's height [m]; elongation z - y) with damping ratio
-/// 1e-7 (an undamped free DOF is a defective system the switching model refuses; this
-/// moves the closed-form answers by some 1e-7 relative).
+/// The hanging mass (`hangoff_linear::synthetic::hanging_mass`, DOF y, the mass's height
+/// [m]; elongation z - y) with damping ratio 1e-7 (an undamped free DOF is a defective
+/// system the full switching model refuses; this moves the closed-form answers by some
+/// 1e-7 relative).
 fn hanging_mass() -> LinearModel {
-    let mut row = OutputRow::zeros("segment_rope_1", 1);
-    row.q[0] = -K;
-    row.u[HEAVE] = K;
-    let mut cell = row.clone();
-    cell.name = "load_cell_rope".into();
-    let mut b = DMatrix::zeros(1, 9);
-    b[(0, HEAVE)] = K;
-    LinearModel {
-        dof_names: vec!["y".into()],
-        mass: DMatrix::from_element(1, 1, M),
-        stiffness: DMatrix::from_element(1, 1, K),
-        damping: DampingModel::Matrix(DMatrix::from_element(1, 1, 2.0 * 1e-7 * (K * M).sqrt())),
-        gravity_force: DVector::from_element(1, -M * G),
-        input_matrix: b,
-        outputs: vec![cell],
-        segments: vec![row],
-        segment_stiffness: vec![K],
-        sheave_contacts: vec![],
-        friction_coefficient: 0.0,
-        bore_diameter: 0.0,
-        hinge: [0.0, 0.0],
-        buoyancy: vec![],
-        water_level: -100.0,
-        water_density: 1025.0,
-    }
+    hangoff_linear::synthetic::hanging_mass(M, K, 1e-7)
 }
 
 fn model(options: &SwitchingOptions) -> SwitchingModel {

@@ -12,6 +12,9 @@
 //! the bearings have the default friction constants; no part displaces water (the water
 //! level is 100 m below the hinge). With the default [`ChainSpec`] (4 cables
 //! of 11 sheaves) it has Audacia's size: 45 DOFs, 48 segment rows, 4 load cells.
+//!
+//! Also here: [`hanging_mass`], the one-rope closed-form case of the switching models, and
+//! [`JonswapSea`], a deterministic seaway for benchmarks.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -260,5 +263,39 @@ impl JonswapSea {
             u[8] -= ap * w * w * sp;
         }
         u
+    }
+}
+
+/// A mass `m` [kg] hanging from one rope of stiffness `k` [N/m] whose top moves with the
+/// ship's heave: the closed-form test case of the switching models. DOF `y`, the mass's
+/// height [m]; elongation `heave - y`; a dashpot of damping ratio `zeta` on y (the full
+/// switching model refuses an undamped free DOF: a Jordan block). Output `load_cell_rope`
+/// and segment `segment_rope_1` are the rope's tension [N]; no sheaves, dry.
+pub fn hanging_mass(m: f64, k: f64, zeta: f64) -> LinearModel {
+    const HEAVE: usize = 1;
+    let mut row = OutputRow::zeros("segment_rope_1", 1);
+    row.q[0] = -k;
+    row.u[HEAVE] = k;
+    let mut cell = row.clone();
+    cell.name = "load_cell_rope".into();
+    let mut b = DMatrix::zeros(1, 9);
+    b[(0, HEAVE)] = k;
+    LinearModel {
+        dof_names: vec!["y".into()],
+        mass: DMatrix::from_element(1, 1, m),
+        stiffness: DMatrix::from_element(1, 1, k),
+        damping: DampingModel::Matrix(DMatrix::from_element(1, 1, 2.0 * zeta * (k * m).sqrt())),
+        gravity_force: DVector::from_element(1, -m * G),
+        input_matrix: b,
+        outputs: vec![cell],
+        segments: vec![row],
+        segment_stiffness: vec![k],
+        sheave_contacts: vec![],
+        friction_coefficient: 0.0,
+        bore_diameter: 0.0,
+        hinge: [0.0, 0.0],
+        buoyancy: vec![],
+        water_level: -100.0,
+        water_density: crate::DEFAULT_WATER_DENSITY,
     }
 }

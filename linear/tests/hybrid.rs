@@ -6,6 +6,7 @@ use std::sync::Arc;
 use hangoff_linear::hybrid::{
     BearingFriction, Event, EventKind, HybridModel, HybridOptions, HybridPropagator,
 };
+use hangoff_linear::synthetic;
 use hangoff_linear::{DampingModel, LinearModel, OutputRow, Propagator, Integrator};
 use nalgebra::{DMatrix, DVector};
 
@@ -13,29 +14,12 @@ const G: f64 = 9.81;
 const SURGE: usize = 0;
 const HEAVE: usize = 1;
 
-/// A mass m hanging from a rope of stiffness k whose top moves with the ship's heave z.
-/// DOF y: the mass's height [m]; elongation z - y; a dashpot of damping ratio `zeta` on y
-/// (an undamped free DOF is a Jordan block, which the modal method refuses; 1e-7 changes
-/// the closed-form answers by some 1e-7 relative).
+/// The mass on one rope of `hangoff_linear::synthetic::hanging_mass` (damping ratio 1e-7
+/// changes the closed-form answers by some 1e-7 relative) and its segment stiffnesses.
 fn hanging_mass(m: f64, k: f64, zeta: f64) -> (LinearModel, Vec<f64>) {
-    let mut row = OutputRow::zeros("segment_rope_1", 1);
-    row.q[0] = -k;
-    row.u[HEAVE] = k;
-    let c = 2.0 * zeta * (k * m).sqrt();
-    let mut b = DMatrix::zeros(1, 9);
-    b[(0, HEAVE)] = k;
-    let model = LinearModel {
-        dof_names: vec!["y".into()],
-        mass: DMatrix::from_element(1, 1, m),
-        stiffness: DMatrix::from_element(1, 1, k),
-        damping: DampingModel::Matrix(DMatrix::from_element(1, 1, c)),
-        gravity_force: DVector::from_element(1, -m * G),
-        input_matrix: b,
-        outputs: vec![row.clone()],
-        segments: vec![row],
-        ..rope_data(vec![k])
-    };
-    (model, vec![k])
+    let model = synthetic::hanging_mass(m, k, zeta);
+    let ks = model.segment_stiffness.clone();
+    (model, ks)
 }
 
 /// The rope and water data of a model built by hand: no sheave contacts, dry.
