@@ -47,7 +47,7 @@ fn main() {
         for friction in [false, true] {
             let options = HybridOptions { slack: true, friction, ..Default::default() };
             let mut best = f64::INFINITY;
-            let (mut switches, mut slack_events, mut peak, mut min_total) = (0usize, 0usize, 0f64, f64::INFINITY);
+            let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
             let (mut sticks, mut at_start) = (0usize, 0usize);
             for _ in 0..repeat {
                 let mut p = QuasiStaticPropagator::new(qm.clone(), options.clone()).expect("propagator");
@@ -63,7 +63,6 @@ fn main() {
                     peak = peak.max(p.last_peak_tension().0);
                 }
                 best = best.min(start.elapsed().as_secs_f64());
-                min_total = min_total.min(p.phi().0);
             }
             println!(
                 "Audacia {set}, sea x{scale}, quasi-static sheaves, slack{}: {hours} h at {H} s steps: {:.1} ms best of {repeat} ({:.2} us/step), {switches} switches ({sticks} sticks, {at_start} of them at a communication point), rope 1 went slack {slack_events} times, peak tension {:.0} kN",
