@@ -289,7 +289,24 @@ pub fn hanging_mass(m: f64, k: f64, zeta: f64) -> LinearModel {
         input_matrix: b,
         outputs: vec![cell],
         segments: vec![row],
-        segment_stiffness: vec![k],
+        ..bare(vec![k])
+    }
+}
+
+/// A model with no DOFs, no outputs and no sheaves, out of the water (level -100 m), no
+/// bearing friction, and these segment stiffnesses [N/m]: the rest of a model built by hand
+/// with struct update syntax (`LinearModel { mass, ..., ..bare(k) }`).
+pub fn bare(segment_stiffness: Vec<f64>) -> LinearModel {
+    LinearModel {
+        dof_names: vec![],
+        mass: DMatrix::zeros(0, 0),
+        stiffness: DMatrix::zeros(0, 0),
+        damping: DampingModel::None,
+        gravity_force: DVector::zeros(0),
+        input_matrix: DMatrix::zeros(0, 9),
+        outputs: vec![],
+        segments: vec![],
+        segment_stiffness,
         sheave_contacts: vec![],
         friction_coefficient: 0.0,
         bore_diameter: 0.0,

@@ -22,28 +22,6 @@ fn hanging_mass(m: f64, k: f64, zeta: f64) -> (LinearModel, Vec<f64>) {
     (model, ks)
 }
 
-/// The rope and water data of a model built by hand: no sheave contacts, dry.
-fn rope_data(segment_stiffness: Vec<f64>) -> LinearModel {
-    LinearModel {
-        dof_names: vec![],
-        mass: DMatrix::zeros(0, 0),
-        stiffness: DMatrix::zeros(0, 0),
-        damping: DampingModel::None,
-        gravity_force: DVector::zeros(0),
-        input_matrix: DMatrix::zeros(0, 9),
-        outputs: vec![],
-        segments: vec![],
-        segment_stiffness,
-        sheave_contacts: vec![],
-        friction_coefficient: 0.0,
-        bore_diameter: 0.0,
-        hinge: [0.0, 0.0],
-        buoyancy: vec![],
-        water_level: -100.0,
-        water_density: 1025.0,
-    }
-}
-
 fn start(model: &LinearModel, k: &[f64], options: HybridOptions, bearings: Vec<BearingFriction>) -> HybridPropagator {
     let hm = HybridModel::new(model, model.gravity_force.clone(), k, bearings).unwrap();
     HybridPropagator::new(Arc::new(hm), options).unwrap()
@@ -142,7 +120,7 @@ fn sheave(j: f64, r: f64, k: f64) -> (LinearModel, Vec<f64>) {
         input_matrix: b,
         outputs: vec![],
         segments: vec![ta, tb],
-        ..rope_data(vec![k, k])
+        ..synthetic::bare(vec![k, k])
     };
     (model, vec![k, k])
 }

@@ -38,15 +38,7 @@ fn sdof(c: f64) -> LinearModel {
         gravity_force: DVector::from_element(1, FG),
         input_matrix: b,
         outputs: vec![x, force],
-        segments: vec![],
-        segment_stiffness: vec![],
-        sheave_contacts: vec![],
-        friction_coefficient: 0.0,
-        bore_diameter: 0.0,
-        hinge: [0.0, 0.0],
-        buoyancy: vec![],
-        water_level: -1.0,
-        water_density: 1025.0,
+        ..hangoff_linear::synthetic::bare(vec![])
     }
 }
 
