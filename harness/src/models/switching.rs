@@ -298,6 +298,8 @@ impl SwitchingRun {
 #[derive(Debug, Clone)]
 pub struct SwitchingModel {
     linear: LinearModel,
+    /// The propagator as built (never stepped): every run starts from a copy of it.
+    fresh: SwitchingPropagator,
     options: SwitchingOptions,
     outputs: OutputMap,
     load_cell_of: Vec<Option<String>>,
@@ -310,13 +312,13 @@ impl SwitchingModel {
         if !options.on() {
             bail!("the switching model needs --slack or --friction");
         }
-        // Built once here so that a reeving the model cannot take is refused before any run.
-        SwitchingPropagator::new(model, options.hybrid(), options.sheave_model()).map_err(|e| anyhow::anyhow!("cannot build the switching model ({}): {e}", options.describe()))?;
+        // Built once, here, so that a reeving the model cannot take is refused before any run.
+        let fresh = SwitchingPropagator::new(model, options.hybrid(), options.sheave_model()).map_err(|e| anyhow::anyhow!("cannot build the switching model ({}): {e}", options.describe()))?;
         let f1 = hangoff_linear::modes(&model.mass, &model.stiffness).context("the natural modes (for the snap-load window)")?.frequencies_hz()[0];
         let load_cell_of = (0..model.segments.len())
             .map(|j| outputs.rows.iter().find(|(n, p)| n.starts_with("load_cell_") && p.len() == 1 && p[0].0 == j).map(|(n, _)| n.clone()))
             .collect();
-        Ok(SwitchingModel { linear: model.clone(), options: options.clone(), outputs, load_cell_of, snap_window_s: 1.0 / f1 })
+        Ok(SwitchingModel { linear: model.clone(), fresh, options: options.clone(), outputs, load_cell_of, snap_window_s: 1.0 / f1 })
     }
 
     /// The model of a reeving (outputs mapped by [`OutputMap::from_cables`]).
@@ -333,8 +335,8 @@ impl SwitchingModel {
         self.snap_window_s
     }
 
-    fn propagator(&self) -> Result<Engine> {
-        SwitchingPropagator::new(&self.linear, self.options.hybrid(), self.options.sheave_model()).map(Engine).map_err(|e| anyhow::anyhow!("cannot start the switching model: {e}"))
+    fn propagator(&self) -> Engine {
+        Engine(self.fresh.clone())
     }
 
     /// Run over `record` (inputs linear between its samples, one propagator step per
@@ -357,7 +359,7 @@ impl SwitchingModel {
         let what = self.options.describe();
         let u_first = record.input_row(0);
         let q0 = hangoff_linear::static_equilibrium(&self.linear, &DVector::from_row_slice(&u_first)).map_err(|e| anyhow::anyhow!("no static equilibrium for the first sample's inputs: {e}"))?;
-        let mut prop = self.propagator()?;
+        let mut prop = self.propagator();
         prop.start(&q0, &u_first).map_err(|e| anyhow::anyhow!("the switching model ({what}) cannot start at t = {} s: {e}", record.t0))?;
         let mut probe: Option<Engine> = None;
 
@@ -408,7 +410,7 @@ impl SwitchingModel {
                 cuts.dedup();
                 let p = match probe.as_mut() {
                     Some(p) => p,
-                    None => probe.insert(self.propagator()?),
+                    None => probe.insert(self.propagator()),
                 };
                 p.restore(&saved, &u0).map_err(|e| anyhow::anyhow!("repeating the step from t = {t} s: {e}"))?;
                 let mut s0 = 0.0;
