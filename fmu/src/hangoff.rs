@@ -182,7 +182,9 @@ struct Hybrid {
     /// Per contract row (load cells, total_force): `sum coef * T_seg` over the effective
     /// segment tensions (a load cell is its dead-end segment, total_force the parts sum).
     rows: Vec<Vec<(usize, f64)>>,
-    /// peak_tension at the current communication point.
+    /// The largest segment tension over the last step (-inf before the first): the
+    /// `peak_tension` output is the larger of it and the tensions at the communication
+    /// point ([`Hybrid::values`]), so a peak found to `peak_tolerance` is never below them.
     peak: f64,
 }
 
@@ -593,10 +595,7 @@ impl<S: VesselSpec> HangoffModel<S> {
         self.du = slopes;
         self.value_set = [false; N_INPUTS];
         self.slope_set = [false; N_INPUTS];
-        // The peak over the step, and never below a tension at its end (the search finds
-        // the peak to peak_tolerance).
-        let now = hy.propagator.tensions(&self.u).into_iter().fold(f64::NEG_INFINITY, f64::max);
-        hy.peak = hy.propagator.last_peak_tension().0.max(now);
+        hy.peak = hy.propagator.last_peak_tension().0;
         self.invalidate();
         self.compute_all_values();
         if let Some(k) = self.values.iter().position(|v| !v.is_finite()) {
@@ -608,14 +607,14 @@ impl<S: VesselSpec> HangoffModel<S> {
 
 impl Numerics {
     /// Put the propagator at (q, qd) with the inputs `u` (the switching model re-derives
-    /// its pattern from the state, and its peak_tension is the largest tension now).
+    /// its switch states from the state; peak_tension is then the largest tension now).
     fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, u: &[f64; N_INPUTS]) -> Result<(), String> {
         if let Some(p) = self.propagator.as_mut() {
             return p.set_physical_state(q, qd).map_err(linear_error);
         }
         let h = self.hybrid.as_mut().expect("numerics have a propagator");
         h.propagator.set_state(q, qd, u).map_err(linear_error)?;
-        h.peak = h.propagator.tensions(u).into_iter().fold(f64::NEG_INFINITY, f64::max);
+        h.peak = f64::NEG_INFINITY;
         Ok(())
     }
 }
@@ -631,7 +630,7 @@ impl Hybrid {
         }
         values[n_rows] = self.propagator.phi();
         values[n_rows + 1] = t.iter().copied().fold(f64::INFINITY, f64::min);
-        values[n_rows + 2] = self.peak;
+        values[n_rows + 2] = t.iter().copied().fold(self.peak, f64::max);
         self.propagator.slack_segments().iter().filter(|&&s| s).count() as i32
     }
 }
