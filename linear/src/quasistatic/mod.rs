@@ -204,8 +204,7 @@ impl QuasiStaticModel {
                     return unsupported(format!("the rope does not pass over sheave DOF {} (its elongations do not cancel)", sh.dof));
                 }
             }
-            let total_a = segments.iter().map(|s| s.a).sum();
-            out.push(Rope { segments, sheaves, total_a, frictionless_s: Vec::new() }.with_frictionless_positions()?);
+            out.push(Rope::new(segments, sheaves)?);
         }
         let b0 = std::array::from_fn(|c| model.input_rest[(0, c)]);
         let k0 = model.stiffness_rest[(0, 0)];

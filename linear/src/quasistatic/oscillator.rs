@@ -93,10 +93,47 @@ impl Oscillator {
         }
     }
 
+    /// x and x' at t together (one exponential and one sine and cosine for both).
+    pub fn eval01(&self, t: f64) -> (f64, f64) {
+        let (h0, h1) = match self.y {
+            Homogeneous::Oscillating { sigma, omega, a, b } => {
+                let (s, c) = (omega * t).sin_cos();
+                let e = (-sigma * t).exp();
+                let (a1, b1) = (-sigma * a + omega * b, -omega * a - sigma * b);
+                (e * (a * c + b * s), e * (a1 * c + b1 * s))
+            }
+            Homogeneous::Real { l1, l2, a, b } => {
+                let (e1, e2) = (a * (l1 * t).exp(), b * (l2 * t).exp());
+                (e1 + e2, l1 * e1 + l2 * e2)
+            }
+            Homogeneous::Critical { l, a, b } => {
+                let e = (l * t).exp();
+                ((a + b * t) * e, (l * a + b + l * b * t) * e)
+            }
+        };
+        (self.p0 + self.p1 * t + h0, self.p1 + h1)
+    }
+
     /// The zeros of the homogeneous part's second derivative in (0, t_end), ascending:
     /// between consecutive ones (and the ends) x' is monotone.
     pub fn inflections(&self, t_end: f64, out: &mut Vec<f64>) {
         out.clear();
+        if let Some((mut t, period)) = self.inflection_series() {
+            while t < t_end {
+                out.push(t);
+                t += period;
+            }
+        }
+    }
+
+    /// The first of [`Self::inflections`], or `t_end` when there is none before it.
+    pub fn first_inflection(&self, t_end: f64) -> f64 {
+        self.inflection_series().map_or(t_end, |(t, _)| t.min(t_end))
+    }
+
+    /// The first positive zero of the homogeneous part's second derivative and the
+    /// spacing of the next ones (infinite when there are no more).
+    fn inflection_series(&self) -> Option<(f64, f64)> {
         match self.y {
             Homogeneous::Oscillating { sigma, omega, a, b } => {
                 let (mut a2, mut b2) = (a, b);
@@ -104,37 +141,23 @@ impl Oscillator {
                     (a2, b2) = (-sigma * a2 + omega * b2, -omega * a2 - sigma * b2);
                 }
                 if a2 == 0.0 && b2 == 0.0 {
-                    return;
+                    return None;
                 }
                 // a2 cos wt + b2 sin wt = R cos(wt - theta): zeros at wt = theta + pi/2 + k pi.
                 let theta = b2.atan2(a2);
-                let first = (theta + 0.5 * PI).rem_euclid(PI) / omega;
                 let period = PI / omega;
-                let mut t = first;
-                while t < t_end {
-                    if t > 0.0 {
-                        out.push(t);
-                    }
-                    t += period;
-                }
+                let first = (theta + 0.5 * PI).rem_euclid(PI) / omega;
+                Some((if first > 0.0 { first } else { first + period }, period))
             }
             Homogeneous::Real { l1, l2, a, b } => {
                 // a l1^2 e^(l1 t) = -b l2^2 e^(l2 t).
                 let r = -b * l2 * l2 / (a * l1 * l1);
-                if r > 0.0 && r.is_finite() {
-                    let t = r.ln() / (l1 - l2);
-                    if t > 0.0 && t < t_end {
-                        out.push(t);
-                    }
-                }
+                let t = if r > 0.0 && r.is_finite() { r.ln() / (l1 - l2) } else { f64::NAN };
+                (t > 0.0).then_some((t, f64::INFINITY))
             }
             Homogeneous::Critical { l, a, b } => {
-                if b != 0.0 && l != 0.0 {
-                    let t = -(l * l * a + 2.0 * l * b) / (l * l * b);
-                    if t > 0.0 && t < t_end {
-                        out.push(t);
-                    }
-                }
+                let t = if b != 0.0 && l != 0.0 { -(l * l * a + 2.0 * l * b) / (l * l * b) } else { f64::NAN };
+                (t > 0.0).then_some((t, f64::INFINITY))
             }
         }
     }
@@ -213,6 +236,11 @@ mod tests {
             let scale = 1.0 + x.abs() + v.abs();
             assert!((o.eval(1.3, 0) - x).abs() < 1e-9 * scale, "{m} {d} {k}: x {} vs {x}", o.eval(1.3, 0));
             assert!((o.eval(1.3, 1) - v).abs() < 1e-9 * scale, "{m} {d} {k}: v {} vs {v}", o.eval(1.3, 1));
+            // x and x' together are the same as each alone.
+            for t in [0.0, 0.31, 1.3] {
+                let (x, v) = o.eval01(t);
+                assert!((x - o.eval(t, 0)).abs() <= 1e-14 * scale && (v - o.eval(t, 1)).abs() <= 1e-14 * scale, "eval01 at {t}");
+            }
             // The equation holds with the second derivative.
             let t = 0.77;
             let res = m * o.eval(t, 2) + d * o.eval(t, 1) + k * o.eval(t, 0) - f0 - f1 * t;
@@ -229,6 +257,8 @@ mod tests {
         let period = PI / (100.0f64 - 0.01).sqrt();
         assert!(inf[0] < period && inf.windows(2).all(|p| (p[1] - p[0] - period).abs() < 1e-12), "{inf:?}");
         assert_eq!(inf.len(), ((3.0 - inf[0]) / period).floor() as usize + 1);
+        assert_eq!(o.first_inflection(3.0), inf[0]);
+        assert_eq!(o.first_inflection(0.5 * inf[0]), 0.5 * inf[0]);
         for t in &inf {
             assert!(o.eval(*t, 2).abs() < 1e-9 * 100.0, "x''({t}) = {}", o.eval(*t, 2));
         }

@@ -334,58 +334,87 @@ impl QuasiStaticPropagator {
                     down = (d_l.min(psi_now), r, d_g);
                 }
             }
-            let slipping = self.options.friction && self.ropes.iter().any(|st| !st.slack && st.bearings.iter().any(|b| *b != Bearing::Stuck));
-            // psi is monotone between the zeros of psi', and psi' between the inflections of
-            // the homogeneous motion, so each zero is bracketed between two of them. Walk the
-            // pieces in order and stop at the first switch.
-            osc.inflections(rest, &mut self.inflections);
-            let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
-                // The direction from psi' inside the piece: over a very short piece the
-                // difference of the two ends is rounding.
-                let rising = psid(0.5 * (start + end));
-                let level = if rising > 0.0 && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if rising < 0.0 && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
-                level.map(|(lv, r, g)| {
-                    let f = |s: f64| psi(s) - lv;
-                    (bracketed_root(f, start, end, f(start), f(end), tol), Stop::Level(r, g))
-                })
-            };
-            let mut stop = None;
-            let mut start = 0.0;
-            let (mut a, mut fa) = (0.0, psid(0.0));
-            let n_inflections = self.inflections.len();
-            for k in 0..=n_inflections {
-                let b = if k < n_inflections { self.inflections[k] } else { rest };
-                let fb = psid(b);
-                if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
-                    let c = bracketed_root(psid, a, b, fa, fb, tol * 1e-3);
-                    let psi_c = psi(c);
-                    if let Some(found) = level_on(start, c, psi_c) {
+            let slipping = self.options.friction && self.ropes.iter().any(RopeState::any_slipping);
+            // The common case first: psi moving towards its nearest level and reaching it
+            // before psi' can turn (before the first inflection psi' is monotone, so with
+            // the same sign at both ends it kept that sign in between, and psi was monotone
+            // up to the level). Newton from the first-order guess finds it; anything else (a
+            // turn first, no level, slow convergence) takes the general walk below.
+            let rate = self.phi_rate - th1;
+            let target = if rate > 0.0 { Some(up) } else if rate < 0.0 { Some(down) } else { None };
+            let fast = target.and_then(|(level, r, g)| {
+                let g = g?;
+                let limit = osc.first_inflection(rest);
+                let mut s = (level - psi_now) / rate;
+                for _ in 0..8 {
+                    if !(0.0..=limit).contains(&s) {
+                        return None;
+                    }
+                    let (x, v) = osc.eval01(s);
+                    let (p, pd) = (x - (th0 + th1 * s), v - th1);
+                    if pd * rate <= 0.0 {
+                        return None;
+                    }
+                    // Within the time tolerance of the level (to first order).
+                    if (level - p).abs() <= pd.abs() * tol {
+                        return Some(((s, Stop::Level(r, g)), (x, v)));
+                    }
+                    s += (level - p) / pd;
+                }
+                None
+            });
+            let (mut stop, at_end) = (fast.map(|f| f.0), fast.map(|f| f.1));
+            if stop.is_none() {
+                // psi is monotone between the zeros of psi', and psi' between the inflections
+                // of the homogeneous motion, so each zero is bracketed between two of them.
+                // Walk the pieces in order and stop at the first switch.
+                osc.inflections(rest, &mut self.inflections);
+                let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
+                    // The direction from psi' inside the piece: over a very short piece the
+                    // difference of the two ends is rounding.
+                    let rising = psid(0.5 * (start + end));
+                    let level = if rising > 0.0 && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if rising < 0.0 && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
+                    level.map(|(lv, r, g)| {
+                        let f = |s: f64| psi(s) - lv;
+                        (bracketed_root(f, start, end, f(start), f(end), tol), Stop::Level(r, g))
+                    })
+                };
+                let mut start = 0.0;
+                let (mut a, mut fa) = (0.0, psid(0.0));
+                let n_inflections = self.inflections.len();
+                for k in 0..=n_inflections {
+                    let b = if k < n_inflections { self.inflections[k] } else { rest };
+                    let fb = psid(b);
+                    if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
+                        let c = bracketed_root(psid, a, b, fa, fb, tol * 1e-3);
+                        let psi_c = psi(c);
+                        if let Some(found) = level_on(start, c, psi_c) {
+                            stop = Some(found);
+                            break;
+                        }
+                        peaks.push(psi_c);
+                        if slipping {
+                            stop = Some((c, Stop::Reversal));
+                            break;
+                        }
+                        start = c;
+                    }
+                    let psi_b = psi(b);
+                    if let Some(found) = level_on(start, b, psi_b) {
                         stop = Some(found);
                         break;
                     }
-                    peaks.push(psi_c);
-                    if slipping {
-                        stop = Some((c, Stop::Reversal));
-                        break;
-                    }
-                    start = c;
+                    peaks.push(psi_b);
+                    start = b;
+                    (a, fa) = (b, fb);
                 }
-                let psi_b = psi(b);
-                if let Some(found) = level_on(start, b, psi_b) {
-                    stop = Some(found);
-                    break;
+                for &p in &peaks {
+                    self.track_peak(p);
                 }
-                peaks.push(psi_b);
-                start = b;
-                (a, fa) = (b, fb);
+                peaks.clear();
             }
-            for &p in &peaks {
-                self.track_peak(p);
-            }
-            peaks.clear();
             let t_end = stop.map_or(rest, |(te, _)| te);
-            self.phi = osc.eval(t_end, 0);
-            self.phi_rate = osc.eval(t_end, 1);
+            (self.phi, self.phi_rate) = at_end.unwrap_or_else(|| osc.eval01(t_end));
             self.pitch = th0 + th1 * t_end;
             if !(self.phi.is_finite() && self.phi_rate.is_finite()) {
                 return Err(LinearError::Numerical(format!("non-finite stinger state {t_end} s into a stretch at {t} s")));
@@ -482,7 +511,10 @@ impl QuasiStaticPropagator {
                 self.events.push(Event { time: t, kind: EventKind::Slip(rope.sheaves[i].bearing, sigma) });
             }
         }
-        rope.refresh(st, friction)?;
+        match g {
+            Guard::StickLimit(i, _) => rope.refresh_sheave(st, i, friction)?,
+            _ => rope.refresh(st, friction)?,
+        }
         self.coefficients = None;
         Ok(())
     }
@@ -507,29 +539,22 @@ impl QuasiStaticPropagator {
                     return Err(LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {} at psi = {psi:e} rad (chattering)", model.ropes[r].sheaves.first().map_or(0, |s| s.dof))));
                 }
                 let st = &self.ropes[r];
-                for &(g, c1, c0) in &st.guards {
-                    if !self.options.slack && matches!(g, Guard::Tension(_) | Guard::Taut) {
-                        continue;
-                    }
-                    // A switch is located to the time tolerance, so psi is known to
-                    // |psi'| time_tolerance: a guard that close to zero is at its level, and
-                    // the direction psi moves in decides.
-                    let v = c1 * psi + c0;
-                    let tol = c1.abs() * psi_tol + 1e-10 * (c1.abs() * psi.abs() + c0.abs());
-                    if v < -tol || (v <= tol && c1 * dir < 0.0) {
-                        self.switch(r, g, psi, t)?;
-                        changed += 1;
-                        continue 'again;
-                    }
+                if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack) {
+                    self.switch(r, g, psi, t)?;
+                    changed += 1;
+                    continue 'again;
                 }
                 if self.options.friction && !st.slack {
+                    // One slipping sheave that would turn against its direction sticks; the
+                    // others are checked again in the new state (sticking one can leave the
+                    // next consistently slipping, and then it does not stop).
                     let rope = &model.ropes[r];
                     if let Some(i) = st.bearings.iter().zip(&st.s).position(|(b, s)| matches!(b, Bearing::Slipping(sigma) if f64::from(*sigma) * s * dir <= 0.0)) {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);
                         st.bearings[i] = Bearing::Stuck;
                         self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
-                        rope.refresh(st, true)?;
+                        rope.refresh_sheave(st, i, true)?;
                         self.coefficients = None;
                         changed += 1;
                         continue 'again;

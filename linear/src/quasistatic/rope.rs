@@ -38,6 +38,17 @@ pub(crate) struct RopeSheave {
     pub damping: f64,
 }
 
+/// One sheave's row of the tridiagonal balance for one slip direction:
+/// `lower alpha_(i-1) + diag alpha_i + upper alpha_(i+1) = r_psi psi` (before stuck
+/// neighbours move to the right-hand side).
+#[derive(Debug, Clone, Copy, Default)]
+struct BalanceRow {
+    lower: f64,
+    diag: f64,
+    upper: f64,
+    r_psi: f64,
+}
+
 /// The fixed data of a rope: `segments.len() == sheaves.len() + 1`.
 #[derive(Debug, Clone)]
 pub(crate) struct Rope {
@@ -48,6 +59,9 @@ pub(crate) struct Rope {
     /// `alpha = s psi` of a frictionless taut rope (where a slack rope's sheaves are put
     /// when it takes load again: unloaded, they turned freely).
     pub frictionless_s: Vec<f64>,
+    /// Per sheave, its balance row slipping with sigma = -1, without friction, and with
+    /// sigma = +1 (index sigma + 1): they depend on the rope only, so they are set up once.
+    rows: Vec<[BalanceRow; 3]>,
 }
 
 /// What a guard protects; a guard `c1 psi + c0` must stay >= 0.
@@ -62,6 +76,11 @@ pub(crate) enum Guard {
 }
 
 /// A rope's switch state and what follows from it.
+///
+/// The guards sit at fixed places (one per segment's tension, two per sheave's stick
+/// limit, one for a slack rope's elongation), so that a switch of one sheave rewrites the
+/// guards its neighbourhood holds and no others; a guard that does not apply is
+/// `0 psi + infinity`.
 #[derive(Debug, Clone)]
 pub(crate) struct RopeState {
     pub slack: bool,
@@ -81,8 +100,12 @@ pub(crate) struct RopeState {
     pub offset: f64,
     pub inertia: f64,
     pub damping: f64,
-    /// (guard, c1, c0).
-    pub guards: Vec<(Guard, f64, f64)>,
+    /// How many bearings are slipping (friction on; 0 otherwise).
+    n_slipping: usize,
+    /// Per guard place: (c1, c0) and the level `-c0 / c1` where it turns negative.
+    c1: Vec<f64>,
+    c0: Vec<f64>,
+    root: Vec<f64>,
     /// [`RopeState::thresholds`] with and without the slack guards.
     levels: [Levels; 2],
     /// Scratch of the tridiagonal solve.
@@ -94,17 +117,35 @@ type Levels = ((f64, Option<Guard>), (f64, Option<Guard>));
 const NO_LEVELS: Levels = ((f64::INFINITY, None), (f64::NEG_INFINITY, None));
 
 impl Rope {
-    /// Put the frictionless positions in place (after the rope is built).
-    pub fn with_frictionless_positions(mut self) -> Result<Self, LinearError> {
-        let n = self.sheaves.len();
-        let st = self.state(false, vec![Bearing::Slipping(1); n], vec![0.0; n], false)?;
-        self.frictionless_s = st.s;
-        Ok(self)
+    /// The rope over these segments and sheaves, with its balance rows and frictionless
+    /// positions set up.
+    pub fn new(segments: Vec<RopeSegment>, sheaves: Vec<RopeSheave>) -> Result<Self, LinearError> {
+        let total_a = segments.iter().map(|s| s.a).sum();
+        // A free sheave's balance sum_j w_ij T_j = 0 over its segments j = i, i + 1, with
+        // w = g plus, for a slipping bearing, sigma kappa (eq. 7.51-7.53; module docs).
+        let rows = sheaves
+            .iter()
+            .enumerate()
+            .map(|(i, sh)| {
+                let (sa, sb) = (&segments[i], &segments[i + 1]);
+                [-1.0, 0.0, 1.0].map(|sigma| {
+                    let slip = sigma * sh.kappa;
+                    let (wa, wb) = ((sa.g_next + slip) * sa.k, (sb.g_prev + slip) * sb.k);
+                    BalanceRow { lower: wa * sa.g_prev, diag: wa * sa.g_next + wb * sb.g_prev, upper: wb * sb.g_next, r_psi: -(wa * sa.a + wb * sb.a) }
+                })
+            })
+            .collect();
+        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), rows };
+        let n = rope.sheaves.len();
+        let st = rope.state(false, vec![Bearing::Slipping(1); n], vec![0.0; n], false)?;
+        rope.frictionless_s = st.s;
+        Ok(rope)
     }
 
     /// The state for these switch states (angles of stuck sheaves in `alpha_fixed`).
     pub fn state(&self, slack: bool, bearings: Vec<Bearing>, alpha_fixed: Vec<f64>, friction: bool) -> Result<RopeState, LinearError> {
         let (n_seg, n_sh) = (self.segments.len(), self.sheaves.len());
+        let n_guards = n_seg + 2 * n_sh + 1;
         let mut st = RopeState {
             slack,
             bearings,
@@ -117,7 +158,10 @@ impl Rope {
             offset: 0.0,
             inertia: 0.0,
             damping: 0.0,
-            guards: Vec::with_capacity(n_seg + 2 * n_sh),
+            n_slipping: 0,
+            c1: vec![0.0; n_guards],
+            c0: vec![f64::INFINITY; n_guards],
+            root: vec![f64::NAN; n_guards],
             levels: [NO_LEVELS; 2],
             scratch: vec![0.0; 3 * n_sh],
         };
@@ -128,63 +172,110 @@ impl Rope {
     /// Recompute everything in `st` that follows from its switch states.
     pub fn refresh(&self, st: &mut RopeState, friction: bool) -> Result<(), LinearError> {
         let n = self.sheaves.len();
-        st.guards.clear();
-        (st.stiffness, st.offset, st.inertia, st.damping) = (0.0, 0.0, 0.0, 0.0);
         if st.slack {
             st.s.iter_mut().for_each(|v| *v = 0.0);
             st.t.copy_from_slice(&st.alpha_fixed);
             st.tau.iter_mut().for_each(|v| *v = 0.0);
             st.tau0.iter_mut().for_each(|v| *v = 0.0);
-            st.guards.push((Guard::Taut, -self.total_a, 0.0));
+            for g in 0..st.c1.len() - 1 {
+                st.set_guard(g, 0.0, f64::INFINITY);
+            }
+            st.set_guard(st.c1.len() - 1, -self.total_a, 0.0);
+            self.sums(st, friction);
             st.find_levels();
             return Ok(());
         }
-        let free = |i: usize| !friction || st.bearings[i] != Bearing::Stuck;
-        // Row i: lower alpha_(i-1) + diag alpha_i + upper alpha_(i+1) = r_psi psi + r_0.
-        // A free sheave's balance sum_j w_ij T_j = 0 over its segments j = i, i + 1, with
-        // w = g plus, for a slipping bearing, sigma kappa (eq. 7.51-7.53; module docs).
+        let taut = st.c1.len() - 1;
+        st.set_guard(taut, 0.0, f64::INFINITY);
+        if n == 0 {
+            self.update_segments(st, 0, 0);
+        } else {
+            self.solve(st, 0, n - 1, friction)?;
+        }
+        self.sums(st, friction);
+        st.find_levels();
+        Ok(())
+    }
+
+    /// Recompute what follows from a change of sheave i's bearing state alone (a taut rope):
+    /// only the free sheaves it is linked to through other free sheaves move differently,
+    /// and only their segments and the stuck sheaves at either end of them see it.
+    pub fn refresh_sheave(&self, st: &mut RopeState, i: usize, friction: bool) -> Result<(), LinearError> {
+        debug_assert!(!st.slack);
+        let free = |j: usize| !friction || st.bearings[j] != Bearing::Stuck;
+        let (mut lo, mut hi) = (i, i);
+        while lo > 0 && free(lo - 1) {
+            lo -= 1;
+        }
+        while hi + 1 < self.sheaves.len() && free(hi + 1) {
+            hi += 1;
+        }
+        self.solve(st, lo, hi, friction)?;
+        self.sums(st, friction);
+        st.find_levels();
+        Ok(())
+    }
+
+    /// Solve the balances of sheaves lo..=hi (a run whose neighbours outside it are stuck
+    /// or absent) and update the segments and stick limits they reach.
+    fn solve(&self, st: &mut RopeState, lo: usize, hi: usize, friction: bool) -> Result<(), LinearError> {
+        let n = self.sheaves.len();
+        let free = |st: &RopeState, i: usize| !friction || st.bearings[i] != Bearing::Stuck;
         let (cp, rest) = st.scratch.split_at_mut(n);
         let (dp_psi, dp_0) = rest.split_at_mut(n);
         let mut prev = (0.0, 0.0, 0.0); // (c', d'_psi, d'_0) of row i - 1 (Thomas algorithm)
-        for i in 0..n {
-            let (lower, diag, upper, r_psi, r_0) = if free(i) {
-                let slip = match st.bearings[i] {
-                    Bearing::Slipping(sigma) if friction => f64::from(sigma) * self.sheaves[i].kappa,
-                    _ => 0.0,
+        for i in lo..=hi {
+            let stuck = |j: usize| friction && st.bearings[j] == Bearing::Stuck;
+            let (lower, diag, upper, r_psi, r_0) = if !stuck(i) {
+                let sigma = match st.bearings[i] {
+                    Bearing::Slipping(sigma) if friction => sigma.signum(),
+                    _ => 0,
                 };
-                let (sa, sb) = (&self.segments[i], &self.segments[i + 1]);
-                let (wa, wb) = ((sa.g_next + slip) * sa.k, (sb.g_prev + slip) * sb.k);
-                let (mut lower, mut upper) = (wa * sa.g_prev, wb * sb.g_next);
-                let diag = wa * sa.g_next + wb * sb.g_prev;
-                let (r_psi, mut r_0) = (-(wa * sa.a + wb * sb.a), 0.0);
+                let row = self.rows[i][(sigma + 1) as usize];
+                let (mut lower, mut upper, mut r_0) = (row.lower, row.upper, 0.0);
                 // A stuck neighbour's angle is known: move it to the right-hand side.
-                if i > 0 && !free(i - 1) {
+                if i > 0 && stuck(i - 1) {
                     r_0 -= lower * st.alpha_fixed[i - 1];
                     lower = 0.0;
                 }
-                if i + 1 < n && !free(i + 1) {
+                if i + 1 < n && stuck(i + 1) {
                     r_0 -= upper * st.alpha_fixed[i + 1];
                     upper = 0.0;
                 }
-                (lower, diag, upper, r_psi, r_0)
+                (lower, row.diag, upper, row.r_psi, r_0)
             } else {
                 (0.0, 1.0, 0.0, 0.0, st.alpha_fixed[i])
             };
+            // Row lo's lower neighbour is stuck or absent, so its coupling is zero here.
             let denom = diag - lower * prev.0;
             if !denom.is_finite() || denom.abs() <= 1e-300 {
                 return Err(LinearError::Numerical("the sheaves of a rope have no unique quasi-static position (a sheave without taut rope on it?)".into()));
             }
-            cp[i] = upper / denom;
-            dp_psi[i] = (r_psi - lower * prev.1) / denom;
-            dp_0[i] = (r_0 - lower * prev.2) / denom;
+            let inv = 1.0 / denom;
+            cp[i] = upper * inv;
+            dp_psi[i] = (r_psi - lower * prev.1) * inv;
+            dp_0[i] = (r_0 - lower * prev.2) * inv;
             prev = (cp[i], dp_psi[i], dp_0[i]);
         }
-        for i in (0..n).rev() {
-            let (next_s, next_t) = if i + 1 < n { (st.s[i + 1], st.t[i + 1]) } else { (0.0, 0.0) };
+        let (mut next_s, mut next_t) = (0.0, 0.0);
+        for i in (lo..=hi).rev() {
             st.s[i] = dp_psi[i] - cp[i] * next_s;
             st.t[i] = dp_0[i] - cp[i] * next_t;
+            (next_s, next_t) = (st.s[i], st.t[i]);
         }
-        for (j, seg) in self.segments.iter().enumerate() {
+        // Segment j runs from sheave j - 1 to sheave j.
+        self.update_segments(st, lo, hi + 1);
+        for i in lo.saturating_sub(1)..=(hi + 1).min(n - 1) {
+            self.update_limits(st, i, free(st, i));
+        }
+        Ok(())
+    }
+
+    /// Tensions and tension guards of segments lo..=hi.
+    fn update_segments(&self, st: &mut RopeState, lo: usize, hi: usize) {
+        let n = self.sheaves.len();
+        for j in lo..=hi {
+            let seg = &self.segments[j];
             let (mut e1, mut e0) = (seg.a, 0.0);
             if j > 0 {
                 e1 += seg.g_prev * st.s[j - 1];
@@ -196,50 +287,122 @@ impl Rope {
             }
             st.tau[j] = seg.k * e1;
             st.tau0[j] = seg.k * e0;
+            st.set_guard(j, st.tau[j], st.tau0[j]);
+        }
+    }
+
+    /// Sheave i's two stick-limit guards: live while it is stuck, out of the way if free.
+    fn update_limits(&self, st: &mut RopeState, i: usize, free: bool) {
+        let place = self.segments.len() + 2 * i;
+        if free {
+            st.set_guard(place, 0.0, f64::INFINITY);
+            st.set_guard(place + 1, 0.0, f64::INFINITY);
+            return;
+        }
+        // lambda = g T of its two segments (the moment the bearing holds), N = T_a + T_b.
+        let (sa, sb, kappa) = (&self.segments[i], &self.segments[i + 1], self.sheaves[i].kappa);
+        let l1 = sa.g_next * st.tau[i] + sb.g_prev * st.tau[i + 1];
+        let l0 = sa.g_next * st.tau0[i] + sb.g_prev * st.tau0[i + 1];
+        let (n1, n0) = (st.tau[i] + st.tau[i + 1], st.tau0[i] + st.tau0[i + 1]);
+        st.set_guard(place, kappa * n1 - l1, kappa * n0 - l0);
+        st.set_guard(place + 1, kappa * n1 + l1, kappa * n0 + l0);
+    }
+
+    /// The rope's terms in the stinger equation.
+    fn sums(&self, st: &mut RopeState, friction: bool) {
+        (st.stiffness, st.offset, st.inertia, st.damping) = (0.0, 0.0, 0.0, 0.0);
+        st.n_slipping = if friction { st.bearings.iter().filter(|b| **b != Bearing::Stuck).count() } else { 0 };
+        if st.slack {
+            return;
+        }
+        for (j, seg) in self.segments.iter().enumerate() {
             st.stiffness += seg.a * st.tau[j];
             st.offset += seg.a * st.tau0[j];
-            st.guards.push((Guard::Tension(j), st.tau[j], st.tau0[j]));
         }
         for (i, sh) in self.sheaves.iter().enumerate() {
-            if free(i) {
+            if !friction || st.bearings[i] != Bearing::Stuck {
                 st.inertia += sh.inertia * st.s[i] * st.s[i];
                 st.damping += sh.damping * st.s[i] * st.s[i];
-            } else {
-                // lambda = g T of its two segments (the moment the bearing holds), N = T_a + T_b.
-                let (sa, sb) = (&self.segments[i], &self.segments[i + 1]);
-                let l1 = sa.g_next * st.tau[i] + sb.g_prev * st.tau[i + 1];
-                let l0 = sa.g_next * st.tau0[i] + sb.g_prev * st.tau0[i + 1];
-                let (n1, n0) = (st.tau[i] + st.tau[i + 1], st.tau0[i] + st.tau0[i + 1]);
-                for sign in [1.0, -1.0] {
-                    st.guards.push((Guard::StickLimit(i, sign), sh.kappa * n1 - sign * l1, sh.kappa * n0 - sign * l0));
-                }
             }
         }
-        st.find_levels();
-        Ok(())
     }
 }
 
 impl RopeState {
-    fn find_levels(&mut self) {
-        self.levels = [NO_LEVELS; 2];
-        for &(g, c1, c0) in &self.guards {
-            if c1 == 0.0 {
-                continue;
-            }
-            let root = -c0 / c1;
-            let with_slack = [true, !matches!(g, Guard::Tension(_) | Guard::Taut)];
-            for (levels, counts) in self.levels.iter_mut().zip(with_slack) {
-                if !counts {
-                    continue;
-                }
-                if c1 < 0.0 && root < levels.0 .0 {
-                    levels.0 = (root, Some(g));
-                } else if c1 > 0.0 && root > levels.1 .0 {
-                    levels.1 = (root, Some(g));
-                }
-            }
+    fn set_guard(&mut self, place: usize, c1: f64, c0: f64) {
+        self.c1[place] = c1;
+        self.c0[place] = c0;
+        // No level for a guard that psi does not move (or that does not apply).
+        self.root[place] = if c1 == 0.0 { f64::NAN } else { -c0 / c1 };
+    }
+
+    /// The guard at a place (module layout: tensions, stick limits, taut).
+    fn guard_at(&self, place: usize) -> Guard {
+        let n_seg = self.tau.len();
+        if place < n_seg {
+            Guard::Tension(place)
+        } else if place + 1 == self.c1.len() {
+            Guard::Taut
+        } else {
+            let k = place - n_seg;
+            Guard::StickLimit(k / 2, if k.is_multiple_of(2) { 1.0 } else { -1.0 })
         }
+    }
+
+    fn find_levels(&mut self) {
+        let n_seg = self.tau.len();
+        let taut = self.c1.len() - 1;
+        // The nearest level above (a falling guard) and below (a rising one) among the
+        // places in `range`: (level, place).
+        let scan = |range: std::ops::Range<usize>| {
+            let (mut up, mut down) = ((f64::INFINITY, usize::MAX), (f64::NEG_INFINITY, usize::MAX));
+            for g in range {
+                let (c1, root) = (self.c1[g], self.root[g]);
+                if c1 < 0.0 && root < up.0 {
+                    up = (root, g);
+                } else if c1 > 0.0 && root > down.0 {
+                    down = (root, g);
+                }
+            }
+            (up, down)
+        };
+        // Tension and taut guards are the slack ones.
+        let (limits, tensions, slack) = (scan(n_seg..taut), scan(0..n_seg), scan(taut..taut + 1));
+        let nearest = |a: ((f64, usize), (f64, usize)), b: ((f64, usize), (f64, usize))| {
+            (if b.0 .0 < a.0 .0 { b.0 } else { a.0 }, if b.1 .0 > a.1 .0 { b.1 } else { a.1 })
+        };
+        let all = nearest(nearest(limits, tensions), slack);
+        let named = |(level, g): (f64, usize)| (level, (g != usize::MAX).then(|| self.guard_at(g)));
+        self.levels = [all, limits].map(|(up, down)| (named(up), named(down)));
+    }
+
+    /// The first guard (stick limits, then tensions and taut) that is negative at psi, or within its tolerance
+    /// of zero and moving towards negative (psi moving in direction `dir`). A switch is
+    /// located to the time tolerance, so psi is known to `psi_tol` (|psi'| times it): a
+    /// guard that close to zero is at its level, and the direction decides. Slack guards
+    /// count only with `slack` on.
+    pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool) -> Option<Guard> {
+        let n_seg = self.tau.len();
+        let taut = self.c1.len() - 1;
+        let violated = |g: usize| {
+            let (c1, c0) = (self.c1[g], self.c0[g]);
+            if c0 == f64::INFINITY {
+                return false;
+            }
+            let v = c1 * psi + c0;
+            let tol = c1.abs() * psi_tol + 1e-10 * (c1.abs() * psi.abs() + c0.abs());
+            v < -tol || (v <= tol && c1 * dir < 0.0)
+        };
+        // Stick limits first: where a rope takes load again every guard is at zero, and a
+        // segment that stuck sheaves would unload is loaded once they slip.
+        let found = (n_seg..taut).find(|&g| violated(g));
+        let slack_places = (0..n_seg).chain(taut..taut + 1);
+        found.or_else(|| if slack { slack_places.clone().find(|&g| violated(g)) } else { None }).map(|g| self.guard_at(g))
+    }
+
+    /// Whether any sheave of this taut rope is slipping (with friction on).
+    pub fn any_slipping(&self) -> bool {
+        !self.slack && self.n_slipping > 0
     }
 
     /// Sheave i's angle at psi.
@@ -258,5 +421,68 @@ impl RopeState {
     /// guards count only with `slack` on.
     pub fn thresholds(&self, slack: bool) -> ((f64, Option<Guard>), (f64, Option<Guard>)) {
         if slack { self.levels[0] } else { self.levels[1] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rope reeved over `n` sheaves that turn alternately one way and the other, with
+    /// uneven stiffnesses and lever arms (so no two sheaves are alike).
+    fn rope(n: usize) -> Rope {
+        let segments = (0..=n)
+            .map(|j| {
+                let r = 0.7 + 0.05 * j as f64;
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                RopeSegment {
+                    index: j,
+                    k: 1e6 * (1.0 + 0.3 * (j % 3) as f64),
+                    a: 2.0 + 0.4 * (j % 4) as f64 - 0.1 * j as f64,
+                    g_prev: if j > 0 { sign * (0.7 + 0.05 * (j - 1) as f64) } else { 0.0 },
+                    g_next: if j < n { -sign * r } else { 0.0 },
+                }
+            })
+            .collect();
+        let sheaves = (0..n).map(|i| RopeSheave { dof: i + 1, bearing: i, kappa: 0.02 + 0.003 * i as f64, inertia: 100.0 + i as f64, damping: 10.0 }).collect();
+        Rope::new(segments, sheaves).expect("rope")
+    }
+
+    /// Bit for bit: a run's sweep starts and ends on stuck neighbours whatever range it is
+    /// part of, so a state reached switch by switch is the one a saved state restores to.
+    fn assert_same(a: &RopeState, b: &RopeState, what: &str) {
+        let vecs = [(&a.s, &b.s, "s"), (&a.t, &b.t, "t"), (&a.tau, &b.tau, "tau"), (&a.tau0, &b.tau0, "tau0"), (&a.c1, &b.c1, "c1"), (&a.c0, &b.c0, "c0")];
+        for (x, y, name) in vecs {
+            assert_eq!(x, y, "{what}: {name}");
+        }
+        let sums = |s: &RopeState| [s.stiffness, s.offset, s.inertia, s.damping];
+        assert_eq!(sums(a), sums(b), "{what}: stiffness, offset, inertia, damping");
+        assert_eq!(a.n_slipping, b.n_slipping, "{what}");
+        for slack in [true, false] {
+            assert_eq!(a.thresholds(slack), b.thresholds(slack), "{what}: levels");
+        }
+    }
+
+    #[test]
+    fn one_sheave_refreshed_locally_is_the_whole_rope_solved_again_bit_for_bit() {
+        let rope = rope(9);
+        let n = rope.sheaves.len();
+        let mut local = rope.state(false, vec![Bearing::Stuck; n], (0..n).map(|i| 1e-3 * (i as f64 - 3.0)).collect(), true).unwrap();
+        // Stick, slip either way, stick again, in an order that splits and joins runs of
+        // free sheaves at the ends and in the middle.
+        let order = [4, 0, 8, 5, 3, 1, 2, 7, 6, 4, 0, 5, 8, 2, 4, 3];
+        for (step, &i) in order.iter().enumerate() {
+            let psi = 0.01 + 1e-4 * step as f64;
+            local.bearings[i] = match local.bearings[i] {
+                Bearing::Stuck => Bearing::Slipping(if step % 3 == 0 { -1 } else { 1 }),
+                _ => {
+                    local.alpha_fixed[i] = local.alpha(i, psi);
+                    Bearing::Stuck
+                }
+            };
+            rope.refresh_sheave(&mut local, i, true).unwrap();
+            let whole = rope.state(false, local.bearings.clone(), local.alpha_fixed.clone(), true).unwrap();
+            assert_same(&local, &whole, &format!("after switching sheave {i} (step {step})"));
+        }
     }
 }
