@@ -562,6 +562,7 @@ impl QuasiStaticPropagator {
                 }
                 break;
             }
+            model.ropes[r].settle(&mut self.ropes[r], self.options.friction);
         }
         Ok(())
     }

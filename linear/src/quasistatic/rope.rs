@@ -102,10 +102,11 @@ pub(crate) struct RopeState {
     pub damping: f64,
     /// How many bearings are slipping (friction on; 0 otherwise).
     n_slipping: usize,
-    /// Per guard place: (c1, c0) and the level `-c0 / c1` where it turns negative.
+    /// The four sums, `n_slipping` and the levels are out of date ([`Rope::settle`]).
+    unsettled: bool,
+    /// Per guard place: `c1 psi + c0`.
     c1: Vec<f64>,
     c0: Vec<f64>,
-    root: Vec<f64>,
     /// [`RopeState::thresholds`] with and without the slack guards.
     levels: [Levels; 2],
     /// Scratch of the tridiagonal solve.
@@ -159,9 +160,9 @@ impl Rope {
             inertia: 0.0,
             damping: 0.0,
             n_slipping: 0,
+            unsettled: false,
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
-            root: vec![f64::NAN; n_guards],
             levels: [NO_LEVELS; 2],
             scratch: vec![0.0; 3 * n_sh],
         };
@@ -183,6 +184,7 @@ impl Rope {
             st.set_guard(st.c1.len() - 1, -self.total_a, 0.0);
             self.sums(st, friction);
             st.find_levels();
+            st.unsettled = false;
             return Ok(());
         }
         let taut = st.c1.len() - 1;
@@ -194,12 +196,15 @@ impl Rope {
         }
         self.sums(st, friction);
         st.find_levels();
+        st.unsettled = false;
         Ok(())
     }
 
     /// Recompute what follows from a change of sheave i's bearing state alone (a taut rope):
     /// only the free sheaves it is linked to through other free sheaves move differently,
-    /// and only their segments and the stuck sheaves at either end of them see it.
+    /// and only their segments and the stuck sheaves at either end of them see it. The
+    /// rope's terms in the stinger equation and its levels wait for [`Rope::settle`]
+    /// (switches come in cascades, and only the last state's are needed).
     pub fn refresh_sheave(&self, st: &mut RopeState, i: usize, friction: bool) -> Result<(), LinearError> {
         debug_assert!(!st.slack);
         let free = |j: usize| !friction || st.bearings[j] != Bearing::Stuck;
@@ -211,9 +216,18 @@ impl Rope {
             hi += 1;
         }
         self.solve(st, lo, hi, friction)?;
-        self.sums(st, friction);
-        st.find_levels();
+        st.unsettled = true;
         Ok(())
+    }
+
+    /// Bring the rope's terms in the stinger equation and its levels up to date after
+    /// [`Rope::refresh_sheave`].
+    pub fn settle(&self, st: &mut RopeState, friction: bool) {
+        if st.unsettled {
+            self.sums(st, friction);
+            st.find_levels();
+            st.unsettled = false;
+        }
     }
 
     /// Solve the balances of sheaves lo..=hi (a run whose neighbours outside it are stuck
@@ -332,8 +346,6 @@ impl RopeState {
     fn set_guard(&mut self, place: usize, c1: f64, c0: f64) {
         self.c1[place] = c1;
         self.c0[place] = c0;
-        // No level for a guard that psi does not move (or that does not apply).
-        self.root[place] = if c1 == 0.0 { f64::NAN } else { -c0 / c1 };
     }
 
     /// The guard at a place (module layout: tensions, stick limits, taut).
@@ -352,19 +364,24 @@ impl RopeState {
     fn find_levels(&mut self) {
         let n_seg = self.tau.len();
         let taut = self.c1.len() - 1;
-        // The nearest level above (a falling guard) and below (a rising one) among the
-        // places in `range`: (level, place).
+        // The nearest level above (a falling guard: c1 < 0, level c0 / |c1|) and below (a
+        // rising one: level -c0 / c1) among the places in `range`, each kept as the place
+        // and the fraction (c0, |c1|) and compared by cross-multiplication, so that a scan
+        // divides once per result, not once per guard; (1, 0) stands for no level.
         let scan = |range: std::ops::Range<usize>| {
-            let (mut up, mut down) = ((f64::INFINITY, usize::MAX), (f64::NEG_INFINITY, usize::MAX));
+            let (mut up, mut down) = ((1.0, 0.0, usize::MAX), (1.0, 0.0, usize::MAX));
             for g in range {
-                let (c1, root) = (self.c1[g], self.root[g]);
-                if c1 < 0.0 && root < up.0 {
-                    up = (root, g);
-                } else if c1 > 0.0 && root > down.0 {
-                    down = (root, g);
+                let (c1, c0) = (self.c1[g], self.c0[g]);
+                if c1 < 0.0 {
+                    if c0 * up.1 < up.0 * -c1 {
+                        up = (c0, -c1, g);
+                    }
+                } else if c1 > 0.0 && c0 * down.1 < down.0 * c1 {
+                    down = (c0, c1, g);
                 }
             }
-            (up, down)
+            let level = |(num, den, g): (f64, f64, usize), sign: f64| if g == usize::MAX { (sign * f64::INFINITY, g) } else { (sign * num / den, g) };
+            (level(up, 1.0), level(down, -1.0))
         };
         // Tension and taut guards are the slack ones.
         let (limits, tensions, slack) = (scan(n_seg..taut), scan(0..n_seg), scan(taut..taut + 1));
@@ -402,6 +419,7 @@ impl RopeState {
 
     /// Whether any sheave of this taut rope is slipping (with friction on).
     pub fn any_slipping(&self) -> bool {
+        debug_assert!(!self.unsettled, "slipping count of an unsettled rope");
         !self.slack && self.n_slipping > 0
     }
 
@@ -420,6 +438,7 @@ impl RopeState {
     /// now, so these bracket the present psi (to rounding: the caller clamps). Slack
     /// guards count only with `slack` on.
     pub fn thresholds(&self, slack: bool) -> ((f64, Option<Guard>), (f64, Option<Guard>)) {
+        debug_assert!(!self.unsettled, "levels of an unsettled rope");
         if slack { self.levels[0] } else { self.levels[1] }
     }
 }
@@ -481,6 +500,7 @@ mod tests {
                 }
             };
             rope.refresh_sheave(&mut local, i, true).unwrap();
+            rope.settle(&mut local, true);
             let whole = rope.state(false, local.bearings.clone(), local.alpha_fixed.clone(), true).unwrap();
             assert_same(&local, &whole, &format!("after switching sheave {i} (step {step})"));
         }
