@@ -94,6 +94,7 @@ struct Row {
     max_slack: usize,
     all_slack: bool,
     peak: f64,
+    peak_at: f64,
     window_end: f64,
     /// The record ends with this event open: no end, peak or window (NaN above).
     open: bool,
@@ -103,15 +104,15 @@ fn table(dir: &Path) -> Vec<Row> {
     let (h, rows) = csv(&dir.join("slack_events.csv"));
     assert_eq!(
         h,
-        ["start_s", "end_s", "duration_s", "segments", "load_cells", "max_slack_at_once", "all_slack", "snap_peak_n", "snap_peak_segment", "window_end_s"]
+        ["start_s", "end_s", "duration_s", "segments", "load_cells", "max_slack_at_once", "all_slack", "snap_peak_n", "snap_peak_segment", "snap_peak_time_s", "window_end_s"]
     );
     let list = |c: &str| if c.is_empty() { vec![] } else { c.split(';').map(String::from).collect() };
     let opt = |c: &str| if c.is_empty() { f64::NAN } else { c.parse().unwrap() };
     rows.iter()
         .map(|r| {
-            assert_eq!(r.len(), 10, "{r:?}");
+            assert_eq!(r.len(), 11, "{r:?}");
             let open = r[1].is_empty();
-            assert_eq!([r[7].is_empty(), r[8].is_empty(), r[9].is_empty()], [open; 3], "no end, no snap peak: {r:?}");
+            assert_eq!([r[7].is_empty(), r[8].is_empty(), r[9].is_empty(), r[10].is_empty()], [open; 4], "no end, no snap peak: {r:?}");
             Row {
                 start: r[0].parse().unwrap(),
                 end: opt(&r[1]),
@@ -121,7 +122,8 @@ fn table(dir: &Path) -> Vec<Row> {
                 max_slack: r[5].parse().unwrap(),
                 all_slack: r[6].parse().unwrap(),
                 peak: opt(&r[7]),
-                window_end: opt(&r[9]),
+                peak_at: opt(&r[9]),
+                window_end: opt(&r[10]),
                 open,
             }
         })
@@ -268,9 +270,16 @@ fn check_table(amp: f64, seen: &mut Seen) {
     // model reaches; the true largest lies within the tolerance above it), and the
     // finest-sampled largest is within the tolerance of it.
     let tol = 100.0;
-    let cuts: Vec<f64> = rows.iter().flat_map(|r| [r.end, r.window_end]).collect();
+    let cuts: Vec<f64> = rows.iter().flat_map(|r| [r.end, r.window_end, r.peak_at]).collect();
     let (_, fine, _) = drive(&record, 200, &cuts);
     for (k, r) in rows.iter().enumerate() {
+        // When: inside the window, and the largest tension at that instant of the finely
+        // cut run is the peak (the sample sits at exactly that time; the two runs' switch
+        // times agree to the 1e-6 s time tolerance, which moves tensions by well under a
+        // newton here, so the peak tolerance bounds it).
+        assert!(r.end <= r.peak_at && r.peak_at <= r.window_end, "event {k}: peak at {} outside {} - {}", r.peak_at, r.end, r.window_end);
+        let at = fine.iter().find(|(t, _)| (t - r.peak_at).abs() < 1e-12).expect("a sample at the peak time").1;
+        assert!((at - r.peak).abs() <= tol, "amp {amp}, event {k}: tension {at} at the peak time vs the peak {}", r.peak);
         let inside: Vec<f64> = fine.iter().filter(|(t, _)| *t >= r.end && *t <= r.window_end).map(|p| p.1).collect();
         assert!(inside.len() >= 3, "event {k}: window {} - {}", r.end, r.window_end);
         let most = inside.iter().copied().fold(f64::NEG_INFINITY, f64::max);

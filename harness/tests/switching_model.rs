@@ -82,6 +82,12 @@ fn the_dropped_mass_gives_the_closed_form_event_and_snap_peak() {
     assert!(again < run.snap_window_s, "{again}");
     assert!((e.window_end_s.unwrap() - (end + again)).abs() < 1e-5, "window end {:?} vs {}", e.window_end_s, end + again);
     assert_eq!(e.window_end_s, Some(run.slack_events[1].start_s), "the window ends where the next event starts");
+    // The peak at the top of the swing, w tau - phi = pi / 2; near it the tension falls by
+    // K w^2 A dtau^2 / 2, within the 1 N peak tolerance up to the dt below.
+    let top = end + (std::f64::consts::PI / 2.0 + (G / (w * w) / a).asin()) / w;
+    let dt = (2.0 * 1.0 / (K * w * w * a)).sqrt();
+    let at = e.snap_peak_time_s.unwrap();
+    assert!((at - top).abs() <= dt, "snap peak at {at} s vs the top of the swing {top} s (+- {dt} s)");
     // The mass bounces: more events, each a free fall, and every output finite; the load
     // cell reads exactly 0 at the samples inside an event.
     assert!(run.slack_events.len() >= 3 && run.slack_events.iter().all(|e| e.all_slack));

@@ -98,6 +98,14 @@ impl SwitchingPropagator {
         }
     }
 
+    /// When [`Self::last_peak_tension`] was reached, from the last step's start [s].
+    pub fn last_peak_time(&self) -> f64 {
+        match self {
+            SwitchingPropagator::QuasiStatic(p) => p.last_peak_time(),
+            SwitchingPropagator::Full(p) => p.last_peak_time(),
+        }
+    }
+
     /// q [rad] of every DOF now.
     pub fn q(&self) -> DVector<f64> {
         match self {

@@ -28,8 +28,8 @@ fn start(model: &LinearModel, k: &[f64], options: HybridOptions, bearings: Vec<B
 }
 
 /// Run `t_end` seconds of the ship moving down at `v` from rest in steps of `h`; events
-/// with absolute times, and the largest tension seen.
-fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, f64) {
+/// with absolute times, and the largest tension seen and when.
+fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, (f64, f64)) {
     let (m, k, v) = (1000.0, 1.0e6, 0.5);
     let (model, ks) = hanging_mass(m, k, 1e-7);
     let options = HybridOptions { slack: true, time_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
@@ -37,7 +37,7 @@ fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, f64) {
     let q0 = DVector::from_element(1, -m * G / k);
     p.set_state(&q0, &DVector::zeros(1), &[0.0; 9]).unwrap();
     let mut events = Vec::new();
-    let mut peak: f64 = 0.0;
+    let mut peak = (0.0, 0.0);
     let n = (t_end / h).round() as usize;
     for i in 0..n {
         let t0 = i as f64 * h;
@@ -48,7 +48,9 @@ fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, f64) {
         du[HEAVE] = -v;
         p.step(&u, &du, h).unwrap();
         events.extend(p.last_events().iter().map(|e| Event { time: e.time + t0, kind: e.kind }));
-        peak = peak.max(p.last_peak_tension().0);
+        if p.last_peak_tension().0 > peak.0 {
+            peak = (p.last_peak_tension().0, t0 + p.last_peak_time());
+        }
     }
     (events, peak)
 }
@@ -57,8 +59,10 @@ fn drop_run(h: f64, t_end: f64, tol: f64) -> (Vec<Event>, f64) {
 /// t_s = asin(g / (w v)) / w, the mass flies freely (rope slack while v cos(w t_s) tau >
 /// g tau^2 / 2) for tau_f = 2 v cos(w t_s) / g, and the rope, taking load at the relative
 /// speed v cos(w t_s), stretches to g/w^2 + sqrt((g/w^2)^2 + (v cos(w t_s)/w)^2) (energy
-/// balance of the mass on the rope under gravity).
-fn drop_closed_form() -> (f64, f64, f64) {
+/// balance of the mass on the rope under gravity), the largest stretch a time
+/// `(pi - atan(v cos(w t_s) / (w g/w^2))) / w` after it took load (where the stretch
+/// `g/w^2 (1 - cos w tau) + v cos(w t_s)/w sin w tau` stops growing).
+fn drop_closed_form() -> (f64, f64, f64, f64) {
     let (m, k, v) = (1000.0f64, 1.0e6f64, 0.5f64);
     let w = (k / m).sqrt();
     let ts = (G / (w * v)).asin() / w;
@@ -66,14 +70,15 @@ fn drop_closed_form() -> (f64, f64, f64) {
     let tf = 2.0 * vr / G;
     let s = G / (w * w);
     let peak = k * (s + (s * s + (vr / w).powi(2)).sqrt());
-    (ts, tf, peak)
+    let t_peak = ts + tf + (PI - (vr / (w * s)).atan()) / w;
+    (ts, tf, peak, t_peak)
 }
 
 #[test]
 fn a_dropped_rope_slackens_flies_and_snaps_as_the_closed_form_says() {
-    let (ts, tf, peak) = drop_closed_form();
+    let (ts, tf, peak, t_peak) = drop_closed_form();
     let tol = 1e-7;
-    let (events, seen_peak) = drop_run(0.05, 0.25, tol);
+    let (events, (seen_peak, seen_at)) = drop_run(0.05, 0.25, tol);
     assert!(events.len() >= 2, "{events:?}");
     assert_eq!(events[0].kind, EventKind::Slack(0));
     assert_eq!(events[1].kind, EventKind::Taut(0));
@@ -82,13 +87,19 @@ fn a_dropped_rope_slackens_flies_and_snaps_as_the_closed_form_says() {
     assert!((events[0].time - ts).abs() < 3.0 * tol, "slack at {} vs {ts}", events[0].time);
     assert!((events[1].time - events[0].time - tf).abs() < 3.0 * tol, "flight {} vs {tf}", events[1].time - events[0].time);
     assert!((seen_peak - peak).abs() < 1e-4 * peak + 2.0, "peak {seen_peak} vs {peak}");
+    // Near its top the tension falls by k w^2 A dt^2 / 2 (A the swing's amplitude, 16 mm):
+    // within the 1 N peak tolerance for dt up to 0.35 ms, so the search may place it that
+    // far from the top.
+    let amplitude = peak / 1.0e6 - 9.81e-3;
+    let dt = (2.0 * 1.0 / (1.0e6 * 1.0e3 * amplitude)).sqrt();
+    assert!((seen_at - t_peak).abs() <= dt, "peak at {seen_at} s vs {t_peak} s (+- {dt} s)");
 }
 
 #[test]
 fn switch_times_and_peaks_do_not_depend_on_the_communication_step() {
     let tol = 1e-6;
-    let (coarse, peak_coarse) = drop_run(1.0, 3.0, tol);
-    let (fine, peak_fine) = drop_run(0.01, 3.0, tol);
+    let (coarse, (peak_coarse, _)) = drop_run(1.0, 3.0, tol);
+    let (fine, (peak_fine, _)) = drop_run(0.01, 3.0, tol);
     assert!(coarse.len() > 10, "the mass bounces repeatedly: {coarse:?}");
     assert_eq!(coarse.len(), fine.len());
     for (a, b) in coarse.iter().zip(&fine) {

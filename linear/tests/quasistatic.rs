@@ -219,6 +219,10 @@ fn the_exact_peak_is_the_closed_form_snap_load() {
     let expected = 1.5 * t_eq[seg];
     assert!((peak - expected).abs() < 1e-9 * expected, "peak {peak} vs 1.5 x static {expected}");
     assert!(t_eq.iter().all(|&t| 1.5 * t <= peak * (1.0 + 1e-12)), "the largest segment");
+    // Reached at the top of the swing, half a period in (psi' = 0 there, located to a
+    // thousandth of the time tolerance).
+    let at = p.last_peak_time();
+    assert!((at - PI / w).abs() < 1e-6, "peak at {at} s, half a period is {} s", PI / w);
 }
 
 #[test]

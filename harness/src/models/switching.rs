@@ -22,10 +22,11 @@
 //! event's start, one period of the linear model's first natural mode after retightening
 //! (the slowest mode; the rope's first load peak after it takes load again comes within a
 //! quarter to a half of it), the end of the record. The peak is the switching model's
-//! `last_peak_tension` (exact with quasi-static sheaves; with sheave inertia a tension the
-//! model attains, the true largest within `peak_tolerance` above it); where the window starts or ends inside a
-//! step, that step is repeated in pieces from its saved state on a second propagator, so
-//! the window is exactly [retightening, end] and nothing before the retightening counts.
+//! `last_peak_tension` at its `last_peak_time` (exact with quasi-static sheaves; with
+//! sheave inertia a tension the model attains, the true largest within `peak_tolerance`
+//! above it); where the window starts or ends inside a step, that step is repeated in
+//! pieces from its saved state on a second propagator, so the window is exactly
+//! [retightening, end] and nothing before the retightening counts.
 //!
 //! Every call of the propagator is in this module (the small `Engine` wrapper).
 
@@ -226,6 +227,9 @@ pub struct SlackEvent {
     /// and the segment; `None` when the event does not end.
     pub snap_peak_n: Option<f64>,
     pub snap_peak_segment: Option<String>,
+    /// When the snap-load peak was reached [s, record time] (exact with quasi-static
+    /// sheaves; with sheave inertia where the peak search found it).
+    pub snap_peak_time_s: Option<f64>,
     /// End of the snap-load window [s].
     pub window_end_s: Option<f64>,
 }
@@ -273,11 +277,11 @@ impl SwitchingRun {
 
     /// The slack-event table as CSV (`slack_events.csv`, columns in docs/pipeline.md).
     pub fn slack_events_csv(&self) -> String {
-        let mut s = String::from("start_s,end_s,duration_s,segments,load_cells,max_slack_at_once,all_slack,snap_peak_n,snap_peak_segment,window_end_s\n");
+        let mut s = String::from("start_s,end_s,duration_s,segments,load_cells,max_slack_at_once,all_slack,snap_peak_n,snap_peak_segment,snap_peak_time_s,window_end_s\n");
         let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
         for e in &self.slack_events {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{}\n",
                 e.start_s,
                 opt(e.end_s),
                 e.duration_s,
@@ -287,6 +291,7 @@ impl SwitchingRun {
                 e.all_slack,
                 opt(e.snap_peak_n),
                 e.snap_peak_segment.as_deref().unwrap_or(""),
+                opt(e.snap_peak_time_s),
                 opt(e.window_end_s)
             ));
         }
@@ -366,9 +371,9 @@ impl SwitchingModel {
         let n_seg = self.linear.segments.len();
         let t_end = record.t0 + (n - 1) as f64 * h;
         let mut rec = Recorder::new(self, (n - 1) / every + 1);
-        let mut peak_since = max_of(&prop.tensions(&u_first));
-        rec.push(self, &prop, &u_first, peak_since.0, record.t0)?;
-        peak_since = (f64::NEG_INFINITY, 0);
+        let mut peak_since = max_of(&prop.tensions(&u_first), record.t0);
+        rec.push(self, &prop, &u_first, peak_since.tension, record.t0)?;
+        peak_since = Peak::NONE;
 
         let mut tracker = SlackTracker::new(prop.slack().to_vec(), record.t0);
         let mut switches = Vec::new();
@@ -385,9 +390,9 @@ impl SwitchingModel {
                 switches.push(Switch { time: at, kind });
                 tracker.switch(kind, at, (at + self.snap_window_s).min(t_end));
             }
-            let end_tension = max_of(&prop.tensions(&u1));
-            let step_peak = better(prop.peak(), end_tension);
-            peak_since = better(peak_since, step_peak);
+            let end_tension = max_of(&prop.tensions(&u1), t + h);
+            let step_peak = prop.peak(t).max(end_tension);
+            peak_since = peak_since.max(step_peak);
 
             // The snap-load windows over this step: whole steps from this run, partial
             // ones from the step repeated in pieces.
@@ -398,7 +403,7 @@ impl SwitchingModel {
                     continue;
                 }
                 if a == 0.0 && b == h {
-                    w.peak = better(w.peak, step_peak);
+                    w.peak = w.peak.max(step_peak);
                 } else {
                     cuts.extend([a, b]);
                 }
@@ -419,13 +424,13 @@ impl SwitchingModel {
                     let ue: [f64; 9] = std::array::from_fn(|c| u0[c] + s1 * du[c]);
                     p.step(&us, &du, s1 - s0)
                         .map_err(|e| anyhow::anyhow!("the switching model ({what}) failed repeating the step from t = {} s to {} s for a snap-load peak: {e}", t + s0, t + s1))?;
-                    let piece = better(p.peak(), max_of(&p.tensions(&ue)));
+                    let piece = p.peak(t + s0).max(max_of(&p.tensions(&ue), t + s1));
                     let (pa, pb) = (s0, s1);
                     for w in tracker.windows.iter_mut() {
                         let (a, b) = ((w.from - t).max(0.0), (w.to - t).min(h));
                         let partial = b > a && !(a == 0.0 && b == h);
                         if partial && a <= pa && pb <= b {
-                            w.peak = better(w.peak, piece);
+                            w.peak = w.peak.max(piece);
                         }
                     }
                     s0 = s1;
@@ -434,8 +439,8 @@ impl SwitchingModel {
             tracker.close_windows(t + h, i + 2 == n);
 
             if (i + 1) % every == 0 {
-                rec.push(self, &prop, &u1, peak_since.0, t + h)?;
-                peak_since = (f64::NEG_INFINITY, 0);
+                rec.push(self, &prop, &u1, peak_since.tension, t + h)?;
+                peak_since = Peak::NONE;
             }
             if (i + 1) % report_every == 0 {
                 progress(i + 1, n - 1);
@@ -493,9 +498,10 @@ impl Engine {
             .collect()
     }
 
-    /// The largest segment tension [N] during the last step, and its segment.
-    fn peak(&self) -> (f64, usize) {
-        self.0.last_peak_tension()
+    /// The largest segment tension during the last step, which started at `t0` [s].
+    fn peak(&self, t0: f64) -> Peak {
+        let (tension, segment) = self.0.last_peak_tension();
+        Peak { tension, segment, time: t0 + self.0.last_peak_time() }
     }
 
     /// Every segment's tension [N] now (0 when slack).
@@ -524,16 +530,31 @@ impl Engine {
 }
 
 /// (tension, segment) of the larger.
-fn better(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
-    if b.0 > a.0 {
-        b
-    } else {
-        a
+/// A largest segment tension [N], its segment and when [s, record time].
+#[derive(Debug, Clone, Copy)]
+struct Peak {
+    tension: f64,
+    segment: usize,
+    time: f64,
+}
+
+impl Peak {
+    /// Below every tension.
+    const NONE: Peak = Peak { tension: f64::NEG_INFINITY, segment: 0, time: f64::NAN };
+
+    /// The larger (the earlier of equal ones: `self` comes first).
+    fn max(self, other: Peak) -> Peak {
+        if other.tension > self.tension {
+            other
+        } else {
+            self
+        }
     }
 }
 
-fn max_of(t: &[f64]) -> (f64, usize) {
-    t.iter().enumerate().fold((f64::NEG_INFINITY, 0), |b, (j, &v)| if v > b.0 { (v, j) } else { b })
+/// The largest of the tensions `t` [N] at `time` [s].
+fn max_of(t: &[f64], time: f64) -> Peak {
+    t.iter().enumerate().fold(Peak::NONE, |b, (j, &v)| if v > b.tension { Peak { tension: v, segment: j, time } } else { b })
 }
 
 /// The output columns being filled.
@@ -572,7 +593,7 @@ struct Window {
     event: usize,
     from: f64,
     to: f64,
-    peak: (f64, usize),
+    peak: Peak,
 }
 
 /// Slack events as the switches come.
@@ -582,7 +603,7 @@ struct SlackTracker {
     done: Vec<(Open, f64)>,
     windows: Vec<Window>,
     /// (event, peak, window end) of closed windows.
-    peaks: Vec<(usize, (f64, usize), f64)>,
+    peaks: Vec<(usize, Peak, f64)>,
 }
 
 struct Open {
@@ -616,7 +637,7 @@ impl SlackTracker {
                 if self.slack.iter().all(|&s| !s) {
                     if let Some(open) = self.open.take() {
                         self.done.push((open, at));
-                        self.windows.push(Window { event: self.done.len() - 1, from: at, to: window_to.max(at), peak: (f64::NEG_INFINITY, 0) });
+                        self.windows.push(Window { event: self.done.len() - 1, from: at, to: window_to.max(at), peak: Peak::NONE });
                     }
                 }
             }
@@ -650,13 +671,15 @@ impl SlackTracker {
             all_slack: open.max_slack == n_seg,
             snap_peak_n: None,
             snap_peak_segment: None,
+            snap_peak_time_s: None,
             window_end_s: None,
         };
         let mut events: Vec<SlackEvent> = self.done.iter().map(|(o, end)| event(o, Some(*end))).collect();
-        for (k, (peak, seg), to) in self.peaks {
-            if peak.is_finite() {
-                events[k].snap_peak_n = Some(peak);
-                events[k].snap_peak_segment = Some(name(seg));
+        for (k, peak, to) in self.peaks {
+            if peak.tension.is_finite() {
+                events[k].snap_peak_n = Some(peak.tension);
+                events[k].snap_peak_segment = Some(name(peak.segment));
+                events[k].snap_peak_time_s = Some(peak.time);
             }
             events[k].window_end_s = Some(to);
         }

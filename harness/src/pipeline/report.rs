@@ -186,9 +186,10 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
             s.free_fall_events,
             if s.slack_at_end { "; the record ends with a segment slack" } else { "" },
             largest.map_or("none (no event ended)".to_string(), |e| format!(
-                "{:.1} kN in {} after the event starting at {:.6} s",
+                "{:.1} kN in {} at {:.6} s, after the event starting at {:.6} s",
                 e.snap_peak_n.unwrap_or(f64::NAN) * KN,
                 e.snap_peak_segment.as_deref().unwrap_or("?"),
+                e.snap_peak_time_s.unwrap_or(f64::NAN),
                 e.start_s
             ))
         ));
@@ -211,6 +212,7 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
                 if e.all_slack { "yes".into() } else { "no".into() },
                 opt(e.snap_peak_n, &|x| format!("{:.1}", x * KN)),
                 e.snap_peak_segment.clone().unwrap_or_else(|| "-".into()),
+                opt(e.snap_peak_time_s, &|x| format!("{x:.6}")),
                 opt(e.window_end_s, &|x| format!("{x:.6}")),
             ]
         })
@@ -232,7 +234,7 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
         id: "slack-events".into(),
         title: "Slack events".into(),
         columns: [
-            "#", "start [s]", "end [s]", "duration [s]", "slack segments", "load cells", "most slack at once", "free fall", "snap peak [kN]", "peak in", "window end [s]",
+            "#", "start [s]", "end [s]", "duration [s]", "slack segments", "load cells", "most slack at once", "free fall", "snap peak [kN]", "peak in", "peak at [s]", "window end [s]",
         ]
         .map(String::from)
         .to_vec(),
@@ -248,7 +250,7 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
     if let Some(p) = sw.output("peak_tension") {
         series.push(Series::uniform("largest segment tension since the previous sample", t0, dt, kn(p)));
     }
-    let snaps: Vec<(f64, f64)> = sw.slack_events.iter().filter_map(|e| Some((e.end_s?, e.snap_peak_n? * KN))).collect();
+    let snaps: Vec<(f64, f64)> = sw.slack_events.iter().filter_map(|e| Some((e.snap_peak_time_s?, e.snap_peak_n? * KN))).collect();
     report.figure(
         Figure::new(
             "slack-events",
@@ -259,11 +261,11 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
                 series,
                 shaded: sw.slack_events.iter().map(|e| Span { from: e.start_s, to: e.end_s.unwrap_or(sw.t_end) }).collect(),
                 shaded_label: "slack event".into(),
-                points: (!snaps.is_empty()).then(|| Series::new("snap peak (at the retightening instant)", snaps.iter().map(|p| p.0).collect(), snaps.iter().map(|p| p.1).collect())),
+                points: (!snaps.is_empty()).then(|| Series::new("snap peak", snaps.iter().map(|p| p.0).collect(), snaps.iter().map(|p| p.1).collect())),
             },
         )
         .with_caption(format!(
-            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, drawn at its retightening instant (the peak itself comes within the window after it)."
+            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, where and when it was reached (between the recorded samples, so above the traces)."
         )),
     );
 }

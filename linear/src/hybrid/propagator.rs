@@ -27,6 +27,8 @@ pub struct HybridPropagator {
     cache: HashMap<Pattern, Arc<PatternSystem>>,
     events: Vec<Event>,
     peak: (f64, usize),
+    /// When `peak` was reached, from the last step's start [s].
+    peak_time: f64,
     patterns_built: usize,
 }
 
@@ -45,6 +47,7 @@ impl HybridPropagator {
             cache: HashMap::new(),
             events: Vec::new(),
             peak: (f64::NAN, 0),
+            peak_time: 0.0,
             patterns_built: 0,
         })
     }
@@ -72,7 +75,7 @@ impl HybridPropagator {
                 self.pattern.bearings[i] = if v == 0.0 { Bearing::Stuck } else { Bearing::Slipping(if v > 0.0 { 1 } else { -1 }) };
             }
         }
-        self.peak = self.max_tension(u);
+        (self.peak, self.peak_time) = (self.max_tension(u), 0.0);
         Ok(())
     }
 
@@ -108,7 +111,7 @@ impl HybridPropagator {
         self.qd = qd.clone();
         self.pattern = pattern;
         self.events.clear();
-        self.peak = (f64::NAN, 0);
+        (self.peak, self.peak_time) = ((f64::NAN, 0), 0.0);
         Ok(())
     }
 
@@ -136,6 +139,13 @@ impl HybridPropagator {
     /// The largest segment tension [N] during the last step and the segment it was in.
     pub fn last_peak_tension(&self) -> (f64, usize) {
         self.peak
+    }
+
+    /// When [`Self::last_peak_tension`] was reached, from the last step's start [s] (where
+    /// the search found it: within `time_tolerance` of the instant of a tension within
+    /// `peak_tolerance` of the true largest).
+    pub fn last_peak_time(&self) -> f64 {
+        self.peak_time
     }
 
     /// How many pattern systems have been decomposed so far (each new combination of
@@ -181,7 +191,7 @@ impl HybridPropagator {
         crate::finite("u0", u0)?;
         crate::finite("du", du)?;
         self.events.clear();
-        self.peak = self.max_tension(u0);
+        (self.peak, self.peak_time) = (self.max_tension(u0), 0.0);
         let mut t = 0.0;
         loop {
             let pattern = self.pattern.clone();
@@ -192,10 +202,10 @@ impl HybridPropagator {
             let rest = h - t;
             let hit = iv.first_switch(rest, self.options.time_tolerance);
             let t_end = hit.map_or(rest, |(te, _)| te);
-            if let Some((p, i)) = iv.peak_tension(t_end, self.options.peak_tolerance, self.options.time_tolerance) {
+            if let Some((p, i, at)) = iv.peak_tension(t_end, self.options.peak_tolerance, self.options.time_tolerance) {
                 if p > self.peak.0 {
                     if let RowKind::Tension(j) = sys.rows[i].kind {
-                        self.peak = (p, j);
+                        (self.peak, self.peak_time) = ((p, j), t + at);
                     }
                 }
             }

@@ -197,8 +197,9 @@ impl<'a> Interval<'a> {
     }
 
     /// The largest tension row value over [0, horizon], to within `tol_value` (or the time
-    /// tolerance): (value, row index), or None when no tension row exists.
-    pub fn peak_tension(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Option<(f64, usize)> {
+    /// tolerance): (value, row index, time [s] it is reached), or None when no tension row
+    /// exists.
+    pub fn peak_tension(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Option<(f64, usize, f64)> {
         let rows = self.sys.n_guards..self.sys.rows.len();
         if rows.is_empty() {
             return None;
@@ -208,10 +209,10 @@ impl<'a> Interval<'a> {
         let mut zb = vec![Complex64::new(0.0, 0.0); m];
         self.z_at(horizon, &mut zb);
         let vb = self.values(rows.clone(), &zb, horizon);
-        let mut best = (f64::NEG_INFINITY, 0);
+        let mut best = (f64::NEG_INFINITY, 0, 0.0);
         for (k, &v) in va.iter().chain(&vb).enumerate() {
             if v > best.0 {
-                best = (v, rows.start + k % rows.len());
+                best = (v, rows.start + k % rows.len(), if k < rows.len() { 0.0 } else { horizon });
             }
         }
         let mut stack = vec![(0.0, self.z0.clone(), va, horizon, vb)];
@@ -231,7 +232,7 @@ impl<'a> Interval<'a> {
             let vm = self.values(rows.clone(), &zm, mid);
             for (k, &v) in vm.iter().enumerate() {
                 if v > best.0 {
-                    best = (v, rows.start + k);
+                    best = (v, rows.start + k, mid);
                 }
             }
             stack.push((mid, zm.clone(), vm.clone(), tb, vb));

@@ -63,6 +63,8 @@ pub struct QuasiStaticPropagator {
     ropes: Vec<RopeState>,
     events: Vec<Event>,
     peak: (f64, usize),
+    /// When `peak` was reached, from the last step's start [s].
+    peak_time: f64,
     inflections: Vec<f64>,
     /// The stinger equation for `ropes`; `None` after any of them changed.
     coefficients: Option<Coefficients>,
@@ -81,7 +83,7 @@ impl QuasiStaticPropagator {
                 r.state(false, vec![b; n], vec![0.0; n], options.friction)
             })
             .collect::<Result<_, _>>()?;
-        Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), inflections: Vec::new(), coefficients: None })
+        Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), peak_time: 0.0, inflections: Vec::new(), coefficients: None })
     }
 
     /// Set the state from a full (q, qd) for input `u`: a rope whose total elongation is
@@ -110,7 +112,7 @@ impl QuasiStaticPropagator {
         }
         self.resolve(psi, self.phi_rate - self.pitch_slope, 0.0, 0.0, None)?;
         self.events.clear();
-        self.peak = self.max_tension(psi);
+        (self.peak, self.peak_time) = (self.max_tension(psi), 0.0);
         Ok(())
     }
 
@@ -147,7 +149,7 @@ impl QuasiStaticPropagator {
             self.set_rope(r, rope.state(s.rope_slack[r], bearings, alpha, self.options.friction)?);
         }
         self.events.clear();
-        self.peak = self.max_tension(self.psi());
+        (self.peak, self.peak_time) = (self.max_tension(self.psi()), 0.0);
         Ok(())
     }
 
@@ -165,6 +167,13 @@ impl QuasiStaticPropagator {
     /// segment; exact (tensions are affine in psi between switches).
     pub fn last_peak_tension(&self) -> (f64, usize) {
         self.peak
+    }
+
+    /// When [`Self::last_peak_tension`] was reached, from the last step's start [s]: at an
+    /// extreme of psi or a switch, so exact as well (the first such instant if several
+    /// reach the same tension; 0 after a state was set).
+    pub fn last_peak_time(&self) -> f64 {
+        self.peak_time
     }
 
     /// Stinger rotation phi [rad] and rate [rad/s].
@@ -303,7 +312,7 @@ impl QuasiStaticPropagator {
         self.events.clear();
         self.pitch = u0[PITCH];
         self.pitch_slope = du[PITCH];
-        self.peak = self.max_tension(self.psi());
+        (self.peak, self.peak_time) = (self.max_tension(self.psi()), 0.0);
         // The pitch slope may have changed at the communication point, and psi' with it: a
         // turn exactly here is found by no search inside the step.
         if self.options.friction || self.options.slack {
@@ -392,7 +401,7 @@ impl QuasiStaticPropagator {
                             stop = Some(found);
                             break;
                         }
-                        peaks.push(psi_c);
+                        peaks.push((psi_c, t + c));
                         if slipping {
                             stop = Some((c, Stop::Reversal));
                             break;
@@ -404,12 +413,12 @@ impl QuasiStaticPropagator {
                         stop = Some(found);
                         break;
                     }
-                    peaks.push(psi_b);
+                    peaks.push((psi_b, t + b));
                     start = b;
                     (a, fa) = (b, fb);
                 }
-                for &p in &peaks {
-                    self.track_peak(p);
+                for &(p, at) in &peaks {
+                    self.track_peak(p, at);
                 }
                 peaks.clear();
             }
@@ -429,7 +438,7 @@ impl QuasiStaticPropagator {
                 )));
             }
             let psi_e = self.psi();
-            self.track_peak(psi_e);
+            self.track_peak(psi_e, t);
             // The direction psi moves in from here: at a reversal psi' is (nearly) zero and
             // the new direction is that of psi''.
             let rate = if matches!(what, Stop::Reversal) { 0.0 } else { self.phi_rate - th1 };
@@ -469,10 +478,11 @@ impl QuasiStaticPropagator {
         self.coefficients = None;
     }
 
-    fn track_peak(&mut self, psi: f64) {
+    /// psi at an extreme or a switch, `time` from the step's start.
+    fn track_peak(&mut self, psi: f64, time: f64) {
         let p = self.max_tension(psi);
         if p.0 > self.peak.0 {
-            self.peak = p;
+            (self.peak, self.peak_time) = (p, time);
         }
     }
 
