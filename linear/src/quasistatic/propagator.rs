@@ -549,7 +549,9 @@ impl QuasiStaticPropagator {
                     return Err(LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {} at psi = {psi:e} rad (chattering)", model.ropes[r].sheaves.first().map_or(0, |s| s.dof))));
                 }
                 let st = &self.ropes[r];
-                if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack) {
+                // After a switch at a level (`only`) every other guard held at this psi in
+                // this direction: only the re-solved part of the rope needs looking at.
+                if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack, only.is_some()) {
                     self.switch(r, g, psi, t)?;
                     changed += 1;
                     continue 'again;
@@ -559,7 +561,9 @@ impl QuasiStaticPropagator {
                     // others are checked again in the new state (sticking one can leave the
                     // next consistently slipping, and then it does not stop).
                     let rope = &model.ropes[r];
-                    if let Some(i) = st.bearings.iter().zip(&st.s).position(|(b, s)| matches!(b, Bearing::Slipping(sigma) if f64::from(*sigma) * s * dir <= 0.0)) {
+                    let range = if only.is_some() { st.touched_sheaves() } else { 0..st.bearings.len() };
+                    let turned = |i: &usize| matches!(st.bearings[*i], Bearing::Slipping(sigma) if f64::from(sigma) * st.s[*i] * dir <= 0.0);
+                    if let Some(i) = range.clone().find(turned) {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);
                         st.bearings[i] = Bearing::Stuck;

@@ -104,6 +104,9 @@ pub(crate) struct RopeState {
     n_slipping: usize,
     /// The four sums, `n_slipping` and the levels are out of date ([`Rope::settle`]).
     unsettled: bool,
+    /// The sheaves re-solved since the last [`Rope::settle`] (first, last): only their
+    /// segments' and neighbours' guards and their own directions can have changed.
+    touched: Option<(usize, usize)>,
     /// Per guard place: `c1 psi + c0`.
     c1: Vec<f64>,
     c0: Vec<f64>,
@@ -161,6 +164,7 @@ impl Rope {
             damping: 0.0,
             n_slipping: 0,
             unsettled: false,
+            touched: None,
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
             levels: [NO_LEVELS; 2],
@@ -182,6 +186,7 @@ impl Rope {
                 st.set_guard(g, 0.0, f64::INFINITY);
             }
             st.set_guard(st.c1.len() - 1, -self.total_a, 0.0);
+            st.touch(0, n.saturating_sub(1));
             self.sums(st, friction);
             st.find_levels();
             st.unsettled = false;
@@ -189,6 +194,7 @@ impl Rope {
         }
         let taut = st.c1.len() - 1;
         st.set_guard(taut, 0.0, f64::INFINITY);
+        st.touch(0, n.saturating_sub(1));
         if n == 0 {
             self.update_segments(st, 0, 0);
         } else {
@@ -228,6 +234,7 @@ impl Rope {
             st.find_levels();
             st.unsettled = false;
         }
+        st.touched = None;
     }
 
     /// Solve the balances of sheaves lo..=hi (a run whose neighbours outside it are stuck
@@ -277,6 +284,7 @@ impl Rope {
             st.t[i] = dp_0[i] - cp[i] * next_t;
             (next_s, next_t) = (st.s[i], st.t[i]);
         }
+        st.touch(lo, hi);
         // Segment j runs from sheave j - 1 to sheave j.
         self.update_segments(st, lo, hi + 1);
         for i in lo.saturating_sub(1)..=(hi + 1).min(n - 1) {
@@ -343,6 +351,15 @@ impl Rope {
 }
 
 impl RopeState {
+    fn touch(&mut self, lo: usize, hi: usize) {
+        self.touched = Some(self.touched.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+    }
+
+    /// The sheaves re-solved since the rope was last settled, as a range (empty if none).
+    pub fn touched_sheaves(&self) -> std::ops::Range<usize> {
+        self.touched.map_or(0..0, |(lo, hi)| lo..hi + 1)
+    }
+
     fn set_guard(&mut self, place: usize, c1: f64, c0: f64) {
         self.c1[place] = c1;
         self.c0[place] = c0;
@@ -398,9 +415,18 @@ impl RopeState {
     /// located to the time tolerance, so psi is known to `psi_tol` (|psi'| times it): a
     /// guard that close to zero is at its level, and the direction decides. Slack guards
     /// count only with `slack` on.
-    pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool) -> Option<Guard> {
+    ///
+    /// With `touched_only`, only the guards the sheaves re-solved since the last settle
+    /// reach (the rest held before those switches, at this psi, in this direction).
+    pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool, touched_only: bool) -> Option<Guard> {
         let n_seg = self.tau.len();
         let taut = self.c1.len() - 1;
+        // Segment places lo..=hi + 1 and the limits of sheaves lo - 1..=hi + 1.
+        let (segs, limits) = match (touched_only, self.touched) {
+            (false, _) => (0..n_seg, n_seg..taut),
+            (true, None) => return None,
+            (true, Some((lo, hi))) => (lo..(hi + 2).min(n_seg), n_seg + 2 * lo.saturating_sub(1)..(n_seg + 2 * (hi + 2)).min(taut)),
+        };
         let violated = |g: usize| {
             let (c1, c0) = (self.c1[g], self.c0[g]);
             if c0 == f64::INFINITY {
@@ -412,8 +438,8 @@ impl RopeState {
         };
         // Stick limits first: where a rope takes load again every guard is at zero, and a
         // segment that stuck sheaves would unload is loaded once they slip.
-        let found = (n_seg..taut).find(|&g| violated(g));
-        let slack_places = (0..n_seg).chain(taut..taut + 1);
+        let found = limits.clone().find(|&g| violated(g));
+        let slack_places = segs.chain(taut..taut + 1);
         found.or_else(|| if slack { slack_places.clone().find(|&g| violated(g)) } else { None }).map(|g| self.guard_at(g))
     }
 
