@@ -95,23 +95,53 @@ impl Oscillator {
 
     /// x and x' at t together (one exponential and one sine and cosine for both).
     pub fn eval01(&self, t: f64) -> (f64, f64) {
-        let (h0, h1) = match self.y {
+        let (x, v, _) = self.eval012(t);
+        (x, v)
+    }
+
+    /// x, x' and the homogeneous part's second derivative at t, sharing the exponentials
+    /// and the sine and cosine.
+    pub fn eval012(&self, t: f64) -> (f64, f64, f64) {
+        let (h0, h1, h2) = match self.y {
             Homogeneous::Oscillating { sigma, omega, a, b } => {
                 let (s, c) = (omega * t).sin_cos();
                 let e = (-sigma * t).exp();
                 let (a1, b1) = (-sigma * a + omega * b, -omega * a - sigma * b);
-                (e * (a * c + b * s), e * (a1 * c + b1 * s))
+                let (a2, b2) = (-sigma * a1 + omega * b1, -omega * a1 - sigma * b1);
+                (e * (a * c + b * s), e * (a1 * c + b1 * s), e * (a2 * c + b2 * s))
             }
             Homogeneous::Real { l1, l2, a, b } => {
                 let (e1, e2) = (a * (l1 * t).exp(), b * (l2 * t).exp());
-                (e1 + e2, l1 * e1 + l2 * e2)
+                (e1 + e2, l1 * e1 + l2 * e2, l1 * l1 * e1 + l2 * l2 * e2)
             }
             Homogeneous::Critical { l, a, b } => {
                 let e = (l * t).exp();
-                ((a + b * t) * e, (l * a + b + l * b * t) * e)
+                ((a + b * t) * e, (l * a + b + l * b * t) * e, (l * l * a + 2.0 * l * b + l * l * b * t) * e)
             }
         };
-        (self.p0 + self.p1 * t + h0, self.p1 + h1)
+        (self.p0 + self.p1 * t + h0, self.p1 + h1, h2)
+    }
+
+    /// The homogeneous part's second derivative at t = 0 (from the coefficients).
+    pub fn start_curvature(&self) -> f64 {
+        match self.y {
+            Homogeneous::Oscillating { sigma, omega, a, b } => {
+                let (a1, b1) = (-sigma * a + omega * b, -omega * a - sigma * b);
+                -sigma * a1 + omega * b1
+            }
+            Homogeneous::Real { l1, l2, a, b } => l1 * l1 * a + l2 * l2 * b,
+            Homogeneous::Critical { l, a, b } => l * l * a + 2.0 * l * b,
+        }
+    }
+
+    /// The shortest time between two zeros of the homogeneous part's second derivative
+    /// (half a damped period; infinite when it has at most one). On an interval shorter than
+    /// this with the second derivative of one sign at both ends, x' is monotone.
+    pub fn inflection_spacing(&self) -> f64 {
+        match self.y {
+            Homogeneous::Oscillating { omega, .. } => PI / omega,
+            _ => f64::INFINITY,
+        }
     }
 
     /// The zeros of the homogeneous part's second derivative in (0, t_end), ascending:
@@ -124,11 +154,6 @@ impl Oscillator {
                 t += period;
             }
         }
-    }
-
-    /// The first of [`Self::inflections`], or `t_end` when there is none before it.
-    pub fn first_inflection(&self, t_end: f64) -> f64 {
-        self.inflection_series().map_or(t_end, |(t, _)| t.min(t_end))
     }
 
     /// The first positive zero of the homogeneous part's second derivative and the
@@ -238,8 +263,10 @@ mod tests {
             assert!((o.eval(1.3, 1) - v).abs() < 1e-9 * scale, "{m} {d} {k}: v {} vs {v}", o.eval(1.3, 1));
             // x and x' together are the same as each alone.
             for t in [0.0, 0.31, 1.3] {
-                let (x, v) = o.eval01(t);
-                assert!((x - o.eval(t, 0)).abs() <= 1e-14 * scale && (v - o.eval(t, 1)).abs() <= 1e-14 * scale, "eval01 at {t}");
+                let (x, v, a) = o.eval012(t);
+                assert!((x - o.eval(t, 0)).abs() <= 1e-14 * scale && (v - o.eval(t, 1)).abs() <= 1e-14 * scale, "eval012 at {t}");
+                // The particular solution is linear: x'' is the homogeneous part's alone.
+                assert!((a - o.eval(t, 2)).abs() <= 1e-12 * (scale + k.abs() * scale), "eval012's x'' at {t}: {a} vs {}", o.eval(t, 2));
             }
             // The equation holds with the second derivative.
             let t = 0.77;
@@ -257,8 +284,8 @@ mod tests {
         let period = PI / (100.0f64 - 0.01).sqrt();
         assert!(inf[0] < period && inf.windows(2).all(|p| (p[1] - p[0] - period).abs() < 1e-12), "{inf:?}");
         assert_eq!(inf.len(), ((3.0 - inf[0]) / period).floor() as usize + 1);
-        assert_eq!(o.first_inflection(3.0), inf[0]);
-        assert_eq!(o.first_inflection(0.5 * inf[0]), 0.5 * inf[0]);
+        assert!((o.inflection_spacing() - period).abs() < 1e-15);
+        assert_eq!(o.eval012(0.0).2, o.start_curvature());
         for t in &inf {
             assert!(o.eval(*t, 2).abs() < 1e-9 * 100.0, "x''({t}) = {}", o.eval(*t, 2));
         }

@@ -241,11 +241,10 @@ impl QuasiStaticPropagator {
     fn max_tension(&self, psi: f64) -> (f64, usize) {
         let mut best = (f64::NEG_INFINITY, 0);
         for (rope, st) in self.model.ropes.iter().zip(&self.ropes) {
-            for (j, seg) in rope.segments.iter().enumerate() {
-                let t = if st.slack { 0.0 } else { st.tension(j, psi) };
-                if t > best.0 {
-                    best = (t, seg.index);
-                }
+            // A slack rope's segments all carry 0 (the first of them stands for it).
+            let (t, j) = if st.slack { (0.0, 0) } else { st.tau.iter().zip(&st.tau0).enumerate().fold((f64::NEG_INFINITY, 0), |b, (j, (a, c))| if a * psi + c > b.0 { (a * psi + c, j) } else { b }) };
+            if t > best.0 {
+                best = (t, rope.segments[j].index);
             }
         }
         best
@@ -345,28 +344,32 @@ impl QuasiStaticPropagator {
             }
             let slipping = self.options.friction && self.ropes.iter().any(RopeState::any_slipping);
             // The common case first: psi moving towards its nearest level and reaching it
-            // before psi' can turn (before the first inflection psi' is monotone, so with
-            // the same sign at both ends it kept that sign in between, and psi was monotone
-            // up to the level). Newton from the first-order guess finds it; anything else (a
+            // before psi' can turn (between inflections psi' is monotone, so with the same
+            // sign at both ends it kept that sign in between, and psi was monotone up to the
+            // level). Newton from the first-order guess finds it; anything else (a
             // turn first, no level, slow convergence) takes the general walk below.
             let rate = self.phi_rate - th1;
             let target = if rate > 0.0 { Some(up) } else if rate < 0.0 { Some(down) } else { None };
             let fast = target.and_then(|(level, r, g)| {
                 let g = g?;
-                let limit = osc.first_inflection(rest);
+                // psi'' at the start: the homogeneous part's (the particular one is linear).
+                let curvature0 = osc.start_curvature();
+                let spacing = osc.inflection_spacing();
                 let mut s = (level - psi_now) / rate;
                 for _ in 0..8 {
-                    if !(0.0..=limit).contains(&s) {
+                    if !(0.0..=rest).contains(&s) || s >= spacing {
                         return None;
                     }
-                    let (x, v) = osc.eval01(s);
+                    let (x, v, curvature) = osc.eval012(s);
                     let (p, pd) = (x - (th0 + th1 * s), v - th1);
                     if pd * rate <= 0.0 {
                         return None;
                     }
-                    // Within the time tolerance of the level (to first order).
+                    // Within the time tolerance of the level (to first order), with psi'' of
+                    // one sign at both ends of an interval shorter than the inflections'
+                    // spacing: no inflection between, so psi' kept its sign.
                     if (level - p).abs() <= pd.abs() * tol {
-                        return Some(((s, Stop::Level(r, g)), (x, v)));
+                        return (curvature * curvature0 > 0.0).then_some(((s, Stop::Level(r, g)), (x, v)));
                     }
                     s += (level - p) / pd;
                 }
