@@ -112,11 +112,15 @@ pub(crate) struct RopeState {
     c0: Vec<f64>,
     /// [`RopeState::thresholds`] with and without the slack guards.
     levels: [Levels; 2],
-    /// Scratch of the tridiagonal solve.
-    scratch: Vec<f64>,
+    /// Per run of free sheaves (index `first * n + last`), the solutions seen, keyed by
+    /// their slip directions ([`Rope::solve_run`]).
+    runs: Vec<Vec<(u64, Box<[f64]>)>>,
 }
 
 type Levels = ((f64, Option<Guard>), (f64, Option<Guard>));
+
+/// Solutions kept per run of free sheaves (slip-direction combinations).
+const RUNS_PER_SLOT: usize = 16;
 
 const NO_LEVELS: Levels = ((f64::INFINITY, None), (f64::NEG_INFINITY, None));
 
@@ -168,7 +172,7 @@ impl Rope {
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
             levels: [NO_LEVELS; 2],
-            scratch: vec![0.0; 3 * n_sh],
+            runs: vec![Vec::new(); n_sh * n_sh],
         };
         self.refresh(&mut st, friction)?;
         Ok(st)
@@ -237,60 +241,116 @@ impl Rope {
         st.touched = None;
     }
 
-    /// Solve the balances of sheaves lo..=hi (a run whose neighbours outside it are stuck
-    /// or absent) and update the segments and stick limits they reach.
+    /// Solve the balances of sheaves lo..=hi (whole runs of free sheaves and stuck ones
+    /// between them; the sheaves just outside are stuck or absent) and update the segments
+    /// and stick limits they reach.
     fn solve(&self, st: &mut RopeState, lo: usize, hi: usize, friction: bool) -> Result<(), LinearError> {
         let n = self.sheaves.len();
-        let free = |st: &RopeState, i: usize| !friction || st.bearings[i] != Bearing::Stuck;
-        let (cp, rest) = st.scratch.split_at_mut(n);
-        let (dp_psi, dp_0) = rest.split_at_mut(n);
-        let mut prev = (0.0, 0.0, 0.0); // (c', d'_psi, d'_0) of row i - 1 (Thomas algorithm)
-        for i in lo..=hi {
-            let stuck = |j: usize| friction && st.bearings[j] == Bearing::Stuck;
-            let (lower, diag, upper, r_psi, r_0) = if !stuck(i) {
-                let sigma = match st.bearings[i] {
-                    Bearing::Slipping(sigma) if friction => sigma.signum(),
-                    _ => 0,
-                };
-                let row = self.rows[i][(sigma + 1) as usize];
-                let (mut lower, mut upper, mut r_0) = (row.lower, row.upper, 0.0);
-                // A stuck neighbour's angle is known: move it to the right-hand side.
-                if i > 0 && stuck(i - 1) {
-                    r_0 -= lower * st.alpha_fixed[i - 1];
-                    lower = 0.0;
-                }
-                if i + 1 < n && stuck(i + 1) {
-                    r_0 -= upper * st.alpha_fixed[i + 1];
-                    upper = 0.0;
-                }
-                (lower, row.diag, upper, row.r_psi, r_0)
-            } else {
-                (0.0, 1.0, 0.0, 0.0, st.alpha_fixed[i])
-            };
-            // Row lo's lower neighbour is stuck or absent, so its coupling is zero here.
-            let denom = diag - lower * prev.0;
-            if !denom.is_finite() || denom.abs() <= 1e-300 {
-                return Err(LinearError::Numerical("the sheaves of a rope have no unique quasi-static position (a sheave without taut rope on it?)".into()));
+        let stuck = |st: &RopeState, j: usize| friction && st.bearings[j] == Bearing::Stuck;
+        let mut i = lo;
+        while i <= hi {
+            if stuck(st, i) {
+                (st.s[i], st.t[i]) = (0.0, st.alpha_fixed[i]);
+                i += 1;
+                continue;
             }
-            let inv = 1.0 / denom;
-            cp[i] = upper * inv;
-            dp_psi[i] = (r_psi - lower * prev.1) * inv;
-            dp_0[i] = (r_0 - lower * prev.2) * inv;
-            prev = (cp[i], dp_psi[i], dp_0[i]);
-        }
-        let (mut next_s, mut next_t) = (0.0, 0.0);
-        for i in (lo..=hi).rev() {
-            st.s[i] = dp_psi[i] - cp[i] * next_s;
-            st.t[i] = dp_0[i] - cp[i] * next_t;
-            (next_s, next_t) = (st.s[i], st.t[i]);
+            let mut end = i;
+            while end < hi && !stuck(st, end + 1) {
+                end += 1;
+            }
+            self.solve_run(st, i, end, friction)?;
+            i = end + 1;
         }
         st.touch(lo, hi);
         // Segment j runs from sheave j - 1 to sheave j.
         self.update_segments(st, lo, hi + 1);
         for i in lo.saturating_sub(1)..=(hi + 1).min(n - 1) {
-            self.update_limits(st, i, free(st, i));
+            self.update_limits(st, i, !stuck(st, i));
         }
         Ok(())
+    }
+
+    /// The free sheaves a..=b, a whole run (a - 1 and b + 1 stuck or absent): their
+    /// balances are linear in psi and in the two stuck neighbours' angles,
+    /// `alpha = S psi + U alpha_(a-1) + V alpha_(b+1)`, and S, U, V depend only on the run
+    /// and its sheaves' slip directions. So they are solved once (Thomas algorithm, three
+    /// right-hand sides) and kept in the state's run cache; every later visit of the same
+    /// run is a lookup and two products per sheave, and the same numbers whichever switch
+    /// or refresh gets there (a restored state continues bit for bit).
+    fn solve_run(&self, st: &mut RopeState, a: usize, b: usize, friction: bool) -> Result<(), LinearError> {
+        let n = self.sheaves.len();
+        let direction = |st: &RopeState, i: usize| match st.bearings[i] {
+            Bearing::Slipping(sigma) if friction => sigma.signum(),
+            _ => 0,
+        };
+        // The key: bit k for sheave a + k slipping in +1, bit 63 for no friction.
+        let key = (b - a < 63).then(|| (a..=b).fold(if friction { 0u64 } else { 1 << 63 }, |k, i| k | (u64::from(direction(st, i) > 0) << (i - a))));
+        let slot = a * n + b;
+        let cached = key.and_then(|k| st.runs[slot].iter().position(|(key, _)| *key == k));
+        let fresh = match cached {
+            Some(_) => None,
+            None => Some(self.run_solution(a, b, |i| direction(st, i))?),
+        };
+        let left = if a > 0 { st.alpha_fixed[a - 1] } else { 0.0 };
+        let right = if b + 1 < n { st.alpha_fixed[b + 1] } else { 0.0 };
+        let sol: &[f64] = match (&fresh, cached) {
+            (Some(sol), _) => sol,
+            (None, Some(index)) => &st.runs[slot][index].1,
+            (None, None) => unreachable!("a run is either cached or solved"),
+        };
+        let len = b - a + 1;
+        let (sv, rest) = sol.split_at(len);
+        let (uv, vv) = rest.split_at(len);
+        for k in 0..len {
+            st.s[a + k] = sv[k];
+            st.t[a + k] = uv[k] * left + vv[k] * right;
+        }
+        if let (Some(sol), Some(key)) = (fresh, key) {
+            // Slip directions can combine in many ways over a long record: keep the list
+            // short (the last ones seen).
+            let list = &mut st.runs[slot];
+            if list.len() >= RUNS_PER_SLOT {
+                list.clear();
+            }
+            list.push((key, sol));
+        }
+        Ok(())
+    }
+
+    /// S, U, V of [`Rope::solve_run`] (concatenated) for the run a..=b with these slip
+    /// directions (-1, +1, 0 without friction): the Thomas algorithm with three
+    /// right-hand sides.
+    fn run_solution(&self, a: usize, b: usize, direction: impl Fn(usize) -> i8) -> Result<Box<[f64]>, LinearError> {
+        let n = self.sheaves.len();
+        let len = b - a + 1;
+        let mut sol = vec![0.0; 3 * len];
+        let mut cp = vec![0.0; len];
+        let (sv, rest) = sol.split_at_mut(len);
+        let (uv, vv) = rest.split_at_mut(len);
+        let mut prev = (0.0, 0.0, 0.0, 0.0); // (c', d'_S, d'_U, d'_V) of the row before
+        for (k, i) in (a..=b).enumerate() {
+            let row = self.rows[i][(direction(i) + 1) as usize];
+            // The couplings to the stuck (or absent) neighbours are the right-hand sides
+            // of U and V.
+            let (lower, upper) = (if k == 0 { 0.0 } else { row.lower }, if i == b { 0.0 } else { row.upper });
+            let (r_u, r_v) = (if k == 0 && a > 0 { -row.lower } else { 0.0 }, if i == b && b + 1 < n { -row.upper } else { 0.0 });
+            let denom = row.diag - lower * prev.0;
+            if !denom.is_finite() || denom.abs() <= 1e-300 {
+                return Err(LinearError::Numerical("the sheaves of a rope have no unique quasi-static position (a sheave without taut rope on it?)".into()));
+            }
+            let inv = 1.0 / denom;
+            cp[k] = upper * inv;
+            sv[k] = (row.r_psi - lower * prev.1) * inv;
+            uv[k] = (r_u - lower * prev.2) * inv;
+            vv[k] = (r_v - lower * prev.3) * inv;
+            prev = (cp[k], sv[k], uv[k], vv[k]);
+        }
+        for k in (0..len - 1).rev() {
+            sv[k] -= cp[k] * sv[k + 1];
+            uv[k] -= cp[k] * uv[k + 1];
+            vv[k] -= cp[k] * vv[k + 1];
+        }
+        Ok(sol.into_boxed_slice())
     }
 
     /// Tensions and tension guards of segments lo..=hi.
