@@ -1,8 +1,9 @@
 //! The FMU through its exported FMI functions, as an importer drives it: 10,800 s (three
 //! hours, a logger record) at 1 s and 0.1 s communication steps, every input piecewise
 //! linear (fmi2SetReal of the nine values and fmi2SetRealInputDerivatives of their slopes
-//! at each step), fmi2DoStep, and fmi2GetReal of every output each step; for the modal
-//! and the direct integrator.
+//! at each step), fmi2DoStep, and every output each step (fmi2GetReal of the Real ones,
+//! fmi2GetInteger of `slack_segments`, fmi2GetBoolean of `any_slack`, each call checked);
+//! for the modal and the direct integrator.
 //!
 //! A variant reads only the load cells and `total_force` (no `phi`, no `min_tension`), and
 //! "set-up only" times instantiation, initialisation and freeing without any step. The
@@ -25,7 +26,7 @@ use std::ptr;
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
-use hangoff_fmu::descriptors::Causality;
+use hangoff_fmu::descriptors::{Causality, VarType};
 use hangoff_fmu::fmi2::types::*;
 use hangoff_fmu::fmi2_exports as fmi;
 use hangoff_fmu::generated;
@@ -60,8 +61,11 @@ fn damping_index(name: &str) -> i32 {
 struct Setup {
     capture: Box<Capture>,
     input_vrs: [u32; 9],
-    /// Every output (load cells, total_force, phi, min_tension).
+    /// Every Real output (load cells, total_force, phi, min_tension, peak_tension), and the
+    /// Integer and Boolean ones (slack_segments, any_slack).
     output_vrs: Vec<u32>,
+    integer_output_vrs: Vec<u32>,
+    boolean_output_vrs: Vec<u32>,
     /// The load cells and total_force.
     force_vrs: Vec<u32>,
     damping_vr: u32,
@@ -71,6 +75,13 @@ struct Setup {
 }
 
 fn setup() -> Setup {
+    let outputs = |t: VarType| {
+        generated::VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.var_type == t)
+            .map(|v| v.vr)
+            .collect::<Vec<u32>>()
+    };
     let vr = |n: &str| {
         generated::VARIABLES
             .iter()
@@ -87,11 +98,9 @@ fn setup() -> Setup {
                 .nth(i)
                 .unwrap()
         }),
-        output_vrs: generated::VARIABLES
-            .iter()
-            .filter(|v| v.causality == Causality::Output)
-            .map(|v| v.vr)
-            .collect(),
+        output_vrs: outputs(VarType::Real),
+        integer_output_vrs: outputs(VarType::Integer),
+        boolean_output_vrs: outputs(VarType::Boolean),
         force_vrs: generated::VARIABLES
             .iter()
             .filter(|v| v.name.starts_with("load_cell_") || v.name == "total_force")
@@ -194,6 +203,8 @@ fn run(
         &s.output_vrs
     };
     let mut out = vec![0.0; vrs.len()];
+    let mut ints = vec![0; s.integer_output_vrs.len()];
+    let mut bools = vec![0; s.boolean_output_vrs.len()];
     let order = [1; 9];
     let mut checksum = 0.0;
     let cpu_start = thread_cpu_time();
@@ -248,8 +259,14 @@ fn run(
             );
             let st = fmi::fmi2DoStep(c, t, h, 1);
             assert_eq!(st, Status::Ok, "fmi2DoStep at t = {t} s");
-            fmi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr());
+            assert_eq!(fmi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), Status::Ok);
             checksum += out[0];
+            if reads == Reads::All {
+                let (iv, bv) = (&s.integer_output_vrs, &s.boolean_output_vrs);
+                assert_eq!(fmi::fmi2GetInteger(c, iv.as_ptr(), iv.len(), ints.as_mut_ptr()), Status::Ok);
+                assert_eq!(fmi::fmi2GetBoolean(c, bv.as_ptr(), bv.len(), bools.as_mut_ptr()), Status::Ok);
+                checksum += f64::from(ints[0]) + f64::from(bools[0]);
+            }
         }
         fmi::fmi2Terminate(c);
         fmi::fmi2FreeInstance(c);

@@ -164,6 +164,9 @@ fn drive(record: &MotionRecord, pieces: usize, cuts: &[f64]) -> Driven {
         let mut ends: Vec<f64> = (1..=pieces).map(|k| h * k as f64 / pieces as f64).collect();
         ends.extend(cuts.iter().map(|c| c - t).filter(|&c| c > 1e-12 && c < h - 1e-12));
         ends.sort_by(f64::total_cmp);
+        // A cut can coincide with a sub-step end or another cut (a snap peak at the
+        // retightening instant): no empty steps.
+        ends.dedup_by(|a, b| (*a - *b).abs() <= 1e-12);
         let mut s0 = 0.0;
         for s1 in ends {
             let u: [f64; 9] = std::array::from_fn(|c| a[c] + s0 * du[c]);

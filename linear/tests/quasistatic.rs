@@ -222,7 +222,8 @@ fn the_exact_peak_is_the_closed_form_snap_load() {
     // Reached at the top of the swing, half a period in (psi' = 0 there, located to a
     // thousandth of the time tolerance).
     let at = p.last_peak_time();
-    assert!((at - PI / w).abs() < 1e-6, "peak at {at} s, half a period is {} s", PI / w);
+    let located = 1e-3 * HybridOptions::default().time_tolerance;
+    assert!((at - PI / w).abs() < 2.0 * located, "peak at {at} s, half a period is {} s", PI / w);
 }
 
 #[test]

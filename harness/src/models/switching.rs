@@ -529,7 +529,6 @@ impl Engine {
     }
 }
 
-/// (tension, segment) of the larger.
 /// A largest segment tension [N], its segment and when [s, record time].
 #[derive(Debug, Clone, Copy)]
 struct Peak {

@@ -170,8 +170,8 @@ impl QuasiStaticPropagator {
     }
 
     /// When [`Self::last_peak_tension`] was reached, from the last step's start [s]: at an
-    /// extreme of psi or a switch, so exact as well (the first such instant if several
-    /// reach the same tension; 0 after a state was set).
+    /// extreme of psi, a switch or an end of the step, so exact as well (the first such
+    /// instant if several reach the same tension; 0 after a state was set).
     pub fn last_peak_time(&self) -> f64 {
         self.peak_time
     }

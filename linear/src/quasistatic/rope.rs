@@ -415,9 +415,10 @@ impl RopeState {
         self.touched = Some(self.touched.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
     }
 
-    /// The sheaves re-solved since the rope was last settled, as a range (empty if none).
+    /// The sheaves re-solved since the rope was last settled, as a range (empty if none;
+    /// a rope without sheaves has its one segment touched by a refresh, and no sheave).
     pub fn touched_sheaves(&self) -> std::ops::Range<usize> {
-        self.touched.map_or(0..0, |(lo, hi)| lo..hi + 1)
+        self.touched.map_or(0..0, |(lo, hi)| lo.min(self.bearings.len())..(hi + 1).min(self.bearings.len()))
     }
 
     fn set_guard(&mut self, place: usize, c1: f64, c0: f64) {
@@ -481,12 +482,7 @@ impl RopeState {
     pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool, touched_only: bool) -> Option<Guard> {
         let n_seg = self.tau.len();
         let taut = self.c1.len() - 1;
-        // Segment places lo..=hi + 1 and the limits of sheaves lo - 1..=hi + 1.
-        let (segs, limits) = match (touched_only, self.touched) {
-            (false, _) => (0..n_seg, n_seg..taut),
-            (true, None) => return None,
-            (true, Some((lo, hi))) => (lo..(hi + 2).min(n_seg), n_seg + 2 * lo.saturating_sub(1)..(n_seg + 2 * (hi + 2)).min(taut)),
-        };
+        let (segs, limits) = if touched_only { self.touched_places()? } else { (0..n_seg, n_seg..taut) };
         let violated = |g: usize| {
             let (c1, c0) = (self.c1[g], self.c0[g]);
             if c0 == f64::INFINITY {
@@ -501,6 +497,14 @@ impl RopeState {
         let found = limits.clone().find(|&g| violated(g));
         let slack_places = segs.chain(taut..taut + 1);
         found.or_else(|| if slack { slack_places.clone().find(|&g| violated(g)) } else { None }).map(|g| self.guard_at(g))
+    }
+
+    /// The guard places the sheaves re-solved since the last settle reach: their segments'
+    /// tensions (lo..=hi + 1) and the stick limits of lo - 1..=hi + 1; `None` if none was.
+    fn touched_places(&self) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+        let (n_seg, taut) = (self.tau.len(), self.c1.len() - 1);
+        let (lo, hi) = self.touched?;
+        Some((lo..(hi + 2).min(n_seg), n_seg + 2 * lo.saturating_sub(1)..(n_seg + 2 * (hi + 2)).min(taut)))
     }
 
     /// Whether any sheave of this taut rope is slipping (with friction on).
@@ -553,14 +557,16 @@ mod tests {
         Rope::new(segments, sheaves).expect("rope")
     }
 
-    /// Bit for bit: a run's sweep starts and ends on stuck neighbours whatever range it is
-    /// part of, so a state reached switch by switch is the one a saved state restores to.
+    /// Bit for bit (signed zeros too): a run is solved by the same arithmetic whichever
+    /// switch or refresh gets to it, so a state reached switch by switch is the one a saved
+    /// state restores to.
     fn assert_same(a: &RopeState, b: &RopeState, what: &str) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let vecs = [(&a.s, &b.s, "s"), (&a.t, &b.t, "t"), (&a.tau, &b.tau, "tau"), (&a.tau0, &b.tau0, "tau0"), (&a.c1, &b.c1, "c1"), (&a.c0, &b.c0, "c0")];
         for (x, y, name) in vecs {
-            assert_eq!(x, y, "{what}: {name}");
+            assert_eq!(bits(x), bits(y), "{what}: {name} {x:?} vs {y:?}");
         }
-        let sums = |s: &RopeState| [s.stiffness, s.offset, s.inertia, s.damping];
+        let sums = |s: &RopeState| bits(&[s.stiffness, s.offset, s.inertia, s.damping]);
         assert_eq!(sums(a), sums(b), "{what}: stiffness, offset, inertia, damping");
         assert_eq!(a.n_slipping, b.n_slipping, "{what}");
         for slack in [true, false] {
@@ -578,6 +584,7 @@ mod tests {
         let order = [4, 0, 8, 5, 3, 1, 2, 7, 6, 4, 0, 5, 8, 2, 4, 3];
         for (step, &i) in order.iter().enumerate() {
             let psi = 0.01 + 1e-4 * step as f64;
+            let before = local.clone();
             local.bearings[i] = match local.bearings[i] {
                 Bearing::Stuck => Bearing::Slipping(if step % 3 == 0 { -1 } else { 1 }),
                 _ => {
@@ -586,9 +593,39 @@ mod tests {
                 }
             };
             rope.refresh_sheave(&mut local, i, true).unwrap();
-            rope.settle(&mut local, true);
-            let whole = rope.state(false, local.bearings.clone(), local.alpha_fixed.clone(), true).unwrap();
-            assert_same(&local, &whole, &format!("after switching sheave {i} (step {step})"));
+            // Every guard that changed is among those a check after the switch looks at,
+            // and every sheave whose motion changed among the touched ones.
+            let (segs, limits) = local.touched_places().expect("a switch touches");
+            for g in 0..local.c1.len() {
+                if (local.c1[g], local.c0[g]) != (before.c1[g], before.c0[g]) {
+                    assert!(segs.contains(&g) || limits.contains(&g), "step {step}: guard place {g} changed outside {segs:?} / {limits:?}");
+                }
+            }
+            for k in 0..n {
+                if local.s[k] != before.s[k] {
+                    assert!(local.touched_sheaves().contains(&k), "step {step}: sheave {k} moves differently, outside {:?}", local.touched_sheaves());
+                }
+            }
+            // Settled every other switch: a cascade of two before the sums and levels.
+            if step % 2 == 1 || step + 1 == order.len() {
+                rope.settle(&mut local, true);
+                let whole = rope.state(false, local.bearings.clone(), local.alpha_fixed.clone(), true).unwrap();
+                assert_same(&local, &whole, &format!("after switching sheave {i} (step {step})"));
+            }
         }
+    }
+
+    #[test]
+    fn a_rope_without_sheaves_has_its_segment_and_no_sheave_touched() {
+        let rope = Rope::new(vec![RopeSegment { index: 0, k: 1e6, a: 2.0, g_prev: 0.0, g_next: 0.0 }], Vec::new()).unwrap();
+        let mut st = rope.state(true, Vec::new(), Vec::new(), true).unwrap();
+        st.slack = false;
+        rope.refresh(&mut st, true).unwrap();
+        assert_eq!(st.touched_sheaves(), 0..0);
+        let (segs, limits) = st.touched_places().unwrap();
+        assert_eq!((segs, limits.is_empty()), (0..1, true));
+        // Below zero elongation its tension guard is violated, and a check of the touched
+        // places sees it.
+        assert_eq!(st.first_violated(-1e-3, 0.0, -1.0, true, true), Some(Guard::Tension(0)));
     }
 }
