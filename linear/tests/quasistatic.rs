@@ -379,3 +379,35 @@ fn quasi_static_sheaves_agree_with_the_full_switching_model() {
     assert!(dphi < 0.05 * phi_range, "stinger motion differs by {dphi:e} of {phi_range:e} rad");
     assert!((peak_full - peak_qs).abs() < 0.25 * peak_full, "peaks {peak_full} vs {peak_qs}");
 }
+
+#[test]
+fn hours_of_a_violent_sea_with_friction_run_through_every_turn() {
+    // The chain bench's violent sea (pitch 6 degrees at 7 s plus 2 at 11 s, the ropes
+    // slack at every wave, thousands of turns of psi): the state just after a turn has
+    // psi' within the time tolerance of zero with either sign, and a sheave can slip on
+    // from there; the next stretch must move on, not stop at the same turn again (which
+    // chattered past the switch limit within a step).
+    let mut model = chain(4, 0.02);
+    model.friction_coefficient = 0.0011;
+    model.bore_diameter = 0.25;
+    let mut p = propagator(&model, HybridOptions { slack: true, friction: true, ..Default::default() });
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    let u = |t: f64| {
+        let (a, b) = (pitch(6f64.to_radians(), 2.0 * PI / 7.0, t), pitch(2f64.to_radians(), 2.0 * PI / 11.0, t));
+        std::array::from_fn::<f64, 9, _>(|c| a[c] + b[c])
+    };
+    let (mut most, mut slack, mut sticks) = (0, 0, 0);
+    for i in 0..3 * 3600 {
+        let (a, b) = (u(i as f64), u(i as f64 + 1.0));
+        p.step(&a, &slope(&a, &b, 1.0), 1.0).unwrap_or_else(|e| panic!("step {i}: {e}"));
+        let ev = p.last_events();
+        most = most.max(ev.len());
+        slack += ev.iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
+        sticks += ev.iter().filter(|e| matches!(e.kind, EventKind::Stick(_))).count();
+        assert!(p.phi().0.is_finite() && p.last_peak_tension().0.is_finite(), "step {i}");
+    }
+    // Slack at every wave, bearings sticking at every turn, and no step near chattering.
+    assert!(slack > 3 * 3600 / 11 && sticks > 3 * 3600, "{slack} slack events, {sticks} sticks");
+    assert!(most < 1000, "a step with {most} switches");
+}

@@ -392,7 +392,13 @@ impl QuasiStaticPropagator {
                     })
                 };
                 let mut start = 0.0;
-                let (mut a, mut fa) = (0.0, psid(0.0));
+                // A psi' within the time tolerance of zero at the start (just after a turn,
+                // located to that tolerance) is turning the way psi'' points, as `resolve`
+                // took it: not a turn to stop at again.
+                let curvature = osc.start_curvature();
+                let fa0 = psid(0.0);
+                let fa0 = if fa0.abs() <= curvature.abs() * tol { curvature * tol } else { fa0 };
+                let (mut a, mut fa) = (0.0, fa0);
                 let n_inflections = self.inflections.len();
                 for k in 0..=n_inflections {
                     let b = if k < n_inflections { self.inflections[k] } else { rest };
