@@ -287,16 +287,12 @@ impl Rope {
         let key = (b - a < 63).then(|| (a..=b).fold(if friction { 0u64 } else { 1 << 63 }, |k, i| k | (u64::from(direction(st, i) > 0) << (i - a))));
         let slot = a * n + b;
         let cached = key.and_then(|k| st.runs[slot].iter().position(|(key, _)| *key == k));
-        let fresh = match cached {
-            Some(_) => None,
-            None => Some(self.run_solution(a, b, |i| direction(st, i))?),
-        };
         let left = if a > 0 { st.alpha_fixed[a - 1] } else { 0.0 };
         let right = if b + 1 < n { st.alpha_fixed[b + 1] } else { 0.0 };
-        let sol: &[f64] = match (&fresh, cached) {
-            (Some(sol), _) => sol,
-            (None, Some(index)) => &st.runs[slot][index].1,
-            (None, None) => unreachable!("a run is either cached or solved"),
+        let mut fresh = None;
+        let sol: &[f64] = match cached {
+            Some(index) => &st.runs[slot][index].1,
+            None => fresh.insert(self.run_solution(a, b, |i| direction(st, i))?),
         };
         let len = b - a + 1;
         let (sv, rest) = sol.split_at(len);
