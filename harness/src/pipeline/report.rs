@@ -265,7 +265,7 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
             },
         )
         .with_caption(format!(
-            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, where and when it was reached (between the recorded samples, so above the traces)."
+            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, where and when it was reached (mostly between the recorded samples, hence above the traces)."
         )),
     );
 }
