@@ -349,11 +349,11 @@ impl QuasiStaticPropagator {
             // level). Newton from the first-order guess finds it; anything else (a
             // turn first, no level, slow convergence) takes the general walk below.
             let rate = self.phi_rate - th1;
+            // psi'' at the start: the homogeneous part's (the particular one is linear).
+            let curvature0 = osc.start_curvature();
             let target = if rate > 0.0 { Some(up) } else if rate < 0.0 { Some(down) } else { None };
             let fast = target.and_then(|(level, r, g)| {
                 let g = g?;
-                // psi'' at the start: the homogeneous part's (the particular one is linear).
-                let curvature0 = osc.start_curvature();
                 let spacing = osc.inflection_spacing();
                 let mut s = (level - psi_now) / rate;
                 for _ in 0..8 {
@@ -395,9 +395,8 @@ impl QuasiStaticPropagator {
                 // A psi' within the time tolerance of zero at the start (just after a turn,
                 // located to that tolerance) is turning the way psi'' points, as `resolve`
                 // took it: not a turn to stop at again.
-                let curvature = osc.start_curvature();
                 let fa0 = psid(0.0);
-                let fa0 = if fa0.abs() <= curvature.abs() * tol { curvature * tol } else { fa0 };
+                let fa0 = if fa0.abs() <= curvature0.abs() * tol { curvature0 * tol } else { fa0 };
                 let (mut a, mut fa) = (0.0, fa0);
                 let n_inflections = self.inflections.len();
                 for k in 0..=n_inflections {
