@@ -459,12 +459,13 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
 }
 
 /// Friction: at rest it runs and the report shows the option; on a moving ship it runs
-/// with quasi-static sheaves (the default) and its switches are counted; with
-/// `--sheave-inertia` this reeving's 40 kg sheaves stick and slip faster than the switch
-/// cap allows (docs/hybrid.md): the run fails naming the step and why, with a non-zero
-/// exit, and an earlier report in the directory is left as it was.
+/// with quasi-static sheaves (the default) and with `--sheave-inertia` (the full model),
+/// its switches counted in both. A run the switching model refuses (the paper reeving
+/// without damping, whose sheaves between slack segments have neither stiffness nor
+/// damping, with the full model) fails naming the step and why, with a non-zero exit, and
+/// an earlier report in the directory is left as it was.
 #[test]
-fn friction_is_reported_and_its_chattering_is_a_clear_error_leaving_no_report() {
+fn friction_is_reported_with_either_sheave_model_and_a_refused_run_leaves_no_report() {
     let dir = tempfile::tempdir().unwrap();
     let still = heave_record(dir.path(), 0.0, 5.0);
     let report = dir.path().join("report");
@@ -478,22 +479,29 @@ fn friction_is_reported_and_its_chattering_is_a_clear_error_leaving_no_report() 
     assert!(cell.iter().all(|&x| x == cell[0]), "at rest the sheaves stick and nothing moves");
     let before: Vec<(String, Vec<u8>)> = ["index.html", "summary.json", "predictions.csv"].map(|f| (f.to_string(), std::fs::read(report.join(f)).unwrap())).to_vec();
 
-    let moving = heave_record(dir.path(), 0.3, 5.0);
-    let quasi_static = dir.path().join("quasi_static");
-    ok(&["run", s(&reeving()), s(&moving), "--report", s(&quasi_static), "--friction"]);
-    let sw = &json(&quasi_static.join("summary.json"))["switching"];
-    assert!(sw["stick_switches"].as_u64().unwrap() > 0 && sw["slip_switches"].as_u64().unwrap() > 0, "{sw}");
-    assert_eq!(sw["sheave_inertia"].as_bool(), Some(false));
+    let (moving, reeving) = (heave_record(dir.path(), 0.3, 5.0), reeving());
+    for inertia in [false, true] {
+        let out = dir.path().join(format!("moving_{inertia}"));
+        let mut args = vec!["run", s(&reeving), s(&moving), "--report", s(&out), "--friction"];
+        if inertia {
+            args.push("--sheave-inertia");
+        }
+        ok(&args);
+        let sw = &json(&out.join("summary.json"))["switching"];
+        assert!(sw["stick_switches"].as_u64().unwrap() > 0 && sw["slip_switches"].as_u64().unwrap() > 0, "{sw}");
+        assert_eq!(sw["sheave_inertia"].as_bool(), Some(inertia));
+    }
+    let undamped = root().join("vessels/examples/paper.toml");
+    let violent = heave_record(dir.path(), 2.0, 5.0);
     for command in ["run", "study"] {
-        let reeving = reeving();
-        let mut args = vec![command, s(&reeving), s(&moving), "--report", s(&report), "--friction", "--sheave-inertia"];
+        let mut args = vec![command, s(&undamped), s(&violent), "--report", s(&report), "--slack", "--sheave-inertia"];
         if command == "study" {
             args.push("--overwrite");
         }
         let (code, _, err) = hangoff(&args);
         assert_eq!(code, Some(1), "{command}: {err}");
         assert!(
-            err.contains("the switching model (slack off, friction on, sheave inertia) failed in the step from t = ") && err.contains("(chattering)"),
+            err.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = ") && err.contains("defective"),
             "{command}: {err}"
         );
         for (f, bytes) in &before {

@@ -335,6 +335,19 @@ fn results_do_not_depend_on_the_communication_step() {
     }
 }
 
+/// The full switching model and the quasi-static one of `model` with slack ropes (and
+/// friction as asked), both at its static equilibrium at rest.
+fn both_models(model: &LinearModel, friction: bool) -> (hangoff_linear::hybrid::HybridPropagator, QuasiStaticPropagator, DVector<f64>) {
+    let hm = Arc::new(HybridModel::from_linear(model).unwrap());
+    let options = HybridOptions { slack: true, friction, peak_tolerance: 10.0, ..Default::default() };
+    let mut full = hangoff_linear::hybrid::HybridPropagator::new(hm.clone(), options.clone()).unwrap();
+    let mut qs = QuasiStaticPropagator::new(Arc::new(QuasiStaticModel::new(&hm).unwrap()), options).unwrap();
+    let q0 = static_equilibrium(model, &DVector::zeros(9)).unwrap();
+    full.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    qs.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    (full, qs, q0)
+}
+
 /// The quasi-static sheaves against the full switching model (every sheave's inertia kept,
 /// [`hangoff_linear::hybrid::HybridPropagator`]) on one rope of the chain, slack only, in a
 /// pitch that slackens it every wave. The sheave modes (some 10 Hz) are far above the
@@ -343,15 +356,8 @@ fn results_do_not_depend_on_the_communication_step() {
 /// vibration, which the quasi-static model leaves out. Prints the differences (docs/hybrid.md).
 #[test]
 fn quasi_static_sheaves_agree_with_the_full_switching_model() {
-    use hangoff_linear::hybrid::HybridPropagator;
     let model = chain(1, 0.05);
-    let hm = Arc::new(HybridModel::from_linear(&model).unwrap());
-    let options = HybridOptions { slack: true, friction: false, peak_tolerance: 10.0, ..Default::default() };
-    let mut full = HybridPropagator::new(hm.clone(), options.clone()).unwrap();
-    let mut qs = QuasiStaticPropagator::new(Arc::new(QuasiStaticModel::new(&hm).unwrap()), options).unwrap();
-    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
-    full.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
-    qs.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    let (mut full, mut qs, q0) = both_models(&model, false);
     let (a, w, h) = (20f64.to_radians(), 2.0 * PI / 7.0, 0.1);
     let (mut slack_full, mut slack_qs) = (Vec::new(), Vec::new());
     let (mut peak_full, mut peak_qs, mut dphi, mut phi_range): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
@@ -411,3 +417,94 @@ fn hours_of_a_violent_sea_with_friction_run_through_every_turn() {
     assert!(slack > 3 * 3600 / 11 && sticks > 3 * 3600, "{slack} slack events, {sticks} sticks");
     assert!(most < 1000, "a step with {most} switches");
 }
+
+/// One rope of the synthetic chain with friction (fr 0.01: the inner sheaves slip and stick
+/// as the pitch turns) under pitch `amplitude` [deg] at 7 s, inputs piecewise linear over
+/// 0.5 s: the full model and the quasi-static one, each fed the same inputs with steps of
+/// `h`. Returns per model the bearing and slack switches of the dead-end segment (absolute
+/// times), and the largest |phi - phi0|, the largest difference between the two in phi and
+/// in the dead-end tension, and the range of that tension.
+fn friction_run(amplitude: f64, h: f64, t_end: f64) -> (Vec<(f64, EventKind)>, Vec<(f64, EventKind)>, [f64; 4]) {
+    let mut model = chain(1, 0.05);
+    model.friction_coefficient = 0.01;
+    let (mut full, mut qs, q0) = both_models(&model, true);
+    let (a, w, sample) = (amplitude.to_radians(), 2.0 * PI / 7.0, 0.5);
+    let (mut ev_full, mut ev_qs) = (Vec::new(), Vec::new());
+    let mut worst = [0.0f64; 4];
+    let last = model.segments.len() - 1;
+    let n = (t_end / h).round() as usize;
+    for i in 0..n {
+        let t = i as f64 * h;
+        // The sample interval this step lies in, and the inputs at the step's start on it.
+        let k = (t / sample + 1e-9).floor();
+        let (s0, s1) = (pitch(a, w, k * sample), pitch(a, w, (k + 1.0) * sample));
+        let du = slope(&s0, &s1, sample);
+        let u0: [f64; 9] = std::array::from_fn(|c| s0[c] + (t - k * sample) * du[c]);
+        let u1: [f64; 9] = std::array::from_fn(|c| u0[c] + h * du[c]);
+        full.step(&u0, &du, h).unwrap_or_else(|e| panic!("full model, step at {t} s: {e}"));
+        qs.step(&u0, &du, h).unwrap();
+        let kept = |e: &&hangoff_linear::hybrid::Event| matches!(e.kind, EventKind::Stick(_) | EventKind::Slip(..)) || e.kind == EventKind::Slack(last) || e.kind == EventKind::Taut(last);
+        ev_full.extend(full.last_events().iter().filter(kept).map(|e| (t + e.time, e.kind)));
+        ev_qs.extend(qs.last_events().iter().filter(kept).map(|e| (t + e.time, e.kind)));
+        let (phi_full, phi_qs) = (full.q()[0], qs.phi().0);
+        let (t_full, t_qs) = (full.tensions(&u1)[last], qs.tensions(&u1)[last]);
+        worst[0] = worst[0].max((phi_full - q0[0]).abs());
+        worst[1] = worst[1].max((phi_full - phi_qs).abs());
+        worst[2] = worst[2].max((t_full - t_qs).abs());
+        worst[3] = worst[3].max(t_full.abs());
+    }
+    (ev_full, ev_qs, worst)
+}
+
+/// The full model with friction on a rope of several sheaves: a sheave that has just
+/// started slipping has its velocity guard at zero with zero slope. Rounding of the modal
+/// sum made it "reverse" at once, then slip on the same way, hundreds of times at the same
+/// instant (the chattering limit within the first 0.1 s). It must run through the waves,
+/// and as an exact method give the same switches whatever the communication step.
+#[test]
+fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the_step() {
+    let (coarse, _, _) = friction_run(5.0, 0.5, 7.0);
+    let (fine, _, _) = friction_run(5.0, 0.05, 7.0);
+    let slips = coarse.iter().filter(|e| matches!(e.1, EventKind::Slip(..))).count();
+    let sticks = coarse.len() - slips;
+    assert!(slips >= 10 && sticks >= 5, "stick-slip in a wave: {slips} slips, {sticks} sticks");
+    assert_eq!(coarse.len(), fine.len(), "same switches at 0.5 s and 0.05 s steps");
+    let tol = HybridOptions::default().time_tolerance;
+    for (c, f) in coarse.iter().zip(&fine) {
+        assert_eq!(c.1, f.1, "same switch in the same order");
+        assert!((c.0 - f.0).abs() <= 2.0 * tol, "{c:?} vs {f:?}");
+    }
+}
+
+/// With friction the quasi-static sheaves and the full model agree on the stinger (the
+/// sheaves' inertia is some 1e-7 of the stinger's) to the 5 % they agree to without
+/// friction, and under a pitch that only turns the bearings (5 degrees) on the load-cell
+/// tension to within the stick-slip pattern's differences (the full model's sheaves
+/// overshoot and stick a little later or earlier, and a stuck sheave's angle carries that
+/// on). Under a pitch that slackens the rope every wave (20 degrees) the full model runs
+/// through every slack event and retightening with friction on (a pattern with sheaves on
+/// slack segments had its zero eigenvalues split by rounding and was refused as
+/// defective); there the two differ more (docs/hybrid.md). Prints the differences.
+#[test]
+fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
+    for amplitude in [5.0, 20.0] {
+        let (full, qs, [phi_range, dphi, dt, t_range]) = friction_run(amplitude, 0.5, 21.0);
+        let count = |ev: &[(f64, EventKind)]| ev.iter().filter(|e| matches!(e.1, EventKind::Stick(_))).count();
+        let slack = |ev: &[(f64, EventKind)]| ev.iter().filter(|e| matches!(e.1, EventKind::Slack(_))).map(|e| e.0).collect::<Vec<_>>();
+        let (slack_full, slack_qs) = (slack(&full), slack(&qs));
+        eprintln!(
+            "pitch {amplitude} deg: sticks {} (full) vs {} (quasi-static); slack at {slack_full:?} vs {slack_qs:?}; max |dphi| {dphi:e} of {phi_range:e} rad; dead-end tension within {dt:.0} of {t_range:.0} N",
+            count(&full),
+            count(&qs)
+        );
+        assert!(count(&full) > 0 && count(&qs) > 0, "pitch {amplitude}: bearings stick in both");
+        assert!(dphi < 0.05 * phi_range, "pitch {amplitude}: stinger motion differs by {dphi:e} of {phi_range:e} rad");
+        if amplitude < 10.0 {
+            assert!(dt < 0.15 * t_range, "pitch {amplitude}: dead-end tension differs by {dt} of {t_range} N");
+        } else {
+            // Three waves in 21 s, each slackening the rope.
+            assert!(slack_full.len() >= 3, "pitch {amplitude}: slack at {slack_full:?}");
+        }
+    }
+}
+

@@ -13,8 +13,9 @@
 //! - the options are Boolean parameters (fixed, default false) and `any_slack` a Boolean
 //!   output; bad tolerances are refused with the variable named; without damping the full
 //!   model's refusal of a defective state matrix is an fmi2Error with its message (the
-//!   quasi-static model runs undamped); friction runs on a moving ship with quasi-static
-//!   sheaves and chatters into an fmi2Error with the full model; fmpy validates the FMU, and its own simulation with `slack` = True reads
+//!   quasi-static model runs undamped); friction runs on a moving ship with the library's
+//!   outputs for either sheave model; fmpy validates the FMU, and its own simulation with
+//!   `slack` = True reads
 //!   `any_slack` as a bool that goes true and false again.
 
 use std::path::PathBuf;
@@ -311,11 +312,11 @@ fn options_off_report_no_slack_and_the_linear_peak() {
 }
 
 #[test]
-fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_quasi_static_sheaves() {
+fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() {
     // Friction alone (no slack): constant inputs keep the static state (every bearing
-    // stuck); a mild heave runs with quasi-static sheaves (the default) with the outputs of
-    // the library's model, and the full model's light sheaves stick and slip faster than
-    // its event cap allows: an fmi2Error naming the chattering, never a panic or NaN.
+    // stuck); a mild heave runs with the outputs of the library's model, with quasi-static
+    // sheaves (the default) and with the full model (`sheave_inertia`), the bearings
+    // sticking and slipping in both.
     let friction = [("friction", Value::from(true)), ("friction_coefficient", 0.01.into())];
     let p0 = read(&mut started("friction", &friction), 0.0);
     let mut rest = started("rest", &friction);
@@ -339,37 +340,24 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_quasi_static_sheaves()
     }
     let q = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
     let options = HybridOptions { slack: false, friction: true, ..Default::default() };
-    let mut lib = SwitchingPropagator::new(&m, options, SheaveModel::QuasiStatic).unwrap();
-    lib.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
-    let mut qs = started("friction", &friction);
-    let mut switches = 0;
-    for i in 0..50 {
-        let t = i as f64 * 0.1;
-        qs.set_reals(&INPUT_VRS, &mild(t)).unwrap();
-        qs.do_step(t, 0.1, true).unwrap();
-        lib.step(&mild(t), &[0.0; 9], 0.1).unwrap();
-        switches += lib.last_events().len();
-        let pt = read(&mut qs, t);
-        let dead_end = lib.tensions(&mild(t)).len() - 1;
-        let expected = lib.tensions(&mild(t))[dead_end];
-        assert!((pt.load_cell - expected).abs() <= 1e-6 * expected.abs(), "t = {t}: {} vs {expected}", pt.load_cell);
-        assert!(pt.phi.is_finite() && pt.slack_segments == 0, "{pt:?}");
-    }
-    assert!(switches > 0, "the bearings stick and slip on this heave");
-    let mut full = started("full", &[("friction", true.into()), ("friction_coefficient", 0.01.into()), ("sheave_inertia", true.into())]);
-    for i in 0..50 {
-        let t = i as f64 * 0.1;
-        full.set_reals(&INPUT_VRS, &mild(t)).unwrap();
-        if let Err(e) = full.do_step(t, 0.1, true) {
-            let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
-            assert!(
-                logged.iter().any(|m| m.contains("the switching model (slack = false, friction = true) failed") && m.contains("(chattering)")),
-                "at t = {t}: {logged:?}"
-            );
-            return;
+    for (sheaves, inertia) in [(SheaveModel::QuasiStatic, false), (SheaveModel::Full, true)] {
+        let mut lib = SwitchingPropagator::new(&m, options.clone(), sheaves).unwrap();
+        lib.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
+        let mut fmu = started("friction", &[friction[0].clone(), friction[1].clone(), ("sheave_inertia", inertia.into())]);
+        let mut switches = 0;
+        for i in 0..50 {
+            let t = i as f64 * 0.1;
+            fmu.set_reals(&INPUT_VRS, &mild(t)).unwrap();
+            fmu.do_step(t, 0.1, true).unwrap_or_else(|e| panic!("sheave_inertia {inertia}, t = {t}: {e}"));
+            lib.step(&mild(t), &[0.0; 9], 0.1).unwrap();
+            switches += lib.last_events().len();
+            let pt = read(&mut fmu, t);
+            let dead_end = lib.tensions(&mild(t)).len() - 1;
+            let expected = lib.tensions(&mild(t))[dead_end];
+            assert!((pt.load_cell - expected).abs() <= 1e-6 * expected.abs(), "sheave_inertia {inertia}, t = {t}: {} vs {expected}", pt.load_cell);
+            assert!(pt.phi.is_finite() && pt.slack_segments == 0, "{pt:?}");
         }
-        let p = read(&mut full, t);
-        assert!(p.load_cell.is_finite() && p.phi.is_finite() && p.slack_segments == 0, "{p:?}");
+        assert!(switches > 0, "sheave_inertia {inertia}: the bearings stick and slip on this heave");
     }
 }
 

@@ -117,6 +117,11 @@ impl ModalBasis {
 /// Eigenvalues this close (relative) are one repeated eigenvalue.
 const REPEATED: f64 = 1e-7;
 
+/// ... and so are eigenvalues this close in absolute terms, as a multiple of rounding on
+/// the matrix's scale: a zero eigenvalue comes out as 0, -6e-24 or -6e-17 (sheaves on slack
+/// segments with their bearings slipping), which the relative test alone keeps apart.
+const REPEATED_ROUNDING: f64 = 1e3 * f64::EPSILON;
+
 /// Give every repeated eigenvalue an orthonormal eigenvector basis.
 ///
 /// Identical cables give exactly repeated eigenvalues (the sheave modes of one cable are
@@ -125,12 +130,13 @@ const REPEATED: f64 = 1e-7;
 /// the null space of `A - lambda I` from an SVD is a well-conditioned basis of it.
 fn repeated_eigenvalue_bases(a: &DMatrix<f64>, lambda: &[Complex64], v: &mut DMatrix<Complex64>) -> Result<(), LinearError> {
     let m = lambda.len();
+    let floor = REPEATED_ROUNDING * a.amax();
     let mut done = vec![false; m];
     for i in 0..m {
         if done[i] {
             continue;
         }
-        let close = |j: usize| (lambda[j] - lambda[i]).norm() <= REPEATED * lambda[i].norm().max(1e-300);
+        let close = |j: usize| (lambda[j] - lambda[i]).norm() <= REPEATED * lambda[i].norm() + floor;
         let cluster: Vec<usize> = (i..m).filter(|&j| !done[j] && close(j)).collect();
         for &j in &cluster {
             done[j] = true;

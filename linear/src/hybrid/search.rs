@@ -27,6 +27,12 @@ use super::pattern::{PatternSystem, Row};
 /// has just switched sits at zero to rounding.
 const CROSSING_EPS: f64 = 1e-10;
 
+/// A guard is not called crossed within this many units of rounding of its modal sum
+/// (`sum_k |W_rk z_k|`): a sheave that has just started slipping has a velocity guard at
+/// zero with zero slope, and the reconstruction's rounding alone would otherwise make it
+/// "reverse" at once, again and again at the same instant (its physical scale is zero).
+const ROUNDING_ULPS: f64 = 64.0 * f64::EPSILON;
+
 /// Bracketing stops at this many time tolerances; the Illinois iteration takes over.
 const BRACKET_TOLERANCES: f64 = 64.0;
 
@@ -38,8 +44,8 @@ pub(crate) struct Interval<'a> {
     b1: Vec<Complex64>,
     w0: DVector<f64>,
     w1: DVector<f64>,
-    /// Per-row scale for the crossing threshold.
-    scale: Vec<f64>,
+    /// Per-row threshold below zero for a crossing.
+    threshold: Vec<f64>,
 }
 
 impl<'a> Interval<'a> {
@@ -55,8 +61,16 @@ impl<'a> Interval<'a> {
         let b1 = mv(&w1);
         // In physical terms: modal coordinates of a nearly defective pattern are large and
         // cancel, so they would inflate the threshold.
-        let scale = sys.rows.iter().map(|r| sys.row_magnitude(r, q, qd, &w0)).collect();
-        Interval { sys, z0, b0, b1, w0, w1, scale }
+        // Modal magnitudes count at the rounding level only: the error of the modal sum.
+        let threshold = sys
+            .rows
+            .iter()
+            .map(|r| {
+                let modal: f64 = r.modal_abs.iter().zip(&z0).map(|(a, z)| a * z.norm()).sum();
+                (CROSSING_EPS * sys.row_magnitude(r, q, qd, &w0)).max(ROUNDING_ULPS * modal)
+            })
+            .collect();
+        Interval { sys, z0, b0, b1, w0, w1, threshold }
     }
 
     /// Modal coordinates at time t after the interval's start.
@@ -108,7 +122,7 @@ impl<'a> Interval<'a> {
     }
 
     fn crossed(&self, i: usize, v: f64) -> bool {
-        v < -CROSSING_EPS * self.scale[i]
+        v < -self.threshold[i]
     }
 
     /// The first guard to cross zero in [0, horizon]: (time, row index), time to within
