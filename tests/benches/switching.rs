@@ -5,12 +5,15 @@
 //! `HANGOFF_BENCH_REPEAT` (default 5) runs, switches and slack events.
 //!
 //! `cargo bench -p hangoff-tests --bench switching`. `HANGOFF_BENCH_HOURS` sets the record
-//! length (default 3), `HANGOFF_BENCH_SCALE` scales the sea (default 1).
+//! length (default 3), `HANGOFF_BENCH_SCALE` scales the sea (default 1), `HANGOFF_BENCH_STEP`
+//! the sampling and communication step [s] (default 1).
 //!
 //! The sea: heave and pitch at the CoG as sums of 120 harmonics with a JONSWAP shape
 //! (Tp 9 s, gamma 3.3), heave 1.6 m and pitch 1.6 degrees standard deviation (pitch lagging
 //! heave by a quarter period); velocities and accelerations are the exact derivatives,
-//! sampled at 1 s and interpolated linearly as an FMU importer would.
+//! sampled at 1 s and interpolated linearly as an FMU importer would. Besides switches it
+//! counts switch instants: each is one exact restart of the stinger's closed form (the
+//! switches at one instant are one cascade in one rope, or a turn).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -22,20 +25,19 @@ use hangoff_linear::static_equilibrium;
 use hangoff_linear::synthetic::JonswapSea;
 use nalgebra::DVector;
 
-const H: f64 = 1.0;
-
 fn main() {
     let env = |name: &str, default: f64| std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default);
     let hours = env("HANGOFF_BENCH_HOURS", 3.0);
     let repeat = env("HANGOFF_BENCH_REPEAT", 5.0) as usize;
     let scale = env("HANGOFF_BENCH_SCALE", 1.0);
-    let steps = (hours * 3600.0 / H) as usize;
+    let h = env("HANGOFF_BENCH_STEP", 1.0);
+    let steps = (hours * 3600.0 / h).round() as usize;
     let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
     let u = |t: f64| sea.at(t);
     let record: Vec<([f64; 9], [f64; 9])> = (0..steps)
         .map(|i| {
-            let (a, b) = (u(i as f64 * H), u((i + 1) as f64 * H));
-            (a, std::array::from_fn(|c| (b[c] - a[c]) / H))
+            let (a, b) = (u(i as f64 * h), u((i + 1) as f64 * h));
+            (a, std::array::from_fn(|c| (b[c] - a[c]) / h))
         })
         .collect();
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
@@ -48,15 +50,16 @@ fn main() {
             let options = HybridOptions { slack: true, friction, ..Default::default() };
             let mut best = f64::INFINITY;
             let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
-            let (mut sticks, mut at_start) = (0usize, 0usize);
+            let (mut sticks, mut at_start, mut instants) = (0usize, 0usize, 0usize);
             for _ in 0..repeat {
                 let mut p = QuasiStaticPropagator::new(qm.clone(), options.clone()).expect("propagator");
                 p.set_state(&q0, &DVector::zeros(q0.len()), &record[0].0).expect("initial state");
-                (switches, slack_events, peak, sticks, at_start) = (0, 0, 0.0, 0, 0);
+                (switches, slack_events, peak, sticks, at_start, instants) = (0, 0, 0.0, 0, 0, 0);
                 let start = Instant::now();
                 for (a, du) in &record {
-                    p.step(a, du, H).expect("step");
+                    p.step(a, du, h).expect("step");
                     switches += p.last_events().len();
+                    instants += p.last_events().windows(2).filter(|w| w[1].time != w[0].time).count() + usize::from(!p.last_events().is_empty());
                     slack_events += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
                     sticks += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Stick(_))).count();
                     at_start += p.last_events().iter().filter(|e| e.time == 0.0 && matches!(e.kind, EventKind::Stick(_))).count();
@@ -65,7 +68,7 @@ fn main() {
                 best = best.min(start.elapsed().as_secs_f64());
             }
             println!(
-                "Audacia {set}, sea x{scale}, quasi-static sheaves, slack{}: {hours} h at {H} s steps: {:.1} ms best of {repeat} ({:.2} us/step), {switches} switches ({sticks} sticks, {at_start} of them at a communication point), rope 1 went slack {slack_events} times, peak tension {:.0} kN",
+                "Audacia {set}, sea x{scale}, quasi-static sheaves, slack{}: {hours} h at {h} s steps: {:.1} ms best of {repeat} ({:.2} us/step), {switches} switches at {instants} instants ({sticks} sticks, {at_start} of them at a communication point), rope 1 went slack {slack_events} times, peak tension {:.0} kN",
                 if friction { " + friction" } else { "" },
                 best * 1e3,
                 best * 1e6 / steps as f64,
