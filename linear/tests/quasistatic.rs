@@ -420,15 +420,15 @@ fn hours_of_a_violent_sea_with_friction_run_through_every_turn() {
 
 /// One rope of the synthetic chain with friction (fr 0.01: the inner sheaves slip and stick
 /// as the pitch turns) under pitch `amplitude` [deg] at 7 s, inputs piecewise linear over
-/// 0.5 s: the full model and the quasi-static one, each fed the same inputs with steps of
-/// `h`. Returns per model the bearing and slack switches of the dead-end segment (absolute
+/// `sample` [s]: the full model and the quasi-static one, each fed the same inputs with
+/// steps of `h`. Returns per model the bearing and slack switches of the dead-end segment (absolute
 /// times), and the largest |phi - phi0|, the largest difference between the two in phi and
 /// in the dead-end tension, and the range of that tension.
-fn friction_run(amplitude: f64, h: f64, t_end: f64) -> (Vec<(f64, EventKind)>, Vec<(f64, EventKind)>, [f64; 4]) {
+fn friction_run(amplitude: f64, sample: f64, h: f64, t_end: f64) -> (Vec<(f64, EventKind)>, Vec<(f64, EventKind)>, [f64; 4]) {
     let mut model = chain(1, 0.05);
     model.friction_coefficient = 0.01;
     let (mut full, mut qs, q0) = both_models(&model, true);
-    let (a, w, sample) = (amplitude.to_radians(), 2.0 * PI / 7.0, 0.5);
+    let (a, w) = (amplitude.to_radians(), 2.0 * PI / 7.0);
     let (mut ev_full, mut ev_qs) = (Vec::new(), Vec::new());
     let mut worst = [0.0f64; 4];
     let last = model.segments.len() - 1;
@@ -463,8 +463,8 @@ fn friction_run(amplitude: f64, h: f64, t_end: f64) -> (Vec<(f64, EventKind)>, V
 /// and as an exact method give the same switches whatever the communication step.
 #[test]
 fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the_step() {
-    let (coarse, _, _) = friction_run(5.0, 0.5, 7.0);
-    let (fine, _, _) = friction_run(5.0, 0.05, 7.0);
+    let (coarse, _, _) = friction_run(5.0, 0.5, 0.5, 7.0);
+    let (fine, _, _) = friction_run(5.0, 0.5, 0.05, 7.0);
     let slips = coarse.iter().filter(|e| matches!(e.1, EventKind::Slip(..))).count();
     let sticks = coarse.len() - slips;
     assert!(slips >= 10 && sticks >= 5, "stick-slip in a wave: {slips} slips, {sticks} sticks");
@@ -484,11 +484,13 @@ fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the
 /// on). Under a pitch that slackens the rope every wave (20 degrees) the full model runs
 /// through every slack event and retightening with friction on (a pattern with sheaves on
 /// slack segments had its zero eigenvalues split by rounding and was refused as
-/// defective); there the two differ more (docs/hybrid.md). Prints the differences.
+/// defective), and the two see the same slack events, as without friction. Inputs sampled
+/// at 0.1 s: at 0.5 s the kinks of the pitch shake the full model's sheaves into a fourth
+/// slack event (docs/hybrid.md). Prints the differences.
 #[test]
 fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
     for amplitude in [5.0, 20.0] {
-        let (full, qs, [phi_range, dphi, dt, t_range]) = friction_run(amplitude, 0.5, 21.0);
+        let (full, qs, [phi_range, dphi, dt, t_range]) = friction_run(amplitude, 0.1, 0.1, 21.0);
         let count = |ev: &[(f64, EventKind)]| ev.iter().filter(|e| matches!(e.1, EventKind::Stick(_))).count();
         let slack = |ev: &[(f64, EventKind)]| ev.iter().filter(|e| matches!(e.1, EventKind::Slack(_))).map(|e| e.0).collect::<Vec<_>>();
         let (slack_full, slack_qs) = (slack(&full), slack(&qs));
@@ -504,6 +506,10 @@ fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
         } else {
             // Three waves in 21 s, each slackening the rope.
             assert!(slack_full.len() >= 3, "pitch {amplitude}: slack at {slack_full:?}");
+            assert_eq!(slack_full.len(), slack_qs.len(), "pitch {amplitude}: slack at {slack_full:?} vs {slack_qs:?}");
+            for (f, q) in slack_full.iter().zip(&slack_qs) {
+                assert!((f - q).abs() < 0.02 * 7.0, "slack at {f} s (full) vs {q} s");
+            }
         }
     }
 }
