@@ -11,7 +11,7 @@
 //! The sea: heave and pitch at the CoG as sums of 120 harmonics with a JONSWAP shape
 //! (Tp 9 s, gamma 3.3), heave 1.6 m and pitch 1.6 degrees standard deviation (pitch lagging
 //! heave by a quarter period); velocities and accelerations are the exact derivatives,
-//! sampled at 1 s and interpolated linearly as an FMU importer would. Besides switches it
+//! sampled at the step and interpolated linearly as an FMU importer would. Besides switches it
 //! counts switch instants: each is one exact restart of the stinger's closed form (the
 //! switches at one instant are one cascade in one rope, or a turn).
 

@@ -118,7 +118,7 @@ impl ModalBasis {
 const REPEATED: f64 = 1e-7;
 
 /// ... and so are eigenvalues this close in absolute terms, as a multiple of rounding on
-/// the matrix's scale: a zero eigenvalue comes out as 0, -6e-24 or -6e-17 (sheaves on slack
+/// the matrix's scale: a zero eigenvalue comes out as 0, -7e-24 or -6e-17 (sheaves on slack
 /// segments with their bearings slipping), which the relative test alone keeps apart.
 const REPEATED_ROUNDING: f64 = 1e3 * f64::EPSILON;
 

@@ -59,9 +59,9 @@ impl<'a> Interval<'a> {
         };
         let b0 = mv(&w0);
         let b1 = mv(&w1);
-        // In physical terms: modal coordinates of a nearly defective pattern are large and
-        // cancel, so they would inflate the threshold.
-        // Modal magnitudes count at the rounding level only: the error of the modal sum.
+        // The threshold is in physical terms (modal coordinates of a nearly defective
+        // pattern are large and cancel, so they would inflate it), but never inside the
+        // rounding error of the modal sum the row's value is computed by.
         let threshold = sys
             .rows
             .iter()
