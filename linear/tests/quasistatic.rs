@@ -421,9 +421,9 @@ fn hours_of_a_violent_sea_with_friction_run_through_every_turn() {
 /// One rope of the synthetic chain with friction (fr 0.01: the inner sheaves slip and stick
 /// as the pitch turns) under pitch `amplitude` [deg] at 7 s, inputs piecewise linear over
 /// `sample` [s]: the full model and the quasi-static one, each fed the same inputs with
-/// steps of `h`. Returns per model the bearing and slack switches of the dead-end segment (absolute
-/// times), and the largest |phi - phi0|, the largest difference between the two in phi and
-/// in the dead-end tension, and the range of that tension.
+/// steps of `h`. Returns per model the bearing switches and the dead-end segment's slack
+/// switches (absolute times), and the largest |phi - phi0|, the largest difference between
+/// the two in phi and in the dead-end tension, and the range of that tension.
 fn friction_run(amplitude: f64, sample: f64, h: f64, t_end: f64) -> (Vec<(f64, EventKind)>, Vec<(f64, EventKind)>, [f64; 4]) {
     let mut model = chain(1, 0.05);
     model.friction_coefficient = 0.01;
@@ -466,7 +466,7 @@ fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the
     let (coarse, _, _) = friction_run(5.0, 0.5, 0.5, 7.0);
     let (fine, _, _) = friction_run(5.0, 0.5, 0.05, 7.0);
     let slips = coarse.iter().filter(|e| matches!(e.1, EventKind::Slip(..))).count();
-    let sticks = coarse.len() - slips;
+    let sticks = coarse.iter().filter(|e| matches!(e.1, EventKind::Stick(_))).count();
     assert!(slips >= 10 && sticks >= 5, "stick-slip in a wave: {slips} slips, {sticks} sticks");
     assert_eq!(coarse.len(), fine.len(), "same switches at 0.5 s and 0.05 s steps");
     let tol = HybridOptions::default().time_tolerance;
@@ -479,9 +479,9 @@ fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the
 /// With friction the quasi-static sheaves and the full model agree on the stinger (the
 /// sheaves' inertia is some 1e-7 of the stinger's) to the 5 % they agree to without
 /// friction, and under a pitch that only turns the bearings (5 degrees) on the load-cell
-/// tension to within the stick-slip pattern's differences (the full model's sheaves
-/// overshoot and stick a little later or earlier, and a stuck sheave's angle carries that
-/// on). Under a pitch that slackens the rope every wave (20 degrees) the full model runs
+/// tension to within the stick-slip pattern's differences (the full model's sheaves take
+/// time to follow the rope, so they stick at other instants, and a stuck sheave's angle
+/// carries the difference on). Under a pitch that slackens the rope every wave (20 degrees) the full model runs
 /// through every slack event and retightening with friction on (a pattern with sheaves on
 /// slack segments had its zero eigenvalues split by rounding and was refused as
 /// defective), and the two see the same slack events, as without friction. Inputs sampled
