@@ -181,32 +181,27 @@ impl Rope {
     /// Recompute everything in `st` that follows from its switch states.
     pub fn refresh(&self, st: &mut RopeState, friction: bool) -> Result<(), LinearError> {
         let n = self.sheaves.len();
+        let taut = st.c1.len() - 1;
         if st.slack {
             st.s.iter_mut().for_each(|v| *v = 0.0);
             st.t.copy_from_slice(&st.alpha_fixed);
             st.tau.iter_mut().for_each(|v| *v = 0.0);
             st.tau0.iter_mut().for_each(|v| *v = 0.0);
-            for g in 0..st.c1.len() - 1 {
+            for g in 0..taut {
                 st.set_guard(g, 0.0, f64::INFINITY);
             }
-            st.set_guard(st.c1.len() - 1, -self.total_a, 0.0);
-            st.touch(0, n.saturating_sub(1));
-            self.sums(st, friction);
-            st.find_levels();
-            st.unsettled = false;
-            return Ok(());
-        }
-        let taut = st.c1.len() - 1;
-        st.set_guard(taut, 0.0, f64::INFINITY);
-        st.touch(0, n.saturating_sub(1));
-        if n == 0 {
-            self.update_segments(st, 0, 0);
+            st.set_guard(taut, -self.total_a, 0.0);
         } else {
-            self.solve(st, 0, n - 1, friction)?;
+            st.set_guard(taut, 0.0, f64::INFINITY);
+            if n == 0 {
+                self.update_segments(st, 0, 0);
+            } else {
+                self.solve(st, 0, n - 1, friction)?;
+            }
         }
-        self.sums(st, friction);
-        st.find_levels();
-        st.unsettled = false;
+        // Everything was re-solved: a check after this switch looks at the whole rope.
+        st.touch(0, n.saturating_sub(1));
+        self.sums_and_levels(st, friction);
         Ok(())
     }
 
@@ -234,11 +229,16 @@ impl Rope {
     /// [`Rope::refresh_sheave`].
     pub fn settle(&self, st: &mut RopeState, friction: bool) {
         if st.unsettled {
-            self.sums(st, friction);
-            st.find_levels();
-            st.unsettled = false;
+            self.sums_and_levels(st, friction);
         }
         st.touched = None;
+    }
+
+    /// The rope's terms in the stinger equation and its levels, from its solved state.
+    fn sums_and_levels(&self, st: &mut RopeState, friction: bool) {
+        self.sums(st, friction);
+        st.find_levels();
+        st.unsettled = false;
     }
 
     /// Solve the balances of sheaves lo..=hi (whole runs of free sheaves and stuck ones
@@ -478,7 +478,7 @@ impl RopeState {
     pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool, touched_only: bool) -> Option<Guard> {
         let n_seg = self.tau.len();
         let taut = self.c1.len() - 1;
-        let (segs, limits) = if touched_only { self.touched_places()? } else { (0..n_seg, n_seg..taut) };
+        let (segs, mut limits) = if touched_only { self.touched_places()? } else { (0..n_seg, n_seg..taut) };
         let violated = |g: usize| {
             let (c1, c0) = (self.c1[g], self.c0[g]);
             if c0 == f64::INFINITY {
@@ -490,9 +490,9 @@ impl RopeState {
         };
         // Stick limits first: where a rope takes load again every guard is at zero, and a
         // segment that stuck sheaves would unload is loaded once they slip.
-        let found = limits.clone().find(|&g| violated(g));
-        let slack_places = segs.chain(taut..taut + 1);
-        found.or_else(|| if slack { slack_places.clone().find(|&g| violated(g)) } else { None }).map(|g| self.guard_at(g))
+        let found = limits.find(|&g| violated(g));
+        let mut slack_places = segs.chain(taut..taut + 1);
+        found.or_else(|| if slack { slack_places.find(|&g| violated(g)) } else { None }).map(|g| self.guard_at(g))
     }
 
     /// The guard places the sheaves re-solved since the last settle reach: their segments'
