@@ -6,7 +6,9 @@
 //!
 //! `cargo bench -p hangoff-tests --bench switching`. `HANGOFF_BENCH_HOURS` sets the record
 //! length (default 3), `HANGOFF_BENCH_SCALE` scales the sea (default 1), `HANGOFF_BENCH_STEP`
-//! the sampling and communication step [s] (default 1).
+//! the sampling and communication step [s] (default 1), `HANGOFF_BENCH_SET` runs one
+//! parameter set only (`base` or `adjusted`; default both). Only the steps are timed, not
+//! the counting of their events.
 //!
 //! The sea: heave and pitch at the CoG as sums of 120 harmonics with a JONSWAP shape
 //! (Tp 9 s, gamma 3.3), heave 1.6 m and pitch 1.6 degrees standard deviation (pitch lagging
@@ -41,7 +43,8 @@ fn main() {
         })
         .collect();
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
-    for set in ["adjusted", "base"] {
+    let only = std::env::var("HANGOFF_BENCH_SET").ok();
+    for set in ["adjusted", "base"].into_iter().filter(|s| only.as_deref().is_none_or(|o| o == *s)) {
         let model = reeving.linear_model(reeving.set(Some(set)).expect("parameter set"));
         let hm = HybridModel::from_linear(&model).expect("switching model");
         let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
@@ -55,9 +58,11 @@ fn main() {
                 let mut p = QuasiStaticPropagator::new(qm.clone(), options.clone()).expect("propagator");
                 p.set_state(&q0, &DVector::zeros(q0.len()), &record[0].0).expect("initial state");
                 (switches, slack_events, peak, sticks, at_start, instants) = (0, 0, 0.0, 0, 0, 0);
-                let start = Instant::now();
+                let mut elapsed = 0.0;
                 for (a, du) in &record {
+                    let start = Instant::now();
                     p.step(a, du, h).expect("step");
+                    elapsed += start.elapsed().as_secs_f64();
                     switches += p.last_events().len();
                     instants += p.last_events().windows(2).filter(|w| w[1].time != w[0].time).count() + usize::from(!p.last_events().is_empty());
                     slack_events += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
@@ -65,7 +70,7 @@ fn main() {
                     at_start += p.last_events().iter().filter(|e| e.time == 0.0 && matches!(e.kind, EventKind::Stick(_))).count();
                     peak = peak.max(p.last_peak_tension().0);
                 }
-                best = best.min(start.elapsed().as_secs_f64());
+                best = best.min(elapsed);
             }
             println!(
                 "Audacia {set}, sea x{scale}, quasi-static sheaves, slack{}: {hours} h at {h} s steps: {:.1} ms best of {repeat} ({:.2} us/step), {switches} switches at {instants} instants ({sticks} sticks, {at_start} of them at a communication point), rope 1 went slack {slack_events} times, peak tension {:.0} kN",
