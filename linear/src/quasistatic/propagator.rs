@@ -552,18 +552,22 @@ impl QuasiStaticPropagator {
             }
             let limit = 8 * (model.ropes[r].sheaves.len() + 2);
             let mut changed = 0;
+            // Whether every guard but those the re-solved sheaves reach is known to hold at
+            // this psi in this direction: after a switch at a level (`only`), or once a
+            // check of the whole rope found none violated (a stick since then re-solved
+            // only its run).
+            let mut others_hold = only.is_some();
             'again: loop {
                 if changed > limit {
                     return Err(LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {} at psi = {psi:e} rad (chattering)", model.ropes[r].sheaves.first().map_or(0, |s| s.dof))));
                 }
                 let st = &self.ropes[r];
-                // After a switch at a level (`only`) every other guard held at this psi in
-                // this direction: only the re-solved part of the rope needs looking at.
-                if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack, only.is_some()) {
+                if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack, others_hold) {
                     self.switch(r, g, psi, t)?;
                     changed += 1;
                     continue 'again;
                 }
+                others_hold = true;
                 if self.options.friction && !st.slack {
                     // One slipping sheave that would turn against its direction sticks; the
                     // others are checked again in the new state (sticking one can leave the
