@@ -351,7 +351,11 @@ impl QuasiStaticPropagator {
             let rate = self.phi_rate - th1;
             // psi'' at the start: the homogeneous part's (the particular one is linear).
             let curvature0 = osc.start_curvature();
-            let target = if rate > 0.0 { Some(up) } else if rate < 0.0 { Some(down) } else { None };
+            // Within the time tolerance of a turn psi moves the way psi'' points
+            // ([`direction`]), which the walk handles; the fast path only takes a rate that
+            // decides the direction.
+            let near_turn = is_near_turn(rate, curvature0, tol);
+            let target = if near_turn { None } else if rate > 0.0 { Some(up) } else if rate < 0.0 { Some(down) } else { None };
             let fast = target.and_then(|(level, r, g)| {
                 let g = g?;
                 let spacing = osc.inflection_spacing();
@@ -382,9 +386,10 @@ impl QuasiStaticPropagator {
                 // Walk the pieces in order and stop at the first switch.
                 osc.inflections(rest, &mut self.inflections);
                 let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
-                    // The direction from psi' inside the piece: over a very short piece the
-                    // difference of the two ends is rounding.
-                    let rising = psid(0.5 * (start + end));
+                    // The direction from psi' inside the piece (over a very short piece the
+                    // difference of the two ends is rounding), but from psi'' on the first
+                    // piece after a turn within the time tolerance ([`direction`]).
+                    let rising = if start == 0.0 && near_turn { curvature0 } else { psid(0.5 * (start + end)) };
                     let level = if rising > 0.0 && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if rising < 0.0 && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
                     level.map(|(lv, r, g)| {
                         let f = |s: f64| psi(s) - lv;
@@ -395,8 +400,7 @@ impl QuasiStaticPropagator {
                 // A psi' within the time tolerance of zero at the start (just after a turn,
                 // located to that tolerance) is turning the way psi'' points, as `resolve`
                 // took it: not a turn to stop at again.
-                let fa0 = psid(0.0);
-                let fa0 = if fa0.abs() <= curvature0.abs() * tol { curvature0 * tol } else { fa0 };
+                let fa0 = if near_turn { curvature0 * tol } else { psid(0.0) };
                 let (mut a, mut fa) = (0.0, fa0);
                 let n_inflections = self.inflections.len();
                 for k in 0..=n_inflections {
@@ -543,7 +547,7 @@ impl QuasiStaticPropagator {
     /// against its direction.
     /// `only`: the one rope that can be out of line (all when `None`).
     fn resolve(&mut self, psi: f64, rate: f64, accel: f64, t: f64, only: Option<usize>) -> Result<(), LinearError> {
-        let dir = if rate != 0.0 { rate.signum() } else if accel != 0.0 { accel.signum() } else { 0.0 };
+        let dir = direction(rate, accel, self.options.time_tolerance);
         let psi_tol = rate.abs() * self.options.time_tolerance;
         let model = self.model.clone();
         for r in 0..self.ropes.len() {
@@ -574,7 +578,7 @@ impl QuasiStaticPropagator {
                     // next consistently slipping, and then it does not stop).
                     let rope = &model.ropes[r];
                     let range = if only.is_some() { st.touched_sheaves() } else { 0..st.bearings.len() };
-                    let turned = |i: &usize| matches!(st.bearings[*i], Bearing::Slipping(sigma) if f64::from(sigma) * st.s[*i] * dir <= 0.0);
+                    let turned = |i: &usize| rope.turns_against(st, *i, dir);
                     if let Some(i) = range.clone().find(turned) {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);
@@ -591,5 +595,29 @@ impl QuasiStaticPropagator {
             model.ropes[r].settle(&mut self.ropes[r], self.options.friction);
         }
         Ok(())
+    }
+}
+
+/// Whether psi is within the time tolerance `tol` of a turn: its rate `rate` is smaller than
+/// its second derivative `accel` times `tol` (a turn located to that tolerance can leave
+/// either sign of psi' behind it).
+fn is_near_turn(rate: f64, accel: f64, tol: f64) -> bool {
+    accel != 0.0 && rate.abs() <= accel.abs() * tol
+}
+
+/// The direction (+1, -1, or 0 at rest) psi moves in from an instant where its rate is
+/// `rate` and its second derivative `accel`: the rate's, except within the time tolerance
+/// of a turn ([`is_near_turn`]), where it is the way psi'' points. The walk, the fast path,
+/// the level search and [`QuasiStaticPropagator::resolve`] all take the direction by this
+/// one rule: when one of them takes the raw rate while another turns with psi'', a sheave
+/// is stuck for one direction and slips for the other at the same instant, again and again
+/// (chattering; with a time tolerance of 10 ms on Audacia's `base` set it did).
+fn direction(rate: f64, accel: f64, tol: f64) -> f64 {
+    if is_near_turn(rate, accel, tol) {
+        accel.signum()
+    } else if rate != 0.0 {
+        rate.signum()
+    } else {
+        0.0
     }
 }

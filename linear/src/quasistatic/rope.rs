@@ -59,6 +59,11 @@ pub(crate) struct Rope {
     /// `alpha = s psi` of a frictionless taut rope (where a slack rope's sheaves are put
     /// when it takes load again: unloaded, they turned freely).
     pub frictionless_s: Vec<f64>,
+    /// The rounding error of a sheave's rate per unit psi (`s`) [rad/rad], 1e-12 of the
+    /// largest frictionless one: a slipping sheave whose `s` is smaller than this does not
+    /// move with psi at all, whatever its sign says (a sheave whose neighbours' pulls
+    /// balance can have `s = +-1e-16`).
+    pub s_rounding: f64,
     /// Per sheave, its balance row slipping with sigma = -1, without friction, and with
     /// sigma = +1 (index sigma + 1): they depend on the rope only, so they are set up once.
     rows: Vec<[BalanceRow; 3]>,
@@ -143,9 +148,10 @@ impl Rope {
                 })
             })
             .collect();
-        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), rows };
+        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), s_rounding: 0.0, rows };
         let n = rope.sheaves.len();
         let st = rope.state(false, vec![Bearing::Slipping(1); n], vec![0.0; n], false)?;
+        rope.s_rounding = 1e-12 * st.s.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         rope.frictionless_s = st.s;
         Ok(rope)
     }
@@ -223,6 +229,19 @@ impl Rope {
         self.solve(st, lo, hi, friction)?;
         st.unsettled = true;
         Ok(())
+    }
+
+    /// Whether sheave i, slipping, would turn against its slip direction with psi moving in
+    /// direction `dir` (+1, -1; 0 at rest), so that it sticks. At rest every slipping sheave
+    /// does. A sheave whose rate per psi is rounding (below [`Rope::s_rounding`]) does not
+    /// move either way, and slips on: deciding by the sign of its rounding stuck it, its
+    /// stick limit slipped it again, and so on at the same instant (a chatter Audacia's
+    /// `base` set ran into with a time tolerance of 30 ms).
+    pub fn turns_against(&self, st: &RopeState, i: usize, dir: f64) -> bool {
+        match st.bearings[i] {
+            Bearing::Slipping(sigma) => dir == 0.0 || f64::from(sigma) * st.s[i] * dir < -self.s_rounding,
+            Bearing::Stuck => false,
+        }
     }
 
     /// Bring the rope's terms in the stinger equation and its levels up to date after
@@ -623,5 +642,32 @@ mod tests {
         // Below zero elongation its tension guard is violated, and a check of the touched
         // places sees it.
         assert_eq!(st.first_violated(-1e-3, 0.0, -1.0, true, true), Some(Guard::Tension(0)));
+    }
+
+    #[test]
+    fn a_slipping_sheave_whose_rate_is_rounding_does_not_turn_against_its_direction() {
+        // Three sheaves reeved alike between two ship-fixed end segments: with the middle
+        // sheave slipping, the pulls on the first balance, and its rate per psi is zero to
+        // rounding, of one sign or the other depending on the slip directions.
+        let n = 3;
+        let segments = (0..=n)
+            .map(|j| {
+                let (sign, end) = (if j % 2 == 0 { 1.0 } else { -1.0 }, j == 0 || j == n);
+                RopeSegment { index: j, k: if end { 5e5 } else { 1e6 }, a: if end { 0.0 } else { 2.0 }, g_prev: if j > 0 { sign * 0.8 } else { 0.0 }, g_next: if j < n { -sign * 0.8 } else { 0.0 } }
+            })
+            .collect();
+        let sheaves = (0..n).map(|i| RopeSheave { dof: i + 1, bearing: i, kappa: 0.02, inertia: 100.0, damping: 10.0 }).collect();
+        let rope = Rope::new(segments, sheaves).unwrap();
+        let st = rope.state(false, vec![Bearing::Slipping(1), Bearing::Slipping(1), Bearing::Stuck], vec![0.0; n], true).unwrap();
+        assert!(st.s[0] != 0.0 && st.s[0].abs() < rope.s_rounding, "s = {:?}, rounding {:e}", st.s, rope.s_rounding);
+        assert!(st.s[1].abs() > 1.0, "the middle sheave turns: {:?}", st.s);
+        for dir in [1.0, -1.0] {
+            assert!(!rope.turns_against(&st, 0, dir), "a sheave that does not move turns neither way (dir {dir})");
+            // The middle one turns with s psi', so against +1 slip when s psi' < 0.
+            assert_eq!(rope.turns_against(&st, 1, dir), st.s[1] * dir < 0.0, "dir {dir}");
+            assert!(!rope.turns_against(&st, 2, dir), "a stuck sheave does not turn");
+        }
+        // At rest every slipping sheave sticks.
+        assert!(rope.turns_against(&st, 0, 0.0) && rope.turns_against(&st, 1, 0.0));
     }
 }
