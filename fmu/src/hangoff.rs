@@ -49,7 +49,7 @@
 use std::marker::PhantomData;
 use std::ops::Range;
 
-use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern};
+use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern, MAX_TIME_TOLERANCE};
 use hangoff_linear::quasistatic::QuasiStaticState;
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::propagate::{Integrator, Propagator};
@@ -160,11 +160,18 @@ impl Switching {
 
     /// The same checks as at fmi2SetReal (for a restored state).
     fn check(&self) -> Result<(), String> {
-        for (name, v) in [("event_tolerance", self.event_tolerance), ("peak_tolerance", self.peak_tolerance)] {
-            check_tolerance(v).map_err(|e| format!("{name} = {v}: {e}"))?;
-        }
-        Ok(())
+        let (e, p) = (self.event_tolerance, self.peak_tolerance);
+        check_event_tolerance(e).map_err(|why| format!("event_tolerance = {e}: {why}"))?;
+        check_tolerance(p).map_err(|why| format!("peak_tolerance = {p}: {why}"))
     }
+}
+
+fn check_event_tolerance(v: f64) -> Result<(), String> {
+    check_tolerance(v)?;
+    if v > MAX_TIME_TOLERANCE {
+        return Err(format!("must be at most {MAX_TIME_TOLERANCE} s"));
+    }
+    Ok(())
 }
 
 fn check_tolerance(v: f64) -> Result<(), String> {
@@ -911,7 +918,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
 
     fn check_real(&self, var: usize, value: f64) -> Result<(), String> {
         match self.roles.get(var) {
-            Some(Role::EventTolerance | Role::PeakTolerance) => check_tolerance(value),
+            Some(Role::EventTolerance) => check_event_tolerance(value),
+            Some(Role::PeakTolerance) => check_tolerance(value),
             _ if value.is_finite() => Ok(()),
             _ => Err("must be finite".into()),
         }

@@ -150,7 +150,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         "Real",
         Some(crate::poly::format_number(DEFAULT_EVENT_TOLERANCE)),
         "s",
-        "time to which each switch (slack, taut, stick, slip) is located when slack or friction is on (positive)".into(),
+        "time to which each switch (slack, taut, stick, slip) is located when slack or friction is on (positive, at most 0.01)".into(),
     );
     push(
         "peak_tolerance".into(),

@@ -442,18 +442,27 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
         (&["--event-tolerance", "inf"], "--event-tolerance inf: must be a positive number of seconds"),
         (&["--slack", "--peak-tolerance", "-5"], "--peak-tolerance -5: must be a positive number of newtons"),
         (&["--friction", "--peak-tolerance", "NaN"], "--peak-tolerance NaN: must be a positive number of newtons"),
-        (&["--slack", "--event-tolerance", "0.05"], "--event-tolerance 0.05 s: must be smaller than the step of the FL inputs (0.05 s)"),
+        (&["--slack", "--event-tolerance", "0.05"], "--event-tolerance 0.05: must be at most 0.01 seconds"),
     ];
+    // A record sampled at 200 Hz: the largest tolerance is more than its step.
+    let fine_dir = tempfile::tempdir().unwrap();
+    let fine = fine_dir.path().join("fine.csv");
+    let rows: String = (0..=400).map(|i| format!("{},0,{},0,0,0,0,0,0,0\n", i as f64 * 0.005, 0.01 * (i as f64 * 0.005).sin())).collect();
+    std::fs::write(&fine, format!("time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc\n{rows}")).unwrap();
+    let fine_report = fine_dir.path().join("report");
     for command in ["run", "study"] {
-        for (flags, message) in cases {
+        let inputs = cases.iter().map(|(flags, message)| (&input, &report, dir.path(), *flags, *message));
+        let too_coarse: &[&str] = &["--slack", "--event-tolerance", "0.01"];
+        let step_case = (&fine, &fine_report, fine_dir.path(), too_coarse, "--event-tolerance 0.01 s: must be smaller than the step of the FL inputs (0.005 s)");
+        for (input, report, dir, flags, message) in inputs.chain([step_case]) {
             let reeving = reeving();
-            let mut args = vec![command, s(&reeving), s(&input), "--report", s(&report)];
+            let mut args = vec![command, s(&reeving), s(input), "--report", s(report)];
             args.extend_from_slice(flags);
             let (code, _, err) = hangoff(&args);
             assert_eq!(code, Some(1), "{args:?}: {err}");
             assert!(err.contains(message), "{args:?}: {err}");
             assert!(!report.exists(), "{args:?}: no report");
-            assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "{args:?}: nothing but the input beside it");
+            assert_eq!(std::fs::read_dir(dir).unwrap().count(), 1, "{args:?}: nothing but the input beside it");
         }
     }
 }

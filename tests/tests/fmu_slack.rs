@@ -395,12 +395,19 @@ fn bad_option_values_are_refused_naming_the_variable() {
         inst.enter_initialization_mode().unwrap();
         inst
     };
-    for (name, v) in [("event_tolerance", 0.0), ("event_tolerance", -1e-6), ("peak_tolerance", -5.0), ("peak_tolerance", 0.0)] {
+    let cases = [
+        ("event_tolerance", 0.0, "must be positive"),
+        ("event_tolerance", -1e-6, "must be positive"),
+        ("event_tolerance", 0.05, "must be at most 0.01 s"),
+        ("peak_tolerance", -5.0, "must be positive"),
+        ("peak_tolerance", 0.0, "must be positive"),
+    ];
+    for (name, v, why) in cases {
         let mut inst = fresh();
         let e = inst.set_real(name, v).unwrap_err();
         let logged: Vec<String> = e.fmu_messages().iter().map(|m| m.message.clone()).collect();
         assert!(
-            logged.iter().any(|m| m.contains("fmi2SetReal") && m.contains(&format!("{name} (vr {})", vr(name))) && m.contains("must be positive")),
+            logged.iter().any(|m| m.contains("fmi2SetReal") && m.contains(&format!("{name} (vr {})", vr(name))) && m.contains(why)),
             "{name} = {v}: {logged:?}"
         );
     }
@@ -411,6 +418,7 @@ fn bad_option_values_are_refused_naming_the_variable() {
     assert_eq!(inst.get_real("peak_tolerance").unwrap(), 100.0);
     inst.set_boolean("slack", true).unwrap();
     inst.set_real("event_tolerance", 1e-7).unwrap();
+    inst.set_real("event_tolerance", 0.01).unwrap();
     inst.exit_initialization_mode().unwrap();
     assert!(inst.get_boolean("slack").unwrap());
 }

@@ -72,13 +72,22 @@ pub struct HybridOptions {
     pub slack: bool,
     /// Coulomb bearing friction with sticking.
     pub friction: bool,
-    /// Switching instants are located to within this [s] (positive).
+    /// Switching instants are located to within this [s] (positive, at most
+    /// [`MAX_TIME_TOLERANCE`]).
     pub time_tolerance: f64,
     /// The largest tension between communication points is found to within this [N].
     pub peak_tolerance: f64,
     /// A step with more switches than this is refused as chattering (Zeno behaviour).
     pub max_events_per_step: usize,
 }
+
+/// The largest time tolerance [s] accepted. A turn of psi less than a tolerance ahead
+/// counts as passed (a switch located to the tolerance can land on either side of it), and
+/// the quasi-static sheaves' direction rule relies on the turn then being no more than that
+/// far: a tolerance that is a noticeable part of the stinger's motion (0.1 s against
+/// Audacia's 0.6-3.4 s periods) breaks that, and a run stops as chattering. 10 ms is
+/// 0.3-1.5 % of those periods; 30 ms still ran through the 3-hour bench seas.
+pub const MAX_TIME_TOLERANCE: f64 = 0.01;
 
 impl Default for HybridOptions {
     fn default() -> Self {
@@ -99,6 +108,9 @@ impl HybridOptions {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(LinearError::InvalidValue { name: name.into(), value: v, reason: "must be positive and finite".into() });
             }
+        }
+        if self.time_tolerance > MAX_TIME_TOLERANCE {
+            return Err(LinearError::InvalidValue { name: "time_tolerance".into(), value: self.time_tolerance, reason: format!("must be at most {MAX_TIME_TOLERANCE} s") });
         }
         Ok(())
     }
