@@ -4,7 +4,7 @@
 //! time (best of `HANGOFF_BENCH_REPEAT`, default 5), switches and slack events.
 //!
 //! `cargo bench -p hangoff-linear --bench quasistatic`; `HANGOFF_BENCH_HOURS` sets the
-//! record length (default 3).
+//! record length (default 3), `HANGOFF_BENCH_TOL` the time tolerance [s].
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -56,8 +56,9 @@ fn main() {
                 (a, std::array::from_fn(|c| (b[c] - a[c]) / H))
             })
             .collect();
+        let tol = std::env::var("HANGOFF_BENCH_TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(HybridOptions::default().time_tolerance);
         for friction in [false, true] {
-            let options = HybridOptions { slack: true, friction, ..Default::default() };
+            let options = HybridOptions { slack: true, friction, time_tolerance: tol, ..Default::default() };
             let mut best = f64::INFINITY;
             let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
             for _ in 0..repeat {

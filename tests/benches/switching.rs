@@ -33,6 +33,7 @@ fn main() {
     let repeat = env("HANGOFF_BENCH_REPEAT", 5.0) as usize;
     let scale = env("HANGOFF_BENCH_SCALE", 1.0);
     let h = env("HANGOFF_BENCH_STEP", 1.0);
+    let tol = env("HANGOFF_BENCH_TOL", HybridOptions::default().time_tolerance);
     let steps = (hours * 3600.0 / h).round() as usize;
     let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
     let u = |t: f64| sea.at(t);
@@ -50,7 +51,7 @@ fn main() {
         let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
         let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
         for friction in [false, true] {
-            let options = HybridOptions { slack: true, friction, ..Default::default() };
+            let options = HybridOptions { slack: true, friction, time_tolerance: tol, ..Default::default() };
             let mut best = f64::INFINITY;
             let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
             let (mut sticks, mut at_start, mut instants) = (0usize, 0usize, 0usize);
