@@ -67,10 +67,33 @@ impl SwitchingPropagator {
     }
 
     /// Advance by `h` [s] with inputs `u(s) = u0 + s du`.
+    ///
+    /// With friction on and slack off, a rope that pushes at the end of the step is an
+    /// error: its bearings' friction limit `kappa (T_a + T_b)` is negative there, and no
+    /// stick or slip state means anything (docs/hybrid.md). The quasi-static model may
+    /// already stop inside the step, where no state holds.
     pub fn step(&mut self, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
         match self {
-            SwitchingPropagator::QuasiStatic(p) => p.step(u0, du, h),
-            SwitchingPropagator::Full(p) => p.step(u0, du, h),
+            SwitchingPropagator::QuasiStatic(p) => p.step(u0, du, h)?,
+            SwitchingPropagator::Full(p) => p.step(u0, du, h)?,
+        }
+        if self.options().friction && !self.options().slack {
+            let u1: [f64; 9] = std::array::from_fn(|c| u0[c] + h * du[c]);
+            if let Some((j, t)) = self.tensions(&u1).into_iter().enumerate().find(|(_, t)| *t < 0.0) {
+                return Err(LinearError::Numerical(format!(
+                    "rope segment {j} carries {:.3} kN with friction on and slack off: bearing friction, proportional to the radial load, has no limit for a rope that pushes; turn slack on",
+                    t / 1e3
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &HybridOptions {
+        match self {
+            SwitchingPropagator::QuasiStatic(p) => p.options(),
+            SwitchingPropagator::Full(p) => p.options(),
         }
     }
 

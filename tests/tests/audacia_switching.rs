@@ -7,13 +7,16 @@
 //! a variant of them that did here. Every step must run, none anywhere near the switch
 //! limit, and the ropes must go slack again and again. With the largest time tolerance
 //! accepted (10 ms) as well: a turn less than a tolerance ahead counts as passed, and every
-//! rule must agree on that.
+//! rule must agree on that. With plain-bearing friction, where a rope taken up again has
+//! its stick limits at zero, and without slack, where a rope that pushes leaves friction
+//! without a limit.
 
 use std::sync::Arc;
 
 use hangoff_generator::Reeving;
-use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions, MAX_TIME_TOLERANCE};
+use hangoff_linear::hybrid::{Bearing, EventKind, HybridModel, HybridOptions, MAX_TIME_TOLERANCE};
 use hangoff_linear::quasistatic::{QuasiStaticModel, QuasiStaticPropagator};
+use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::static_equilibrium;
 use hangoff_linear::synthetic::JonswapSea;
 use nalgebra::DVector;
@@ -76,4 +79,115 @@ fn three_hours_of_a_heavy_sea_with_friction_run_through_every_turn_on_both_param
         assert!(slack_diff <= 0.02 * exact.slack as f64, "{set}: slack {} times at 1 us, {} at 10 ms", exact.slack, coarse.slack);
         assert!((coarse.peak - exact.peak).abs() <= 0.02 * exact.peak, "{set}: peak {} N at 1 us, {} N at 10 ms", exact.peak, coarse.peak);
     }
+}
+
+/// Plain-bearing friction (coefficient 0.5 and 2 on the 0.25 m bore, against the rolling
+/// bearings' 0.0011): a rope taken up again within the time tolerance short of its taut
+/// level had every tension a little below zero there, so every stick limit
+/// `kappa (T_a + T_b) - |lambda|` too, and a sheave was stuck and slipped between its two
+/// limits without end (the 1465th and the 135th second of this sea). Resolved at the
+/// level, the ropes go slack and take load again through the record, and at every
+/// communication point each bearing of a taut rope is where Coulomb friction allows: a
+/// stuck one within its limit, a slipping one at it and turning its way.
+#[test]
+fn with_plain_bearing_friction_ropes_take_load_again_in_a_state_friction_allows() {
+    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
+    for (fr, seconds) in [(0.5, 1800), (2.0, 600)] {
+        let mut model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
+        model.friction_coefficient = fr;
+        let hm = HybridModel::from_linear(&model).expect("switching model");
+        let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
+        let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+        let mut p = QuasiStaticPropagator::new(qm, HybridOptions { slack: true, friction: true, ..Default::default() }).expect("propagator");
+        p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+        let (mut taken_up, mut slipping, mut stuck) = (0, 0, 0);
+        for i in 0..seconds {
+            let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
+            let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+            p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("fr {fr}, step from {i} s: {e}"));
+            taken_up += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Taut(0))).count();
+            let (tension, slack, qd, state) = (p.tensions(&b), p.slack_segments(), p.qd(), p.state());
+            for (contact, bearing) in model.sheave_contacts.iter().zip(&state.bearings) {
+                let [sa, sb] = contact.segments;
+                if slack[sa] {
+                    continue;
+                }
+                // The moment the rope puts on the sheave, sum_j g_j T_j with g_j the segment's
+                // elongation per radian of the sheave (its tension row is k_j g_j), and the
+                // friction limit kappa N (eq. 7.51-7.53).
+                let lever = |j: usize| model.segments[j].q[contact.dof] / model.segment_stiffness[j];
+                let lambda = lever(sa) * tension[sa] + lever(sb) * tension[sb];
+                let kappa = fr * model.bore_diameter / 2.0 * (contact.wrap_angle / 2.0).sin();
+                let n = tension[sa] + tension[sb];
+                let tol = 1e-6 * (tension[sa].abs() + tension[sb].abs()) * lever(sa).abs().max(kappa) + 1.0;
+                match *bearing {
+                    Bearing::Stuck => {
+                        stuck += 1;
+                        assert!(lambda.abs() <= kappa * n + tol, "fr {fr}, {} s: sheave {} stuck with moment {lambda} N m beyond kappa N = {}", i + 1, contact.dof, kappa * n);
+                        assert_eq!(qd[contact.dof], 0.0, "a stuck sheave does not turn");
+                    }
+                    Bearing::Slipping(sigma) => {
+                        slipping += 1;
+                        let off = lambda + f64::from(sigma) * kappa * n;
+                        assert!(off.abs() <= tol, "fr {fr}, {} s: sheave {} slipping {sigma} off its friction balance by {off} N m", i + 1, contact.dof);
+                        assert!(f64::from(sigma) * qd[contact.dof] >= -1e-9, "fr {fr}, {} s: sheave {} slips against its direction", i + 1, contact.dof);
+                    }
+                }
+            }
+        }
+        assert!(taken_up >= 5, "fr {fr}: rope 1 took load again {taken_up} times");
+        assert!(slipping > 100 && stuck > 100, "fr {fr}: {slipping} slipping and {stuck} stuck bearings seen");
+    }
+}
+
+/// Friction with slack off: a rope the sea unloads past zero pushes, its bearings' friction
+/// limit `kappa (T_a + T_b)` is negative and no stick or slip state holds. With the rolling
+/// bearings' friction the quasi-static model gets through such a step, so the switching
+/// model (what the FMU and the harness drive) stops at its end, saying why and what to do,
+/// before any result past that point.
+#[test]
+fn friction_without_slack_stops_where_a_rope_pushes_and_says_why() {
+    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
+    let model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+    let options = HybridOptions { slack: false, friction: true, ..Default::default() };
+    let mut p = SwitchingPropagator::new(&model, options, SheaveModel::QuasiStatic).expect("propagator");
+    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+    for i in 0..600 {
+        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
+        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+        match p.step(&a, &du, 1.0) {
+            Ok(()) => assert!(p.tensions(&b).iter().all(|&t| t >= 0.0), "{} s: a rope pushes and the step was taken", i + 1),
+            Err(e) => {
+                let message = e.to_string();
+                assert!(message.contains("with friction on and slack off") && message.contains("kN") && message.contains("turn slack on"), "step from {i} s: {message}");
+                return;
+            }
+        }
+    }
+    panic!("the ropes push in this sea (with slack on they go slack 30 times an hour)");
+}
+
+/// The same with plain-bearing friction: the quasi-static model finds no stick or slip
+/// state inside the step where the rope pushes, and says why, not "chattering".
+#[test]
+fn plain_bearing_friction_without_slack_stops_inside_the_step_and_says_why() {
+    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
+    let mut model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
+    model.friction_coefficient = 0.5;
+    let hm = HybridModel::from_linear(&model).expect("switching model");
+    let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+    let mut p = QuasiStaticPropagator::new(qm, HybridOptions { slack: false, friction: true, ..Default::default() }).expect("propagator");
+    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+    let failed = (0..600).find_map(|i| {
+        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
+        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+        p.step(&a, &du, 1.0).err().map(|e| (i, e.to_string()))
+    });
+    let (i, message) = failed.expect("a rope pushes in this sea, and friction has no limit there");
+    assert!(message.contains("with friction on and slack off") && message.contains("kN") && message.contains("turn slack on"), "step from {i} s: {message}");
 }

@@ -485,6 +485,21 @@ impl QuasiStaticPropagator {
         Ok(())
     }
 
+    /// Why rope r has no consistent switch state at psi, for the error.
+    fn inconsistent(&self, r: usize, psi: f64) -> LinearError {
+        let (rope, st) = (&self.model.ropes[r], &self.ropes[r]);
+        let dof = rope.sheaves.first().map_or(0, |s| s.dof);
+        let least = (0..st.tau.len()).map(|j| st.tension(j, psi)).fold(f64::INFINITY, f64::min);
+        if self.options.friction && !self.options.slack && least < 0.0 {
+            // The friction limit kappa (T_a + T_b) is negative where the rope pushes.
+            return LinearError::Numerical(format!(
+                "the rope over sheave DOF {dof} carries {:.3} kN at psi = {psi:e} rad with friction on and slack off: bearing friction, proportional to the radial load, has no limit for a rope that pushes, and no stick or slip state holds; turn slack on",
+                least / 1e3
+            ));
+        }
+        LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {dof} at psi = {psi:e} rad (chattering)"))
+    }
+
     fn set_rope(&mut self, r: usize, state: RopeState) {
         self.ropes[r] = state;
         self.coefficients = None;
@@ -522,6 +537,7 @@ impl QuasiStaticPropagator {
                     st.bearings[i] = if friction { Bearing::Stuck } else { Bearing::Slipping(1) };
                 }
                 st.slack = false;
+                st.taken_up = true;
                 for seg in &rope.segments {
                     self.events.push(Event { time: t, kind: EventKind::Taut(seg.index) });
                 }
@@ -563,9 +579,19 @@ impl QuasiStaticPropagator {
             let mut others_hold = only.is_some();
             'again: loop {
                 if changed > limit {
-                    return Err(LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {} at psi = {psi:e} rad (chattering)", model.ropes[r].sheaves.first().map_or(0, |s| s.dof))));
+                    return Err(self.inconsistent(r, psi));
                 }
                 let st = &self.ropes[r];
+                // A rope taken up within the time tolerance short of its taut level has
+                // every tension a little below zero, and with friction every stick limit
+                // kappa N - |lambda| below zero too: no stick or slip is consistent there, and
+                // with plain-bearing friction (coefficient 0.5 against the rolling bearings'
+                // 0.0011) a sheave was stuck and slipped between its two limits without end.
+                // Its switch states are resolved at the level (psi = 0, total elongation
+                // zero), where the problem is homogeneous in psi and the directions alone
+                // decide; the sheaves it sticks are held where they are there, within the
+                // tolerance of where they are now.
+                let psi = if self.options.friction && st.taken_up && model.ropes[r].total_a * psi < 0.0 { 0.0 } else { psi };
                 if let Some(g) = st.first_violated(psi, psi_tol, dir, self.options.slack, others_hold) {
                     self.switch(r, g, psi, t)?;
                     changed += 1;

@@ -89,6 +89,9 @@ pub(crate) enum Guard {
 #[derive(Debug, Clone)]
 pub(crate) struct RopeState {
     pub slack: bool,
+    /// Taken up since the last [`Rope::settle`]: its switch states are resolved at its taut
+    /// level, where every tension is zero (the propagator's `resolve`).
+    pub taken_up: bool,
     /// One per sheave; all `Slipping` (the direction unused) when friction is off.
     pub bearings: Vec<Bearing>,
     /// The angle of every stuck sheave (and the last angle of the others).
@@ -174,6 +177,7 @@ impl Rope {
             damping: 0.0,
             n_slipping: 0,
             unsettled: false,
+            taken_up: false,
             touched: None,
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
@@ -251,6 +255,7 @@ impl Rope {
             self.sums_and_levels(st, friction);
         }
         st.touched = None;
+        st.taken_up = false;
     }
 
     /// The rope's terms in the stinger equation and its levels, from its solved state.
