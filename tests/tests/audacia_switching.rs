@@ -9,7 +9,8 @@
 //! accepted (10 ms) as well: a turn less than a tolerance ahead counts as passed, and every
 //! rule must agree on that. With plain-bearing friction, where a rope taken up again has
 //! its stick limits at zero, and without slack, where a rope that pushes leaves friction
-//! without a limit.
+//! without a limit. And half-hour runs across reevings, seas and frictions, each bearing
+//! checked against Coulomb's law at every communication point.
 
 use std::sync::Arc;
 
@@ -17,7 +18,7 @@ use hangoff_generator::Reeving;
 use hangoff_linear::hybrid::{Bearing, EventKind, HybridModel, HybridOptions, MAX_TIME_TOLERANCE};
 use hangoff_linear::quasistatic::{QuasiStaticModel, QuasiStaticPropagator};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
-use hangoff_linear::static_equilibrium;
+use hangoff_linear::{static_equilibrium, LinearModel};
 use hangoff_linear::synthetic::JonswapSea;
 use nalgebra::DVector;
 
@@ -107,34 +108,8 @@ fn with_plain_bearing_friction_ropes_take_load_again_in_a_state_friction_allows(
             let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
             p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("fr {fr}, step from {i} s: {e}"));
             taken_up += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Taut(0))).count();
-            let (tension, slack, qd, state) = (p.tensions(&b), p.slack_segments(), p.qd(), p.state());
-            for (contact, bearing) in model.sheave_contacts.iter().zip(&state.bearings) {
-                let [sa, sb] = contact.segments;
-                if slack[sa] {
-                    continue;
-                }
-                // The moment the rope puts on the sheave, sum_j g_j T_j with g_j the segment's
-                // elongation per radian of the sheave (its tension row is k_j g_j), and the
-                // friction limit kappa N (eq. 7.51-7.53).
-                let lever = |j: usize| model.segments[j].q[contact.dof] / model.segment_stiffness[j];
-                let lambda = lever(sa) * tension[sa] + lever(sb) * tension[sb];
-                let kappa = fr * model.bore_diameter / 2.0 * (contact.wrap_angle / 2.0).sin();
-                let n = tension[sa] + tension[sb];
-                let tol = 1e-6 * (tension[sa].abs() + tension[sb].abs()) * lever(sa).abs().max(kappa) + 1.0;
-                match *bearing {
-                    Bearing::Stuck => {
-                        stuck += 1;
-                        assert!(lambda.abs() <= kappa * n + tol, "fr {fr}, {} s: sheave {} stuck with moment {lambda} N m beyond kappa N = {}", i + 1, contact.dof, kappa * n);
-                        assert_eq!(qd[contact.dof], 0.0, "a stuck sheave does not turn");
-                    }
-                    Bearing::Slipping(sigma) => {
-                        slipping += 1;
-                        let off = lambda + f64::from(sigma) * kappa * n;
-                        assert!(off.abs() <= tol, "fr {fr}, {} s: sheave {} slipping {sigma} off its friction balance by {off} N m", i + 1, contact.dof);
-                        assert!(f64::from(sigma) * qd[contact.dof] >= -1e-9, "fr {fr}, {} s: sheave {} slips against its direction", i + 1, contact.dof);
-                    }
-                }
-            }
+            let (st, sl) = obeys_coulomb(&model, &p, &b, &format!("fr {fr}, {} s", i + 1));
+            (stuck, slipping) = (stuck + st, slipping + sl);
         }
         assert!(taken_up >= 5, "fr {fr}: rope 1 took load again {taken_up} times");
         assert!(slipping > 100 && stuck > 100, "fr {fr}: {slipping} slipping and {stuck} stuck bearings seen");
@@ -190,4 +165,95 @@ fn plain_bearing_friction_without_slack_stops_inside_the_step_and_says_why() {
     });
     let (i, message) = failed.expect("a rope pushes in this sea, and friction has no limit there");
     assert!(message.contains("with friction on and slack off") && message.contains("kN") && message.contains("turn slack on"), "step from {i} s: {message}");
+}
+
+/// Checks that every bearing of a taut rope is where Coulomb friction allows at the inputs
+/// `u` of the present time: a stuck one within its limit and not turning, a slipping one at
+/// its limit and turning its way; returns how many were stuck and how many slipping.
+fn obeys_coulomb(model: &LinearModel, p: &QuasiStaticPropagator, u: &[f64; 9], what: &str) -> (usize, usize) {
+    let (tension, slack, qd, state) = (p.tensions(u), p.slack_segments(), p.qd(), p.state());
+    let (mut stuck, mut slipping) = (0, 0);
+    for (contact, bearing) in model.sheave_contacts.iter().zip(&state.bearings) {
+        let [sa, sb] = contact.segments;
+        if slack[sa] {
+            continue;
+        }
+        // The moment the rope puts on the sheave, sum_j g_j T_j with g_j the segment's
+        // elongation per radian of the sheave (its tension row is k_j g_j), and the friction
+        // limit kappa N (eq. 7.51-7.53).
+        let lever = |j: usize| model.segments[j].q[contact.dof] / model.segment_stiffness[j];
+        let lambda = lever(sa) * tension[sa] + lever(sb) * tension[sb];
+        let kappa = model.friction_coefficient * model.bore_diameter / 2.0 * (contact.wrap_angle / 2.0).sin();
+        let n = tension[sa] + tension[sb];
+        let tol = 1e-6 * (tension[sa].abs() + tension[sb].abs()) * lever(sa).abs().max(kappa) + 1.0;
+        assert!(tension[sa] >= -tol && tension[sb] >= -tol, "{what}: a taut rope pushes at sheave {}: {} N, {} N", contact.dof, tension[sa], tension[sb]);
+        match *bearing {
+            Bearing::Stuck => {
+                stuck += 1;
+                assert!(lambda.abs() <= kappa * n + tol, "{what}: sheave {} stuck with moment {lambda} N m beyond kappa N = {}", contact.dof, kappa * n);
+                assert_eq!(qd[contact.dof], 0.0, "{what}: a stuck sheave does not turn");
+            }
+            Bearing::Slipping(sigma) => {
+                slipping += 1;
+                let off = lambda + f64::from(sigma) * kappa * n;
+                assert!(off.abs() <= tol, "{what}: sheave {} slipping {sigma} off its friction balance by {off} N m", contact.dof);
+                assert!(f64::from(sigma) * qd[contact.dof] >= -1e-9, "{what}: sheave {} slips against its direction", contact.dof);
+            }
+        }
+    }
+    (stuck, slipping)
+}
+
+/// Beyond the bench sea: Audacia's two parameter sets and the coastal-lay reeving
+/// (vessels/coastal_lay.toml), half and twice the sea, the rolling bearings' friction and
+/// a plain bearing's; half an hour each. The direction rules near turns, the retightening
+/// and the rounding rules were each found by a run like one of these stopping as
+/// chattering. Every step must run and, at the default time tolerance, every bearing obey
+/// Coulomb's law at every communication point. At the largest tolerance (10 ms) a guard
+/// counts as at its level anywhere within 10 ms of psi's motion, so the law holds only to
+/// that; there the run must give the default's slack events and peak load to a few percent.
+#[test]
+fn every_bearing_obeys_coulomb_across_reevings_seas_and_frictions_at_either_tolerance() {
+    for (vessel, set) in [("audacia.toml", Some("base")), ("audacia.toml", Some("adjusted")), ("coastal_lay.toml", None)] {
+        let reeving = Reeving::load(&hangoff_tests::vessel(vessel)).expect("reeving");
+        for scale in [0.5, 2.0] {
+            let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
+            for fr in [None, Some(0.1)] {
+                let mut model = reeving.linear_model(reeving.set(set).expect("parameter set"));
+                if let Some(fr) = fr {
+                    model.friction_coefficient = fr;
+                }
+                let hm = HybridModel::from_linear(&model).expect("switching model");
+                let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
+                let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+                let run = |time_tolerance: f64| {
+                    let what = format!("{vessel} {set:?}, sea x{scale}, friction {fr:?}, tolerance {time_tolerance} s");
+                    let options = HybridOptions { slack: true, friction: true, time_tolerance, ..Default::default() };
+                    let mut p = QuasiStaticPropagator::new(qm.clone(), options).expect("propagator");
+                    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+                    let (mut stuck, mut slipping, mut slack, mut peak) = (0, 0, 0, 0.0f64);
+                    for i in 0..1800 {
+                        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
+                        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+                        p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("{what}, step from {i} s: {e}"));
+                        slack += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
+                        peak = peak.max(p.last_peak_tension().0);
+                        if time_tolerance == HybridOptions::default().time_tolerance {
+                            let (st, sl) = obeys_coulomb(&model, &p, &b, &format!("{what}, {} s", i + 1));
+                            (stuck, slipping) = (stuck + st, slipping + sl);
+                        }
+                    }
+                    (what, stuck, slipping, slack, peak)
+                };
+                let (what, stuck, slipping, slack, peak) = run(HybridOptions::default().time_tolerance);
+                assert!(stuck > 0 && slipping > 0, "{what}: {stuck} stuck and {slipping} slipping bearings seen");
+                if scale > 1.0 {
+                    assert!(slack > 0, "{what}: twice the sea slackens the ropes");
+                }
+                let (coarse, _, _, coarse_slack, coarse_peak) = run(MAX_TIME_TOLERANCE);
+                assert!(coarse_slack.abs_diff(slack) as f64 <= 0.05 * slack as f64 + 2.0, "{coarse}: slack {coarse_slack} times, {slack} at the default tolerance");
+                assert!((coarse_peak - peak).abs() <= 0.03 * peak, "{coarse}: peak {coarse_peak} N, {peak} N at the default tolerance");
+            }
+        }
+    }
 }

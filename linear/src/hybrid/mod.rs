@@ -81,12 +81,11 @@ pub struct HybridOptions {
     pub max_events_per_step: usize,
 }
 
-/// The largest time tolerance [s] accepted. A turn of psi less than a tolerance ahead
-/// counts as passed (a switch located to the tolerance can land on either side of it), and
-/// the quasi-static sheaves' direction rule relies on the turn then being no more than that
-/// far: a tolerance that is a noticeable part of the stinger's motion (0.1 s against
-/// Audacia's 0.6-3.4 s periods) breaks that, and a run stops as chattering. 10 ms is
-/// 0.3-1.5 % of those periods; 30 ms still ran through the 3-hour bench seas.
+/// The largest time tolerance [s] accepted: 0.3-1.5 % of Audacia's 0.6-3.4 s periods. A
+/// guard within a tolerance of psi's motion counts as at its level, and where that is a
+/// noticeable part of the motion the switches at one instant stop being a consistent
+/// cascade: at 30 ms one of 144 half-hour runs across reevings, seas and frictions stopped
+/// as chattering, none at 10 ms (docs/hybrid.md).
 pub const MAX_TIME_TOLERANCE: f64 = 0.01;
 
 impl Default for HybridOptions {

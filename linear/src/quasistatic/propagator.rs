@@ -351,7 +351,7 @@ impl QuasiStaticPropagator {
             let rate = self.phi_rate - th1;
             // psi'' at the start: the homogeneous part's (the particular one is linear).
             let curvature0 = osc.start_curvature();
-            // Within the time tolerance of a turn psi moves the way psi'' points
+            // Within the turn tolerance of a turn psi moves the way psi'' points
             // ([`direction`]), which the walk handles; the fast path only takes a rate that
             // decides the direction.
             let near_turn = is_near_turn(rate, curvature0, tol);
@@ -388,7 +388,7 @@ impl QuasiStaticPropagator {
                 let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
                     // The direction from psi' inside the piece (over a very short piece the
                     // difference of the two ends is rounding), but from psi'' on the first
-                    // piece after a turn within the time tolerance ([`direction`]).
+                    // piece after a turn within the turn tolerance ([`direction`]).
                     let rising = if start == 0.0 && near_turn { curvature0 } else { psid(0.5 * (start + end)) };
                     let level = if rising > 0.0 && psi_b >= up.0 { Some((up.0, up.1, up.2?)) } else if rising < 0.0 && psi_b <= down.0 { Some((down.0, down.1, down.2?)) } else { None };
                     level.map(|(lv, r, g)| {
@@ -397,7 +397,7 @@ impl QuasiStaticPropagator {
                     })
                 };
                 let mut start = 0.0;
-                // A psi' within the time tolerance of zero at the start (just after a turn,
+                // A psi' within the turn tolerance of zero at the start (just after a turn,
                 // located to that tolerance) is turning the way psi'' points, as `resolve`
                 // took it: not a turn to stop at again.
                 let fa0 = if near_turn { curvature0 * tol } else { psid(0.0) };
@@ -407,7 +407,7 @@ impl QuasiStaticPropagator {
                     let b = if k < n_inflections { self.inflections[k] } else { rest };
                     let fb = psid(b);
                     if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
-                        let c = bracketed_root(psid, a, b, fa, fb, tol * 1e-3);
+                        let c = bracketed_root(psid, a, b, fa, fb, tol * TURN_TOLERANCE);
                         let psi_c = psi(c);
                         if let Some(found) = level_on(start, c, psi_c) {
                             stop = Some(found);
@@ -624,15 +624,21 @@ impl QuasiStaticPropagator {
     }
 }
 
-/// Whether psi is within the time tolerance `tol` of a turn: its rate `rate` is smaller than
-/// its second derivative `accel` times `tol` (a turn located to that tolerance can leave
-/// either sign of psi' behind it).
+/// The fraction of the time tolerance to which turns of psi (zeros of psi') are located.
+const TURN_TOLERANCE: f64 = 1e-3;
+
+/// Whether psi is within the turn tolerance (`tol` times [`TURN_TOLERANCE`]) of a turn: its
+/// rate `rate` is smaller than its second derivative `accel` times that (a turn located to
+/// that tolerance can leave either sign of psi' behind it). Not the time tolerance itself:
+/// that counted a turn up to 10 ms ahead as passed, and where the step ended before it, the
+/// walk saw a sign change of psi' that was not there and stopped at a "turn" every 5 us
+/// (Audacia's `adjusted` set, friction 0.05, twice the bench sea).
 fn is_near_turn(rate: f64, accel: f64, tol: f64) -> bool {
-    accel != 0.0 && rate.abs() <= accel.abs() * tol
+    accel != 0.0 && rate.abs() <= accel.abs() * tol * TURN_TOLERANCE
 }
 
 /// The direction (+1, -1, or 0 at rest) psi moves in from an instant where its rate is
-/// `rate` and its second derivative `accel`: the rate's, except within the time tolerance
+/// `rate` and its second derivative `accel`: the rate's, except within the turn tolerance
 /// of a turn ([`is_near_turn`]), where it is the way psi'' points. The walk, the fast path,
 /// the level search and [`QuasiStaticPropagator::resolve`] all take the direction by this
 /// one rule: when one of them takes the raw rate while another turns with psi'', a sheave
