@@ -69,9 +69,10 @@ impl SwitchingPropagator {
     /// Advance by `h` [s] with inputs `u(s) = u0 + s du`.
     ///
     /// With friction on and slack off, a rope that pushes at the end of the step is an
-    /// error: its bearings' friction limit `kappa (T_a + T_b)` is negative there, and no
-    /// stick or slip state means anything (docs/hybrid.md). The quasi-static model may
-    /// already stop inside the step, where no state holds.
+    /// error (the state is then at the step's end): its bearings' friction limit
+    /// `kappa (T_a + T_b)` is negative there, and no stick or slip state means anything
+    /// (docs/hybrid.md). The quasi-static model may already stop inside the step, where no
+    /// state holds.
     pub fn step(&mut self, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
         match self {
             SwitchingPropagator::QuasiStatic(p) => p.step(u0, du, h)?,

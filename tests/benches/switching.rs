@@ -6,9 +6,10 @@
 //!
 //! `cargo bench -p hangoff-tests --bench switching`. `HANGOFF_BENCH_HOURS` sets the record
 //! length (default 3), `HANGOFF_BENCH_SCALE` scales the sea (default 1), `HANGOFF_BENCH_STEP`
-//! the sampling and communication step [s] (default 1), `HANGOFF_BENCH_SET` runs one
-//! parameter set only (`base` or `adjusted`; default both). Only the steps are timed, not
-//! the counting of their events.
+//! the sampling and communication step [s] (default 1), `HANGOFF_BENCH_TOL` the time
+//! tolerance [s] (default 1e-6), `HANGOFF_BENCH_SET` runs one parameter set only (`base`
+//! or `adjusted`; default both). Only the steps are timed, not the counting of their
+//! events.
 //!
 //! The sea: heave and pitch at the CoG as sums of 120 harmonics with a JONSWAP shape
 //! (Tp 9 s, gamma 3.3), heave 1.6 m and pitch 1.6 degrees standard deviation (pitch lagging
@@ -45,6 +46,9 @@ fn main() {
         .collect();
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
     let only = std::env::var("HANGOFF_BENCH_SET").ok();
+    if let Some(set) = only.as_deref().filter(|s| !["adjusted", "base"].contains(s)) {
+        panic!("HANGOFF_BENCH_SET={set}: the sets are base and adjusted");
+    }
     for set in ["adjusted", "base"].into_iter().filter(|s| only.as_deref().is_none_or(|o| o == *s)) {
         let model = reeving.linear_model(reeving.set(Some(set)).expect("parameter set"));
         let hm = HybridModel::from_linear(&model).expect("switching model");

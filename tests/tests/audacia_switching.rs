@@ -6,11 +6,12 @@
 //! while the next stretch moves the other way): the synthetic chain's tests did not catch
 //! a variant of them that did here. Every step must run, none anywhere near the switch
 //! limit, and the ropes must go slack again and again. With the largest time tolerance
-//! accepted (10 ms) as well: a turn less than a tolerance ahead counts as passed, and every
-//! rule must agree on that. With plain-bearing friction, where a rope taken up again has
-//! its stick limits at zero, and without slack, where a rope that pushes leaves friction
-//! without a limit. And half-hour runs across reevings, seas and frictions, each bearing
-//! checked against Coulomb's law at every communication point.
+//! accepted (10 ms) as well, where a guard counts as at its level anywhere within 10 ms of
+//! psi's motion (the direction rules near turns chattered there twice). With
+//! plain-bearing friction, where a rope taken up again has its stick limits at zero, and
+//! without slack, where a rope that pushes leaves friction without a limit. And half-hour
+//! runs across reevings, seas and frictions, each bearing checked against Coulomb's law at
+//! every communication point.
 
 use std::sync::Arc;
 
@@ -21,6 +22,39 @@ use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::{static_equilibrium, LinearModel};
 use hangoff_linear::synthetic::JonswapSea;
 use nalgebra::DVector;
+
+/// The switching bench's sea (Tp 9 s, heave 1.6 m and pitch 1.6 degrees standard
+/// deviation) times `scale`.
+fn sea(scale: f64) -> JonswapSea {
+    JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale)
+}
+
+/// Second i of `sea` as an FMU importer feeds it: the inputs at its start, their slope
+/// over it (1 s samples, linear between), and the inputs at its end.
+fn second(sea: &JonswapSea, i: usize) -> ([f64; 9], [f64; 9], [f64; 9]) {
+    let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
+    (a, std::array::from_fn(|c| b[c] - a[c]), b)
+}
+
+/// `set` of `reeving` (its default set for `None`), with this friction coefficient if given.
+fn linear_model(reeving: &Reeving, set: Option<&str>, friction: Option<f64>) -> LinearModel {
+    let mut model = reeving.linear_model(reeving.set(set).expect("parameter set"));
+    if let Some(fr) = friction {
+        model.friction_coefficient = fr;
+    }
+    model
+}
+
+/// The quasi-static switching model of `model` at its static equilibrium, at rest, at the
+/// sea's inputs at t = 0.
+fn at_rest(model: &LinearModel, options: HybridOptions, sea: &JonswapSea) -> QuasiStaticPropagator {
+    let hm = HybridModel::from_linear(model).expect("switching model");
+    let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
+    let q0 = static_equilibrium(model, &DVector::zeros(9)).expect("static equilibrium");
+    let mut p = QuasiStaticPropagator::new(qm, options).expect("propagator");
+    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+    p
+}
 
 /// What a 3-hour run shows.
 struct Run {
@@ -35,20 +69,13 @@ struct Run {
 }
 
 fn run(reeving: &Reeving, set: &str, time_tolerance: f64) -> Run {
-    // Tp 9 s, heave 1.6 m and pitch 1.6 degrees standard deviation, sampled at 1 s.
-    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
-    let model = reeving.linear_model(reeving.set(Some(set)).expect("parameter set"));
-    let hm = HybridModel::from_linear(&model).expect("switching model");
-    let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
-    let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+    let sea = sea(1.0);
     let options = HybridOptions { slack: true, friction: true, time_tolerance, ..Default::default() };
     let limit = options.max_events_per_step;
-    let mut p = QuasiStaticPropagator::new(qm, options).expect("propagator");
-    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+    let mut p = at_rest(&linear_model(reeving, Some(set), None), options, &sea);
     let mut r = Run { slack: 0, sticks: 0, slips: 0, most: 0, limit, peak: 0.0 };
     for i in 0..3 * 3600 {
-        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
-        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+        let (a, du, _) = second(&sea, i);
         p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("{set}, tolerance {time_tolerance} s, step from {i} s: {e}"));
         let ev = p.last_events();
         r.most = r.most.max(ev.len());
@@ -92,20 +119,14 @@ fn three_hours_of_a_heavy_sea_with_friction_run_through_every_turn_on_both_param
 /// stuck one within its limit, a slipping one at it and turning its way.
 #[test]
 fn with_plain_bearing_friction_ropes_take_load_again_in_a_state_friction_allows() {
-    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let sea = sea(1.0);
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
     for (fr, seconds) in [(0.5, 1800), (2.0, 600)] {
-        let mut model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
-        model.friction_coefficient = fr;
-        let hm = HybridModel::from_linear(&model).expect("switching model");
-        let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
-        let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
-        let mut p = QuasiStaticPropagator::new(qm, HybridOptions { slack: true, friction: true, ..Default::default() }).expect("propagator");
-        p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+        let model = linear_model(&reeving, Some("base"), Some(fr));
+        let mut p = at_rest(&model, HybridOptions { slack: true, friction: true, ..Default::default() }, &sea);
         let (mut taken_up, mut slipping, mut stuck) = (0, 0, 0);
         for i in 0..seconds {
-            let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
-            let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+            let (a, du, b) = second(&sea, i);
             p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("fr {fr}, step from {i} s: {e}"));
             taken_up += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Taut(0))).count();
             let (st, sl) = obeys_coulomb(&model, &p, &b, &format!("fr {fr}, {} s", i + 1));
@@ -123,16 +144,15 @@ fn with_plain_bearing_friction_ropes_take_load_again_in_a_state_friction_allows(
 /// before any result past that point.
 #[test]
 fn friction_without_slack_stops_where_a_rope_pushes_and_says_why() {
-    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let sea = sea(1.0);
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
-    let model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
+    let model = linear_model(&reeving, Some("base"), None);
     let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
     let options = HybridOptions { slack: false, friction: true, ..Default::default() };
     let mut p = SwitchingPropagator::new(&model, options, SheaveModel::QuasiStatic).expect("propagator");
     p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
     for i in 0..600 {
-        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
-        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+        let (a, du, b) = second(&sea, i);
         match p.step(&a, &du, 1.0) {
             Ok(()) => assert!(p.tensions(&b).iter().all(|&t| t >= 0.0), "{} s: a rope pushes and the step was taken", i + 1),
             Err(e) => {
@@ -149,18 +169,12 @@ fn friction_without_slack_stops_where_a_rope_pushes_and_says_why() {
 /// state inside the step where the rope pushes, and says why, not "chattering".
 #[test]
 fn plain_bearing_friction_without_slack_stops_inside_the_step_and_says_why() {
-    let sea = JonswapSea::new(9.0, 1.6, 1.6f64.to_radians());
+    let sea = sea(1.0);
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
-    let mut model = reeving.linear_model(reeving.set(Some("base")).expect("parameter set"));
-    model.friction_coefficient = 0.5;
-    let hm = HybridModel::from_linear(&model).expect("switching model");
-    let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
-    let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
-    let mut p = QuasiStaticPropagator::new(qm, HybridOptions { slack: false, friction: true, ..Default::default() }).expect("propagator");
-    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+    let model = linear_model(&reeving, Some("base"), Some(0.5));
+    let mut p = at_rest(&model, HybridOptions { slack: false, friction: true, ..Default::default() }, &sea);
     let failed = (0..600).find_map(|i| {
-        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
-        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+        let (a, du, _) = second(&sea, i);
         p.step(&a, &du, 1.0).err().map(|e| (i, e.to_string()))
     });
     let (i, message) = failed.expect("a rope pushes in this sea, and friction has no limit there");
@@ -217,24 +231,16 @@ fn every_bearing_obeys_coulomb_across_reevings_seas_and_frictions_at_either_tole
     for (vessel, set) in [("audacia.toml", Some("base")), ("audacia.toml", Some("adjusted")), ("coastal_lay.toml", None)] {
         let reeving = Reeving::load(&hangoff_tests::vessel(vessel)).expect("reeving");
         for scale in [0.5, 2.0] {
-            let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
+            let sea = sea(scale);
             for fr in [None, Some(0.1)] {
-                let mut model = reeving.linear_model(reeving.set(set).expect("parameter set"));
-                if let Some(fr) = fr {
-                    model.friction_coefficient = fr;
-                }
-                let hm = HybridModel::from_linear(&model).expect("switching model");
-                let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));
-                let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
+                let model = linear_model(&reeving, set, fr);
                 let run = |time_tolerance: f64| {
                     let what = format!("{vessel} {set:?}, sea x{scale}, friction {fr:?}, tolerance {time_tolerance} s");
                     let options = HybridOptions { slack: true, friction: true, time_tolerance, ..Default::default() };
-                    let mut p = QuasiStaticPropagator::new(qm.clone(), options).expect("propagator");
-                    p.set_state(&q0, &DVector::zeros(q0.len()), &sea.at(0.0)).expect("initial state");
+                    let mut p = at_rest(&model, options, &sea);
                     let (mut stuck, mut slipping, mut slack, mut peak) = (0, 0, 0, 0.0f64);
                     for i in 0..1800 {
-                        let (a, b) = (sea.at(i as f64), sea.at(i as f64 + 1.0));
-                        let du: [f64; 9] = std::array::from_fn(|c| b[c] - a[c]);
+                        let (a, du, b) = second(&sea, i);
                         p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("{what}, step from {i} s: {e}"));
                         slack += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
                         peak = peak.max(p.last_peak_tension().0);
