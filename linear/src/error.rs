@@ -30,6 +30,15 @@ pub enum LinearError {
     /// relative to max |(Phi^T D Phi)_ii|.
     #[error("the damping is not classical (modal coupling {coupling:e} relative); use the direct integrator")]
     NonClassicalDamping { coupling: f64 },
+    /// With bearing friction on and slack ropes off, a rope pushes (`rope`: which rope or
+    /// segment, and when); its bearings' friction limit, proportional to the radial load
+    /// `T_a + T_b`, is negative there, and no stick or slip state holds.
+    #[error("{rope} carries {:.3} kN with friction on and slack off: bearing friction, proportional to the radial load, has no limit for a rope that pushes; turn slack on", tension / 1e3)]
+    PushingRopeWithFriction {
+        rope: String,
+        /// Its (negative) tension [N].
+        tension: f64,
+    },
     /// A numerical routine did not converge or produced non-finite numbers.
     #[error("numerical failure: {0}")]
     Numerical(String),

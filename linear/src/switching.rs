@@ -80,11 +80,8 @@ impl SwitchingPropagator {
         }
         if self.options().friction && !self.options().slack {
             let u1: [f64; 9] = std::array::from_fn(|c| u0[c] + h * du[c]);
-            if let Some((j, t)) = self.tensions(&u1).into_iter().enumerate().find(|(_, t)| *t < 0.0) {
-                return Err(LinearError::Numerical(format!(
-                    "rope segment {j} carries {:.3} kN with friction on and slack off: bearing friction, proportional to the radial load, has no limit for a rope that pushes; turn slack on",
-                    t / 1e3
-                )));
+            if let Some((j, tension)) = self.tensions(&u1).into_iter().enumerate().find(|(_, t)| *t < 0.0) {
+                return Err(LinearError::PushingRopeWithFriction { rope: format!("rope segment {j}"), tension });
             }
         }
         Ok(())

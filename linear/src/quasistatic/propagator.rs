@@ -491,11 +491,7 @@ impl QuasiStaticPropagator {
         let dof = rope.sheaves.first().map_or(0, |s| s.dof);
         let least = (0..st.tau.len()).map(|j| st.tension(j, psi)).fold(f64::INFINITY, f64::min);
         if self.options.friction && !self.options.slack && least < 0.0 {
-            // The friction limit kappa (T_a + T_b) is negative where the rope pushes.
-            return LinearError::Numerical(format!(
-                "the rope over sheave DOF {dof} carries {:.3} kN at psi = {psi:e} rad with friction on and slack off: bearing friction, proportional to the radial load, has no limit for a rope that pushes, and no stick or slip state holds; turn slack on",
-                least / 1e3
-            ));
+            return LinearError::PushingRopeWithFriction { rope: format!("at psi = {psi:e} rad the rope over sheave DOF {dof}"), tension: least };
         }
         LinearError::Numerical(format!("no consistent switch state of the rope over sheave DOF {dof} at psi = {psi:e} rad (chattering)"))
     }
