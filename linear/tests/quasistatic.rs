@@ -481,12 +481,12 @@ fn the_full_model_with_friction_slips_and_sticks_without_chattering_whatever_the
 /// friction, and under a pitch that only turns the bearings (5 degrees) on the load-cell
 /// tension to within the stick-slip pattern's differences (the full model's sheaves take
 /// time to follow the rope, so they stick at other instants, and a stuck sheave's angle
-/// carries the difference on). Under a pitch that slackens the rope every wave (20 degrees) the full model runs
-/// through every slack event and retightening with friction on (a pattern with sheaves on
-/// slack segments had its zero eigenvalues split by rounding and was refused as
-/// defective), and the two see the same slack events, as without friction. Inputs sampled
-/// at 0.1 s: at 0.5 s the kinks of the pitch shake the full model's sheaves into a fourth
-/// slack event (docs/hybrid.md). Prints the differences.
+/// carries the difference on). Under a pitch that slackens the rope every wave (20
+/// degrees) the full model runs through every slack event and retightening with friction
+/// on (a pattern with sheaves on slack segments had its zero eigenvalues split by rounding
+/// and was refused as defective), and the two see the same slack events, as without
+/// friction. Inputs sampled at 0.1 s: at 0.5 s the kinks of the pitch shake the full
+/// model's sheaves into a fourth slack event (docs/hybrid.md). Prints the differences.
 #[test]
 fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
     for amplitude in [5.0, 20.0] {
@@ -513,4 +513,3 @@ fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
         }
     }
 }
-

@@ -45,11 +45,12 @@ fn main() {
         })
         .collect();
     let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
+    const SETS: [&str; 2] = ["adjusted", "base"];
     let only = std::env::var("HANGOFF_BENCH_SET").ok();
-    if let Some(set) = only.as_deref().filter(|s| !["adjusted", "base"].contains(s)) {
-        panic!("HANGOFF_BENCH_SET={set}: the sets are base and adjusted");
+    if let Some(set) = only.as_deref().filter(|s| !SETS.contains(s)) {
+        panic!("HANGOFF_BENCH_SET={set}: the sets are {SETS:?}");
     }
-    for set in ["adjusted", "base"].into_iter().filter(|s| only.as_deref().is_none_or(|o| o == *s)) {
+    for set in SETS.into_iter().filter(|s| only.as_deref().is_none_or(|o| o == *s)) {
         let model = reeving.linear_model(reeving.set(Some(set)).expect("parameter set"));
         let hm = HybridModel::from_linear(&model).expect("switching model");
         let qm = Arc::new(QuasiStaticModel::new(&hm).expect("quasi-static sheaves"));

@@ -15,8 +15,7 @@
 //!   model's refusal of a defective state matrix is an fmi2Error with its message (the
 //!   quasi-static model runs undamped); friction runs on a moving ship with the library's
 //!   outputs for either sheave model; fmpy validates the FMU, and its own simulation with
-//!   `slack` = True reads
-//!   `any_slack` as a bool that goes true and false again.
+//!   `slack` = True reads `any_slack` as a bool that goes true and false again.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -352,8 +351,8 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() 
             lib.step(&mild(t), &[0.0; 9], 0.1).unwrap();
             switches += lib.last_events().len();
             let pt = read(&mut fmu, t);
-            let dead_end = lib.tensions(&mild(t)).len() - 1;
-            let expected = lib.tensions(&mild(t))[dead_end];
+            let tensions = lib.tensions(&mild(t));
+            let expected = tensions[tensions.len() - 1];
             assert!((pt.load_cell - expected).abs() <= 1e-6 * expected.abs(), "sheave_inertia {inertia}, t = {t}: {} vs {expected}", pt.load_cell);
             assert!(pt.phi.is_finite() && pt.slack_segments == 0, "{pt:?}");
         }
