@@ -12,7 +12,7 @@ use hangoff_generator::Reeving;
 use hangoff_linear::frequency::{steady_state, MotionChannel};
 use hangoff_linear::{Integrator, Propagator, INPUT_NAMES};
 use hangoff_tests::{vessel, workspace_root};
-use nalgebra::DVector;
+use nalgebra::{Complex, DMatrix, DVector};
 
 fn build(set: &str, dir: &std::path::Path) -> Fmu {
     let packaged = build_fmu(&PackageOptions {
@@ -74,10 +74,87 @@ fn harmonic_pitch_through_the_harness_matches_the_steady_state() {
     }
 }
 
+/// Images of the sampled spectrum summed on either side of the fundamental
+/// ([`interpolated_harmonic_response`]).
+const IMAGES: i32 = 4000;
+
+/// The exact periodic response of the linear model, at the sample times `n dt`, to every
+/// input interpolated linearly between samples of `Im(U_c e^(i w t))` (what the FMU is
+/// given), derived independently of any propagator. The interpolant of samples of
+/// `e^(i w t)` is `sum_k sinc^2(w_k dt / 2) e^(i w_k t)` over the images `w_k = w + 2 pi
+/// k / dt` (the triangle kernel's Fourier transform over the sampled spectrum), so
+///
+/// ```text
+///     y(n dt) = row_u . u(n dt) + Im sum_k sum_c U_c sinc^2(w_k dt/2) (row_q + i w_k row_qd) . Q_c(w_k) e^(i w n dt)
+/// ```
+///
+/// with `Q_c(w) = (K - w^2 M + i w D)^-1 B_c`. The direct term is exact at the samples. The
+/// images matter: with the stiff `adjusted` set the fundamental alone is off by 70 % of the
+/// amplitude at 1 s steps. Each image's DOF term
+/// falls off as 1/k^4 (sinc^2 times the mass-dominated 1/w^2), so the sum's tail beyond
+/// [`IMAGES`] as 1/K^3: truncated at 40 it was 1350 N off for load cell 1, at 400 1.7 N,
+/// so at 4000 about 2e-3 N, 1e-8 of the amplitude.
+fn interpolated_harmonic_response(model: &hangoff_linear::LinearModel, damping: &DMatrix<f64>, amplitudes: &[(usize, Complex<f64>)], w: f64, dt: f64) -> Vec<Complex<f64>> {
+    let n = model.n_dof();
+    let mut per_output = vec![Complex::new(0.0, 0.0); model.outputs.len()];
+    for k in -IMAGES..=IMAGES {
+        let wk = w + 2.0 * PI * f64::from(k) / dt;
+        let x = 0.5 * wk * dt;
+        let sinc2 = if x == 0.0 { 1.0 } else { (x.sin() / x).powi(2) };
+        let dynamic = DMatrix::from_fn(n, n, |i, j| Complex::new(model.stiffness[(i, j)] - wk * wk * model.mass[(i, j)], wk * damping[(i, j)]));
+        let rhs = DVector::from_fn(n, |i, _| amplitudes.iter().map(|&(c, u)| u * model.input_matrix[(i, c)] * sinc2).sum::<Complex<f64>>());
+        let q = dynamic.lu().solve(&rhs).expect("no undamped resonance");
+        for (y, row) in per_output.iter_mut().zip(&model.outputs) {
+            *y += (0..n).map(|j| q[j] * Complex::new(row.q[j], wk * row.qd[j])).sum::<Complex<f64>>();
+        }
+    }
+    per_output
+}
+
+#[test]
+fn harmonic_pitch_at_one_second_steps_matches_the_exact_response_to_its_interpolation() {
+    // Issue 4: the FMU is exact for inputs linear between communication points, so at 1 s
+    // steps (five samples per period) it must reproduce the exact response to the straight
+    // lines between samples, images and all, to 1e-6 of the dynamic amplitude.
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = build("adjusted_modal", dir.path());
+    let r = Reeving::load(&vessel("audacia.toml")).unwrap();
+    let model = r.linear_model(r.set(Some("adjusted_modal")).unwrap());
+    let damping = model.damping_matrix().unwrap();
+    let (a, w, dt, n) = (0.7_f64.to_radians(), 2.0 * PI * 0.2, 1.0, 600);
+    let inputs = harmonic_pitch(a, w, dt, n);
+    let out = simulate(&fmu, &inputs, &SimulationOptions { step: Some(dt), ..Default::default() }).unwrap();
+    // pitch = Im(a e^(i w t)), its rate Im(i w a e^(i w t)), its acceleration Im(-w^2 a e^(i w t)).
+    let amplitudes = [(2, Complex::new(a, 0.0)), (5, Complex::new(0.0, w * a)), (8, Complex::new(-w * w * a, 0.0))];
+    let dofs_part = interpolated_harmonic_response(&model, &damping, &amplitudes, w, dt);
+    let q_static = hangoff_linear::static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let time = out.time();
+    for name in ["load_cell_1", "load_cell_4", "total_force"] {
+        let idx = model.outputs.iter().position(|o| o.name == name).unwrap();
+        let row = &model.outputs[idx];
+        let static_value = row.eval(&q_static, &DVector::zeros(q_static.len()), &DVector::zeros(9));
+        let y = out.column(name).unwrap();
+        let (mut worst, mut amplitude) = (0.0_f64, 0.0_f64);
+        // After 300 s the start-up transient (slowest mode decays at 0.12 x 1.6 Hz) is gone.
+        for (k, &t) in time.iter().enumerate().filter(|(_, &t)| t > 300.0) {
+            // At a sample the interpolated inputs are the samples themselves; the DOFs'
+            // static part is q_static (K q = f_g at zero input), their harmonic part adds.
+            let direct: f64 = amplitudes.iter().map(|&(c, u)| row.u[c] * (u * Complex::new(0.0, w * t).exp()).im).sum();
+            let expected = static_value + direct + (dofs_part[idx] * Complex::new(0.0, w * t).exp()).im;
+            worst = worst.max((y[k] - expected).abs());
+            amplitude = amplitude.max((expected - static_value).abs());
+        }
+        assert!(amplitude > 1e4, "{name}: the harmonic moves the force ({amplitude} N)");
+        assert!(worst < 1e-6 * amplitude, "{name}: error {worst} N vs amplitude {amplitude} N");
+    }
+}
+
 #[test]
 fn a_record_through_the_harness_equals_the_exact_propagator() {
     // The same piecewise-linear inputs through the FMU (harness, 1 s steps, slopes passed
-    // with fmi2SetRealInputDerivatives) and through hangoff-linear's propagator directly.
+    // with fmi2SetRealInputDerivatives) and through hangoff-linear's propagator directly:
+    // the harness's plumbing (values, slopes, timing) on every input channel at once. The
+    // integration itself is checked against an independent derivation above.
     let dir = tempfile::tempdir().unwrap();
     let fmu = build("adjusted", dir.path());
     let r = Reeving::load(&vessel("audacia.toml")).unwrap();
@@ -112,5 +189,10 @@ fn a_record_through_the_harness_equals_the_exact_propagator() {
         let du: [f64; 9] = std::array::from_fn(|c| u(i + 1)[c] - u(i)[c]);
         prop.step(&u(i), &du, 1.0).unwrap();
     }
-    assert!(worst < 1e-6 * y[0].abs(), "largest difference {worst} N");
+    // The FMU steps this same propagator, so the two agree to rounding; the tolerance is
+    // relative to the force's range over the record (not to its static value: 1e-6 of
+    // that was 19 N).
+    let range = y.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)) - y.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+    assert!(range > 1e5, "the record moves the force ({range} N)");
+    assert!(worst < 1e-9 * range, "largest difference {worst} N over a range of {range} N");
 }
