@@ -1459,7 +1459,7 @@ mod tests {
     /// With slack and friction off the tolerances change nothing: the same bits as the
     /// default instance, and no slack reported.
     #[test]
-    fn options_off_are_the_linear_model_bit_for_bit() {
+    fn with_options_off_the_tolerances_change_nothing() {
         let outs = outputs();
         let mut a = running(2);
         let mut b = started(&[("slack", false), ("friction", false)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);

@@ -144,7 +144,9 @@ fn static_load_cell_tension_balances_the_moment_about_the_hinge() {
     let t = -20.0 * k_s * phi;
     close(q[0], phi, "static phi");
     close(tension, t, "load-cell tension");
-    close(20.0 * t + f_g - 2.0 * M2 * G * phi, 0.0, "moment balance");
+    // The balance itself, on the generator's phi and tension (the hand values satisfy it by
+    // construction); scaled by the cable's moment so that 1e-9 is relative to it.
+    close((20.0 * tension + f_g - 2.0 * M2 * G * q[0]) / (20.0 * tension), 0.0, "moment balance on the generator's state");
     for s in &lm.segments {
         close(s.eval(&q, &zero, &u), t, &format!("{} carries the same tension", s.name));
     }

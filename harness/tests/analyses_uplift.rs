@@ -171,11 +171,17 @@ fn propagator_realisations_match_the_synthesised_force() {
     assert!((s.mean_down_crossings - p.mean_down_crossings).abs() < 1e-9);
 }
 
-/// min_tension: the per-segment estimates bound the probability that the smallest tension
-/// falls below the threshold; the Monte Carlo estimate (minimum over segments sample by
-/// sample) lies between the bounds.
+/// min_tension: the per-segment Rice-Poisson estimates bound the estimate for the smallest
+/// tension (the largest of them below, their sum above), and the Monte Carlo probability
+/// of the minimum over segments is bounded by its segments' on the same realisations: at
+/// least the governing segment's (a realisation in which that segment dips below the
+/// threshold is one in which the minimum does; the union bound is 1 here, 48 segments
+/// being alike). Rice-Poisson
+/// itself is conservative at a threshold 3.8 std down: the crossings of a narrow-band
+/// process come in wave groups, so the first passage is rarer than independent crossings
+/// at Rice's rate would make it (here 0.15 against a Monte Carlo 0.10 for the minimum).
 #[test]
-fn min_tension_bounds_contain_the_monte_carlo_estimate() {
+fn min_tension_bounds_and_the_monte_carlo_estimate() {
     let model = model("adjusted_modal");
     let rao = RaoTable::load(&root("data/rao/audacia_example.csv")).unwrap();
     let spectrum = WaveSpectrum::jonswap(3.0, 7.0, 1.0).unwrap();
@@ -186,12 +192,23 @@ fn min_tension_bounds_contain_the_monte_carlo_estimate() {
     // A threshold 3.8 std below the weakest segment's mean.
     let j = (0..stats.len()).min_by(|&a, &b| (stats[a].mean - 3.8 * stats[a].std).total_cmp(&(stats[b].mean - 3.8 * stats[b].std))).unwrap();
     let threshold = stats[j].mean - 3.8 * stats[j].std;
-    let per = stats.iter().zip(&t.rows).map(|(s, r)| rice_poisson(&r.name, s.mean, s.m0, s.m2, threshold, 1800.0).unwrap()).collect();
+    let per: Vec<_> = stats.iter().zip(&t.rows).map(|(s, r)| rice_poisson(&r.name, s.mean, s.m0, s.m2, threshold, 1800.0).unwrap()).collect();
+    let governing_rice = per[j].probability;
     let b = min_tension_bounds(per).unwrap();
     assert!(b.lower_bound <= b.upper_bound && b.upper_bound <= 1.0);
     assert_eq!(b.governing_segment, t.rows[j].name);
-    let mc = monte_carlo(&model, sel, &rao, &spectrum, threshold, 1800.0, &McOptions { realisations: 300, seed: 4, dt: 0.1, method: McMethod::Spectral, confidence: 0.95 }).unwrap();
-    assert!(mc.wilson.high >= 0.8 * b.lower_bound && mc.wilson.low <= b.upper_bound, "MC {:?} vs bounds [{}, {}]", mc.wilson, b.lower_bound, b.upper_bound);
+    assert_eq!(b.lower_bound, governing_rice);
+    let options = McOptions { realisations: 300, seed: 4, dt: 0.1, method: McMethod::Spectral, confidence: 0.95 };
+    let mc = monte_carlo(&model, sel, &rao, &spectrum, threshold, 1800.0, &options).unwrap();
+    // The governing segment alone, as an output of the same model (same seed, so the same
+    // sea realisations).
+    let mut with_segment = model.clone();
+    with_segment.outputs.push(model.segments[j].clone());
+    let seg_sel = OutputSel::Row(with_segment.outputs.len() - 1);
+    let seg = monte_carlo(&with_segment, seg_sel, &rao, &spectrum, threshold, 1800.0, &options).unwrap();
+    assert!(seg.hits > 10, "the threshold is reached often enough to compare: {} of 300", seg.hits);
+    assert!(seg.hits <= mc.hits, "the minimum dips whenever its segment does: {} vs {}", seg.hits, mc.hits);
+    assert!(governing_rice >= seg.wilson.low, "Rice-Poisson {governing_rice} is conservative against MC {:?}", seg.wilson);
     assert!(min_tension_bounds(Vec::new()).unwrap_err().to_string().contains("no rope segments"));
 }
 

@@ -8,6 +8,8 @@
 //!   load cell of exactly 0 while its segment is slack, the same tensions;
 //! - `any_slack`/`slack_segments`/`min_tension` consistent; `peak_tension` above every
 //!   communication-point tension of its step, also of a finer run;
+//! - with the options off, the library's linear propagator's outputs, and `min_tension` /
+//!   `peak_tension` the smallest and largest segment tension;
 //! - 1 s and 0.1 s communication steps give the same state at common points;
 //! - saved states round-trip bit for bit through serialisation into another instance;
 //! - the options are Boolean parameters (fixed, default false) and `any_slack` a Boolean
@@ -26,6 +28,7 @@ use hangoff_generator::Reeving;
 use hangoff_linear::hybrid::HybridOptions;
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::statics::static_equilibrium;
+use hangoff_linear::{Integrator, OutputRow, Propagator};
 use hangoff_tests::{packaged_fmu, python, workspace_root};
 use nalgebra::DVector;
 
@@ -292,21 +295,43 @@ fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
 
 #[test]
 fn options_off_report_no_slack_and_the_linear_peak() {
-    let mut inst = started("off", &[]);
-    for i in 0..40 {
-        step(&mut inst, i as f64 * 0.25, 0.25).unwrap();
-        let p = read(&mut inst, 0.0);
+    // With slack and friction off the FMU is the linear model: every output equals the
+    // library's linear propagator on the interpreted model driven with the same inputs,
+    // and min_tension / peak_tension are the smallest and largest segment tension at the
+    // communication point (the linear path has no switches to look between).
+    let r = Reeving::load(&reeving_path()).unwrap();
+    let m = r.linear_model_with(&r.model.parameter_values(None), r.model.damping_for(None));
+    let (n_out, n_seg) = (m.outputs.len(), m.segments.len());
+    let mut rows = m.outputs.clone();
+    let mut phi_row = OutputRow::zeros("phi", m.n_dof());
+    phi_row.q[0] = 1.0;
+    rows.push(phi_row);
+    rows.extend(m.segments.iter().cloned());
+    let mut lin = Propagator::new(&m, Integrator::Direct, rows).unwrap();
+    let q0 = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
+    lin.set_physical_state(&q0, &DVector::zeros(q0.len())).unwrap();
+    let (load_cell, total) = (m.outputs.iter().position(|o| o.name == "load_cell_main").unwrap(), m.outputs.iter().position(|o| o.name == "total_force").unwrap());
+    let mut inst = started("off", &[("slack", false.into()), ("friction", false.into()), ("integrator", 1.into())]);
+    let (mut y, mut most_negative) = (vec![0.0; n_out + 1 + n_seg], 0.0f64);
+    let scale = m.outputs[total].eval(&q0, &DVector::zeros(q0.len()), &DVector::zeros(9)).abs();
+    for i in 0..100 {
+        let (t, h) = (i as f64 * 0.1, 0.1);
+        step(&mut inst, t, h).unwrap();
+        let (u, s) = inputs(t);
+        lin.step(&u, &s, h).unwrap();
+        lin.outputs(&inputs(t + h).0, &mut y);
+        let p = read(&mut inst, t + h);
+        let segments = &y[n_out + 1..];
+        let (min, max) = segments.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        // Generated against interpreted coefficients: equal to rounding.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * scale;
+        assert!(close(p.load_cell, y[load_cell]) && close(p.total_force, y[total]), "t = {}: {p:?} vs {} / {}", p.t, y[load_cell], y[total]);
+        assert!((p.phi - y[n_out]).abs() <= 1e-12, "t = {}: phi {} vs {}", p.t, p.phi, y[n_out]);
+        assert!(close(p.min_tension, min) && close(p.peak_tension, max), "t = {}: {p:?} vs segments {min} .. {max}", p.t);
         assert_eq!((p.slack_segments, p.any_slack), (0, false));
-        // The linear path: the largest segment tension at the point (>= the load cell).
-        assert!(p.peak_tension >= p.load_cell && p.peak_tension >= p.min_tension, "{p:?}");
+        most_negative = most_negative.min(p.min_tension);
     }
     // The linear model pushes: its smallest tension goes negative in this seaway.
-    let mut inst = started("off", &[("slack", false.into()), ("friction", false.into())]);
-    let mut most_negative = 0.0f64;
-    for i in 0..100 {
-        step(&mut inst, i as f64 * 0.1, 0.1).unwrap();
-        most_negative = most_negative.min(read(&mut inst, 0.0).min_tension);
-    }
     assert!(most_negative < -1000.0, "{most_negative}");
 }
 
