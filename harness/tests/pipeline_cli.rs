@@ -60,4 +60,17 @@ fn review_reports_figures_it_cannot_compute_with_the_reason() {
     assert!(v["standard_deviation"].to_string().contains("predicted"), "the other figures are computed");
     let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--column", "phi"], dir.path());
     assert!(!ok && err.contains("no column phi"), "{err}");
+    // A report goes into a new directory, or replaces an earlier report; a folder of the
+    // user's own files, or the input file itself, is refused and left as it was.
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--report", "rep"], dir.path());
+    assert!(ok, "{err}");
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--report", "rep"], dir.path());
+    assert!(ok, "an earlier report is replaced: {err}");
+    std::fs::write(dir.path().join("rep").join("notes.txt"), "mine").unwrap();
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--report", "rep"], dir.path());
+    assert!(!ok && err.contains("`notes.txt`"), "{err}");
+    assert!(dir.path().join("rep").join("notes.txt").exists());
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--report", "m.csv"], dir.path());
+    assert!(!ok && err.contains("not a directory"), "{err}");
+    assert!(std::fs::read_to_string(dir.path().join("m.csv")).unwrap().starts_with("time"));
 }

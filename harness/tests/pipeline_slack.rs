@@ -404,7 +404,7 @@ fn options_off_change_nothing_and_slack_without_slack_is_the_linear_model() {
         v.sort();
         v
     };
-    assert_eq!(files(&a), ["figures.json", "index.html", "predictions.csv", "summary.json"]);
+    assert_eq!(files(&a), [".hangoff-report", "figures.json", "index.html", "predictions.csv", "summary.json"]);
     assert_eq!(files(&a), files(&b));
     for f in files(&a) {
         assert!(std::fs::read(a.join(&f)).unwrap() == std::fs::read(b.join(&f)).unwrap(), "{f} differs");

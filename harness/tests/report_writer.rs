@@ -249,7 +249,7 @@ fn attachments_are_written_with_the_page_and_bad_names_refused() {
     let mut r = report();
     r.attach("summary.json", "{\"a\": 1}\n").attach("record.csv", "time,x\n0,1\n");
     r.write(&target, &WriteOptions::default()).unwrap();
-    assert_eq!(entries(&target), vec!["figures.json", "index.html", "record.csv", "summary.json"]);
+    assert_eq!(entries(&target), vec![".hangoff-report", "figures.json", "index.html", "record.csv", "summary.json"]);
     assert_eq!(std::fs::read_to_string(target.join("record.csv")).unwrap(), "time,x\n0,1\n");
     // The attachments are not figures: the page and the JSON dump do not list them.
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(target.join("figures.json")).unwrap()).unwrap();
@@ -352,4 +352,42 @@ fn tables_are_shown_escaped_and_checked() {
     let e = bad.write(&target, &WriteOptions::default()).unwrap_err().to_string();
     assert!(e.contains("table `events`: row 1 has 1 cells for 2 columns"), "{e}");
     assert!(!target.exists());
+}
+
+#[test]
+fn a_report_replaces_only_an_empty_directory_or_a_report_of_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let over = WriteOptions { overwrite: true, ..Default::default() };
+    // A directory of someone else's files: refused, the files kept.
+    let theirs = dir.path().join("theirs");
+    std::fs::create_dir(&theirs).unwrap();
+    std::fs::write(theirs.join("thesis.tex"), "my thesis").unwrap();
+    let e = report().write(&theirs, &over).unwrap_err().to_string();
+    assert!(e.contains("theirs") && e.contains("not a report hangoff wrote"), "{e}");
+    assert_eq!(entries(&theirs), vec!["thesis.tex".to_string()]);
+    // A file of the report's name (the input record, say): refused, kept.
+    let file = dir.path().join("motions.csv");
+    std::fs::write(&file, "time,pitch\n0,0\n").unwrap();
+    let e = report().write(&file, &over).unwrap_err().to_string();
+    assert!(e.contains("not a directory"), "{e}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "time,pitch\n0,0\n");
+    // An empty directory is taken.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let mut r = report();
+    r.attach("summary.json", "{}\n");
+    r.write(&empty, &over).unwrap();
+    assert!(entries(&empty).contains(&".hangoff-report".to_string()) && entries(&empty).contains(&"summary.json".to_string()));
+    // An earlier report is replaced, attachments and png folder included ...
+    report().write(&empty, &WriteOptions { png: true, ..over }).unwrap();
+    assert!(!entries(&empty).contains(&"summary.json".to_string()), "the old report's files go: {:?}", entries(&empty));
+    report().write(&empty, &over).unwrap();
+    // ... but not once a file of the user's is in it.
+    std::fs::write(empty.join("notes.txt"), "keep me").unwrap();
+    let e = report().write(&empty, &over).unwrap_err().to_string();
+    assert!(e.contains("`notes.txt`"), "{e}");
+    assert_eq!(std::fs::read_to_string(empty.join("notes.txt")).unwrap(), "keep me");
+    // The check a command makes before its computation says the same.
+    assert_eq!(hangoff::report::check_target(&empty, true).unwrap_err().to_string(), e);
+    assert!(hangoff::report::check_target(&dir.path().join("new"), false).is_ok());
 }

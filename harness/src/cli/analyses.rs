@@ -902,6 +902,7 @@ impl AnalysesCommand {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
+                crate::report::check_target(&report, overwrite)?;
                 let switching = switching.options()?;
                 let sea = match (sea.given(), threshold) {
                     (false, None) => None,

@@ -9,6 +9,7 @@ use crate::logger::{read_logger_file, ChannelMap, ReadOptions};
 use crate::master::TimeTable;
 use crate::models::switching::SwitchingOptions;
 use crate::pipeline::report::{write_review_report, write_run_report};
+use crate::report::check_target;
 use crate::pipeline::{preprocess, run_with_progress, InputSource, PreprocessOptions, RunResult};
 use crate::review::{review, ReviewOptions};
 use crate::signal::filter::Band;
@@ -135,7 +136,8 @@ pub enum PipelineCommand {
         #[arg(long)]
         skip_malformed: bool,
         /// Where to write the report (index.html, summary.json, predictions.csv, and
-        /// slack_events.csv with --slack or --friction).
+        /// slack_events.csv with --slack or --friction): a new directory, or one holding an
+        /// earlier hangoff report and nothing else, which is replaced.
         #[arg(long)]
         report: PathBuf,
         #[command(flatten)]
@@ -152,13 +154,14 @@ pub enum PipelineCommand {
         /// Column to compare (the measured file may hold it as `measured_<column>`).
         #[arg(long, default_value = "total_force")]
         column: String,
-        /// Write an HTML + JSON report here; otherwise print the figures as JSON.
+        /// Write an HTML + JSON report here (a new directory, or an earlier hangoff report,
+        /// which is replaced); otherwise print the figures as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
     },
     /// Run `hangoff run` on the bundled synthetic sample record with vessels/audacia.toml.
     Demo {
-        /// Where to write the report.
+        /// Where to write the report (an earlier demo report there is replaced).
         #[arg(long, default_value = "reports/demo")]
         report: PathBuf,
     },
@@ -233,12 +236,17 @@ impl PipelineCommand {
             PipelineCommand::Run { reeving, input, set, channels, skip_malformed, report, filter, switching } => {
                 let switching = switching.options()?;
                 let options = filter.options()?;
+                // An earlier report there is replaced, anything else refused, before the run.
+                check_target(&report, true)?;
                 let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
                 let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching)?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }
             PipelineCommand::Review { predicted, measured, column, report } => {
+                if let Some(dir) = &report {
+                    check_target(dir, true)?;
+                }
                 let p = TimeTable::read_csv(&predicted)?;
                 let m = TimeTable::read_csv(&measured)?;
                 let pt = trace_of(&p, &[column.clone()], &predicted)?;
@@ -253,6 +261,7 @@ impl PipelineCommand {
                 }
             }
             PipelineCommand::Demo { report } => {
+                check_target(&report, true)?;
                 let reeving = workspace_file("vessels/audacia.toml");
                 let logger = workspace_file("data/logger/synthetic_audacia.csv");
                 let source = InputSource::detect(&logger, None, false)?;

@@ -376,28 +376,22 @@ fn add_table(report: &mut Report, rows: Vec<Vec<String>>) {
     }
 }
 
-/// Write `report` into `dir` replacing an earlier one, with companion files made by
-/// `extra` in a scratch folder first: they are moved in only once the page is written,
-/// and a failure removes the whole report, so nothing incomplete is left looking complete.
+/// Write `report` into `dir` replacing an earlier report there (never other files: see
+/// [`crate::report`]), with companion files made by `extra` in a scratch folder first:
+/// they become the report's attachments, so the page and they are written and moved into
+/// place together, and a failure leaves nothing incomplete looking complete.
 fn write_with(report: &Report, dir: &Path, extra: impl FnOnce(&Path) -> Result<()>) -> Result<PathBuf> {
-    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
-    let scratch = tempfile::Builder::new().prefix(".hangoff-extra-").tempdir_in(parent)?;
+    let scratch = tempfile::Builder::new().prefix(".hangoff-extra-").tempdir()?;
     extra(scratch.path())?;
-    let options = WriteOptions { overwrite: true, ..WriteOptions::default() };
-    let written = report.write(dir, &options)?;
-    let moved = (|| -> Result<()> {
-        for entry in std::fs::read_dir(scratch.path())? {
-            let entry = entry?;
-            std::fs::rename(entry.path(), written.dir.join(entry.file_name()))?;
-        }
-        Ok(())
-    })();
-    if let Err(e) = moved {
-        let _ = std::fs::remove_dir_all(&written.dir);
-        return Err(e.context(format!("completing the report in {}", dir.display())));
+    let mut report = report.clone();
+    let mut files: Vec<_> = std::fs::read_dir(scratch.path())?.collect::<std::io::Result<_>>()?;
+    files.sort_by_key(|e| e.file_name());
+    for entry in files {
+        let text = std::fs::read_to_string(entry.path()).with_context(|| format!("reading the report's {}", entry.file_name().to_string_lossy()))?;
+        report.attach(entry.file_name().to_string_lossy(), text);
     }
-    Ok(written.html)
+    let options = WriteOptions { overwrite: true, ..WriteOptions::default() };
+    Ok(report.write(dir, &options)?.html)
 }
 
 /// Write the report of `hangoff review` into `dir` and return its index.html.
