@@ -110,6 +110,15 @@ fn bad_inputs_are_named() {
     // A spectrum with no energy on the RAO's range.
     let swell = write(dir.path(), "s.csv", "omega [rad/s],S [m^2 s/rad]\n3.5,0\n4,1\n4.5,0\n");
     fails_with(&["uplift", &a, "--rao", &r, "--spectrum", &swell, "--threshold", "17000", "--duration", "1"], "has no energy in the RAO table's range [0.0500, 3.0000] rad/s");
+    // A sea state the RAO table hardly covers (Tp 0.5 s: almost all its waves are shorter
+    // than the table's 3 rad/s) is refused, not reported as no response and no uplift;
+    // Tp 4 s leaves 5.9 % above the table (JONSWAP, integrated numerically), over the 5 %.
+    let short = "lies outside the RAO table's range [0.0500, 3.0000] rad/s";
+    fails_with(&["uplift", &a, "--rao", &r, "--hs", "4", "--tp", "0.5", "--threshold", "18900", "--duration", "3"], short);
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "4"], "5.9 % of the wave variance of JONSWAP Hs 2 m, Tp 4 s");
+    let op = dir.path().join("op.csv").display().to_string();
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:3:3", "--tp-range", "0.5:2:3", "--threshold", "17500", "--duration", "3", "-o", &op], short);
+    assert!(!std::path::Path::new(&op).exists(), "no table is written");
     // Zero grid points.
     fails_with(&["frf", &a, "--points", "0"], "--points = 0: a frequency grid needs at least 2 points");
     let csv = dir.path().join("t.csv").display().to_string();

@@ -82,6 +82,16 @@ pub struct WaveTransfer {
     pub rao_source: String,
 }
 
+/// The largest share of a sea state's wave variance that may lie outside the RAO table
+/// (where the force response is unknown and taken as zero) before a spectral estimate is
+/// refused. Without a limit a sea state the table does not cover came out as no response
+/// at all, so as "no uplift". Not the motion synthesis's 1 %
+/// ([`crate::seastate::SynthesisOptions::max_dropped_fraction`]): a table usually ends
+/// where the ship no longer responds to short waves, and the bundled one (up to 3 rad/s)
+/// leaves 1.2 % of a JONSWAP Tp 6 s sea above it, a common wind sea; 5 % admits Tp 5 s
+/// (2.5 %) and refuses Tp 4 s (5.9 %).
+pub const MAX_WAVE_ENERGY_OUTSIDE: f64 = 0.05;
+
 /// Moments and statistics of a response spectrum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ResponseStatistics {
@@ -235,7 +245,8 @@ impl WaveTransfer {
     }
 
     /// The wave spectrum on the grid, `S_eta(w_k)` [m^2 s/rad], and its variance on the
-    /// grid and in total [m^2]. Errors: a spectrum with no energy on the grid.
+    /// grid and in total [m^2]. Errors: a spectrum with no energy on the grid, or with more
+    /// than [`MAX_WAVE_ENERGY_OUTSIDE`] of its variance off it.
     pub fn wave_density(&self, spectrum: &WaveSpectrum) -> Result<(Vec<f64>, f64, f64)> {
         let s: Vec<f64> = self.omega.iter().map(|&w| spectrum.density(w)).collect();
         let grid_m0: f64 = s.iter().zip(&self.weight).map(|(s, w)| s * w).sum();
@@ -247,6 +258,18 @@ impl WaveTransfer {
                 self.omega[0],
                 self.omega[self.omega.len() - 1],
                 self.rao_source
+            )));
+        }
+        let outside = if total > 0.0 { (1.0 - grid_m0 / total).max(0.0) } else { 0.0 };
+        if outside > MAX_WAVE_ENERGY_OUTSIDE {
+            return Err(AnalysisError::Invalid(format!(
+                "{:.1} % of the wave variance of {} lies outside the RAO table's range [{:.4}, {:.4}] rad/s ({}), where the response is not known (at most {} % may): extend the table or choose a sea state inside it",
+                100.0 * outside,
+                spectrum.describe(),
+                self.omega[0],
+                self.omega[self.omega.len() - 1],
+                self.rao_source,
+                100.0 * MAX_WAVE_ENERGY_OUTSIDE
             )));
         }
         Ok((s, grid_m0, total))
