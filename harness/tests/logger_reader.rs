@@ -183,3 +183,36 @@ fn scale_and_offset_apply_before_the_unit() {
     // (3·(-2) + 1) kN = -5000 N.
     assert_eq!(d.channel("f").unwrap().samples[0].value, -5000.0);
 }
+
+#[test]
+fn samples_out_of_order_are_sorted_and_reported_and_two_values_for_one_stamp_refused() {
+    let line = |tag: &str, t: &str, v: &str| format!("AU-413L6-SER-001.ROOT.{tag},\"2015-01-05 00:00:{t}\",{v},1\n");
+    let base = [("PHOCT.Heave", "02.000", "0.1"), ("PHOCT.Pitch", "02.000", "0.5"), ("SHS.LoadCell1", "02.000", "1930")];
+    let mut text: String = base.iter().map(|(a, b, c)| line(a, b, c)).collect();
+    text += &line("PHOCT.Heave", "04.000", "0.3");
+    // Line 5: a heave sample a second before the previous one.
+    text += &line("PHOCT.Heave", "03.000", "0.2");
+    let d = read_logger(Cursor::new(text.clone()), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap();
+    assert_eq!(d.channel("heave").unwrap().values(), vec![0.1, 0.2, 0.3], "put in time order");
+    assert_eq!(d.stats.out_of_order, 1);
+    let note = d.stats.note().unwrap();
+    assert!(note.contains("1 samples came before their channel's previous one and were put in time order (first x.csv:5)"), "{note}");
+    // The same stamp twice with the same value is a repeated line, harmless ...
+    let repeated = text.clone() + &line("PHOCT.Heave", "03.000", "0.2");
+    assert!(read_logger(Cursor::new(repeated), Path::new("x.csv"), &map(), &ReadOptions::default()).is_ok());
+    // ... with another value it is refused, on adjacent lines with both line numbers ...
+    let conflict = text.clone() + &line("PHOCT.Heave", "03.000", "9999");
+    let e = read_logger(Cursor::new(conflict.clone()), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:6: malformed line: channel `heave` already has a sample at") && e.contains("(line 5)"), "{e}");
+    // (skipped and counted with --skip-malformed, the first value kept) ...
+    let d = read_logger(Cursor::new(conflict), Path::new("x.csv"), &map(), &ReadOptions { skip_malformed: true, ..ReadOptions::default() }).unwrap();
+    assert_eq!((d.stats.skipped_malformed, d.channel("heave").unwrap().values()), (1, vec![0.1, 0.2, 0.3]));
+    assert!(d.stats.note().unwrap().starts_with("skipped 1 malformed lines (first x.csv:6: channel `heave`"), "{:?}", d.stats.note());
+    // ... and where they are apart, once sorted.
+    let apart = text + &line("PHOCT.Pitch", "05.000", "0.6") + &line("PHOCT.Heave", "02.000", "0.15");
+    let e = read_logger(Cursor::new(apart), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("channel `heave` has two samples at") && e.contains("0.1 and 0.15"), "{e}");
+    // A clean read has nothing to report.
+    let clean: String = base.iter().map(|(a, b, c)| line(a, b, c)).collect();
+    assert_eq!(read_logger(Cursor::new(clean), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap().stats.note(), None);
+}

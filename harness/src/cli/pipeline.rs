@@ -226,8 +226,8 @@ impl PipelineCommand {
             PipelineCommand::Preprocess { logger, channels, output, skip_malformed, filter } => {
                 let map = ChannelMap::load(&channels)?;
                 let data = read_logger_file(&logger, &map, &ReadOptions { skip_malformed, header_lines: 0 })?;
-                if data.stats.skipped_malformed > 0 {
-                    eprintln!("{}: skipped {} malformed lines", logger.display(), data.stats.skipped_malformed);
+                if let Some(note) = data.stats.note() {
+                    eprintln!("{}: {note}", logger.display());
                 }
                 let record = preprocess(&data, &filter.options()?).with_context(|| format!("preprocessing {}", logger.display()))?;
                 record.write_csv(&output)?;

@@ -69,6 +69,9 @@ pub struct Channel {
     pub samples: Vec<Sample>,
     /// Lines of this tag whose status was not accepted.
     pub rejected_status: usize,
+    /// The line of the last sample read (for messages).
+    #[serde(skip)]
+    last_line: usize,
 }
 
 impl Channel {
@@ -113,6 +116,24 @@ pub struct ReadStats {
     pub skipped_examples: Vec<SkippedLine>,
     /// Samples that came earlier than the channel's previous sample and were put in order.
     pub out_of_order: usize,
+    /// Where the first of them was (file, line).
+    pub first_out_of_order: Option<SkippedLine>,
+}
+
+impl ReadStats {
+    /// What a user should be told about the lines read (skipped malformed lines, samples
+    /// put in time order), `None` when there is nothing to say.
+    pub fn note(&self) -> Option<String> {
+        let mut parts = Vec::new();
+        if self.skipped_malformed > 0 {
+            let first = self.skipped_examples.first().map(|l| format!(" (first {}:{}: {})", l.path.display(), l.line, l.reason)).unwrap_or_default();
+            parts.push(format!("skipped {} malformed lines{first}", self.skipped_malformed));
+        }
+        if let Some(l) = &self.first_out_of_order {
+            parts.push(format!("{} samples came before their channel's previous one and were put in time order (first {}:{})", self.out_of_order, l.path.display(), l.line));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
 }
 
 /// The channels read from one or more logger files.
@@ -213,6 +234,8 @@ pub enum LoggerError {
     MissingChannels { files: String, missing: Vec<MissingChannel> },
     #[error("channel map {}: {reason}", path.display())]
     Map { path: PathBuf, reason: String },
+    #[error("{files}: channel `{channel}` has two samples at {time} with different values ({} and {} in SI units): two values for one instant", values.0, values.1)]
+    Conflict { files: String, channel: String, time: String, values: (f64, f64) },
     #[error("resampling channel `{channel}`: {source}")]
     Resample { channel: String, source: ResampleError },
 }
@@ -283,7 +306,7 @@ impl<'m> Reader<'m> {
         let channels = map
             .channels
             .iter()
-            .map(|spec| Channel { spec: spec.clone(), si_unit: spec.unit.si_symbol(), samples: Vec::new(), rejected_status: 0 })
+            .map(|spec| Channel { spec: spec.clone(), si_unit: spec.unit.si_symbol(), samples: Vec::new(), rejected_status: 0, last_line: 0 })
             .collect();
         Ok(Reader { map, options, by_tag, channels, stats: ReadStats::default() })
     }
@@ -314,7 +337,7 @@ impl<'m> Reader<'m> {
                         continue;
                     }
                     data_lines += 1;
-                    self.line(text)
+                    self.line(text, path, line_no)
                 }
                 Err(e) => {
                     data_lines += 1;
@@ -337,8 +360,9 @@ impl<'m> Reader<'m> {
         Ok(())
     }
 
-    /// Interprets one non-blank line; the error is the reason it is malformed.
-    fn line(&mut self, text: &str) -> Result<(), String> {
+    /// Interprets one non-blank line (`line_no` of `path`); the error is the reason it is
+    /// malformed.
+    fn line(&mut self, text: &str, path: &Path, line_no: usize) -> Result<(), String> {
         let fields = split_fields(text)?;
         if fields.len() != 4 {
             return Err(format!("expected 4 comma-separated fields (tag, \"time\", value, status), found {}", fields.len()));
@@ -367,10 +391,21 @@ impl<'m> Reader<'m> {
                 return Ok(());
             }
         }
-        if channel.samples.last().is_some_and(|s| s.time > time) {
-            self.stats.out_of_order += 1;
+        let value = channel.spec.to_si(raw);
+        if let Some(last) = channel.samples.last() {
+            // The same stamp logged twice with two values: which one holds is unknown.
+            if last.time == time && last.value != value {
+                return Err(format!("channel `{}` already has a sample at {time} with another value (line {}): two values for one instant", channel.spec.name, channel.last_line));
+            }
+            if last.time > time {
+                self.stats.out_of_order += 1;
+                if self.stats.first_out_of_order.is_none() {
+                    self.stats.first_out_of_order = Some(SkippedLine { path: path.to_path_buf(), line: line_no, reason: format!("channel `{}` at {time}, after {}", channel.spec.name, last.time) });
+                }
+            }
         }
-        channel.samples.push(Sample { time, value: channel.spec.to_si(raw), status });
+        channel.last_line = line_no;
+        channel.samples.push(Sample { time, value, status });
         self.stats.samples += 1;
         Ok(())
     }
@@ -388,6 +423,10 @@ impl<'m> Reader<'m> {
         if self.stats.out_of_order > 0 {
             for c in &mut self.channels {
                 c.samples.sort_by_key(|s| s.time);
+                // Out of order, a stamp logged twice need not have come on adjacent lines.
+                if let Some(w) = c.samples.windows(2).find(|w| w[0].time == w[1].time && w[0].value != w[1].value) {
+                    return Err(LoggerError::Conflict { files: files.to_string(), channel: c.spec.name.clone(), time: w[0].time.to_string(), values: (w[0].value, w[1].value) });
+                }
             }
         }
         let origin = self.channels.iter().filter_map(|c| c.samples.first().map(|s| s.time)).min();

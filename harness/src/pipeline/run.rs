@@ -57,15 +57,14 @@ impl InputSource {
     }
 
     /// Read (and for a logger export, preprocess) the record. Also returns a note on skipped
-    /// lines, when any were skipped.
+    /// lines and samples put in time order, when there were any.
     pub fn load(&self, options: &PreprocessOptions) -> Result<(MotionRecord, Option<String>)> {
         match self {
             InputSource::Motions(p) => Ok((MotionRecord::read_csv(p)?, None)),
             InputSource::Logger { path, channels, skip_malformed } => {
                 let map = ChannelMap::load(channels)?;
                 let data = read_logger_file(path, &map, &ReadOptions { skip_malformed: *skip_malformed, header_lines: 0 })?;
-                let note = (data.stats.skipped_malformed > 0)
-                    .then(|| format!("{}: skipped {} malformed lines", path.display(), data.stats.skipped_malformed));
+                let note = data.stats.note().map(|n| format!("{}: {n}", path.display()));
                 Ok((preprocess(&data, options).with_context(|| format!("preprocessing {}", path.display()))?, note))
             }
         }
