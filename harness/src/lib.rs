@@ -5,6 +5,7 @@
 pub mod cli;
 pub mod fmi;
 pub mod master;
+pub mod output;
 pub mod package;
 pub mod logger;
 pub mod signal;

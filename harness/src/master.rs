@@ -280,6 +280,10 @@ impl TimeTable {
             Some(dir) if !dir.as_os_str().is_empty() => dir,
             _ => Path::new("."),
         };
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            // Renaming onto a device (as root) or a directory would replace it.
+            return Err(write_error(std::io::Error::other("exists and is not a regular file")).into());
+        }
         let mut temp = tempfile::Builder::new().prefix(".hangoff-result-").suffix(".tmp").tempfile_in(dir).map_err(write_error)?;
         {
             let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file_mut()));
@@ -295,6 +299,12 @@ impl TimeTable {
             writer.flush().map_err(write_error)?;
         }
         temp.as_file().sync_all().map_err(write_error)?;
+        // A temporary file is private (0600); a result is an ordinary file.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            temp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(write_error)?;
+        }
         temp.persist(path).map_err(|e| write_error(e.error))?;
         Ok(())
     }

@@ -68,7 +68,12 @@ fn pierson_moskowitz_moments_match_closed_forms() {
     let spectrum = WaveSpectrum::pierson_moskowitz(hs, tp).unwrap();
     for (w1, w2) in [(0.2, 3.0), (0.3, 1.2), (0.05, 40.0)] {
         let t = unit_transfer(w1, w2, 20_000);
-        let st = t.statistics(&spectrum).unwrap()[0];
+        // The moments over part of the spectrum (a fifth of its variance lies outside
+        // [0.3, 1.2] rad/s, which `statistics` refuses as a sea state the table does not
+        // cover): the quadrature on its own.
+        let s: Vec<f64> = t.omega.iter().map(|&w| spectrum.density(w)).collect();
+        let grid_m0: f64 = s.iter().zip(&t.weight).map(|(s, w)| s * w).sum();
+        let st = t.statistics_with(0, &s, grid_m0, hs * hs / 16.0);
         let (y1, y2) = (b / w1.powi(4), b / w2.powi(4));
         let m0 = a / (4.0 * b) * ((-y2).exp() - (-y1).exp());
         let m2 = a / 4.0 * b.powf(-0.5) * PI.sqrt() * (erfc(y2.sqrt()) - erfc(y1.sqrt()));

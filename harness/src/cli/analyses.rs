@@ -35,6 +35,7 @@ use crate::pipeline::InputSource;
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use crate::report::WriteOptions;
 use crate::master::{InputTable, ResultTable};
+use crate::output::{write_atomic, Staged};
 use crate::seastate::{MotionSynthesis, RaoTable, SynthesisOptions, TabulatedSpectrum, WaveSpectrum};
 use crate::signal::filter::Band;
 use crate::signal::spectrum::SpectrumOptions;
@@ -411,10 +412,6 @@ fn kn(x: f64) -> f64 {
     x / 1e3
 }
 
-fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
-
 /// The default sample interval of realisations: Tz/40 of the force, within 0.02-0.5 s,
 /// and below the RAO table's Nyquist limit.
 fn default_dt(stats: &[ResponseStatistics], rao: &RaoTable) -> f64 {
@@ -494,6 +491,8 @@ impl AnalysesCommand {
                 } else {
                     None
                 };
+                // The table and the figure together, or neither.
+                let mut staged = Staged::new();
                 if let Some(path) = &csv {
                     let mut s = String::from("frequency_hz,output,input,magnitude,unit,phase_deg,real,imag\n");
                     for (f, v) in frf.frequencies_hz.iter().zip(&frf.values) {
@@ -504,11 +503,12 @@ impl AnalysesCommand {
                             }
                         }
                     }
-                    write_text(path, &s)?;
+                    staged.text(path, &s)?;
                 }
                 if let (Some(path), Some(i)) = (&plot, plot_index) {
-                    frf_plot(&frf, i, path, &format!("{}: frequency response of {}", setup.label(), plot_output))?;
+                    frf_plot(&frf, i, &staged.path_for(path)?, &format!("{}: frequency response of {}", setup.label(), plot_output))?;
                 }
+                staged.commit()?;
                 if json {
                     let v = json!({
                         "model": setup.label(),
@@ -636,7 +636,7 @@ impl AnalysesCommand {
                     for (k, w) in t.omega.iter().enumerate() {
                         s.push_str(&format!("{w},{},{:e},{:e}\n", w / (2.0 * std::f64::consts::PI), spectrum.density(*w), s_f[k]));
                     }
-                    write_text(path, &s)?;
+                    write_atomic(path, &s)?;
                 }
                 if json {
                     let v = json!({
@@ -800,10 +800,12 @@ impl AnalysesCommand {
                 if let Some(b) = &bar {
                     b.finish_and_clear();
                 }
-                write_text(&csv, &table.to_csv(acceptable))?;
+                let mut staged = Staged::new();
+                staged.text(&csv, &table.to_csv(acceptable))?;
                 if let Some(p) = &plot {
-                    operability_plot(&table, acceptable, p, &format!("P({output} < {threshold} kN in {duration} h), {}, JONSWAP gamma {gamma}", setup.label()))?;
+                    operability_plot(&table, acceptable, &staged.path_for(p)?, &format!("P({output} < {threshold} kN in {duration} h), {}, JONSWAP gamma {gamma}", setup.label()))?;
                 }
+                staged.commit()?;
                 println!("operability of {}: {output} below {threshold} kN in {duration} h, JONSWAP gamma {gamma}, RAOs {}", setup.label(), rao.source.display());
                 println!("  {} sea states written to {}", hs.n * tp.n, csv.display());
                 if let Some(n) = &table.note {

@@ -39,6 +39,7 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
 use crate::logger::Timestamp;
+use crate::output::{write_atomic, Staged};
 use crate::seastate::rao::RaoTable;
 use crate::seastate::rao_example::audacia_example_csv;
 use crate::seastate::spectrum::{TabulatedSpectrum, WaveSpectrum};
@@ -358,25 +359,6 @@ fn format_stamp(start_s: i64, ms: i64) -> String {
     Timestamp::from_nanos((start_s * 1000 + ms) * 1_000_000).to_string()
 }
 
-/// Write `text` to `path` through a temporary file in the same directory, renamed into
-/// place, so a failed run leaves no half-written file.
-fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).with_context(|| format!("{}: cannot create a file beside it", path.display()))?;
-    std::io::Write::write_all(&mut tmp, text.as_bytes()).with_context(|| format!("{}: writing", path.display()))?;
-    // A temporary file is private (0600); the result is an ordinary file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).with_context(|| format!("{}: setting permissions", path.display()))?;
-    }
-    tmp.persist(path).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.error))?;
-    Ok(())
-}
-
 /// The default channel-map path: `x.csv` -> `x.channels.toml`.
 pub fn default_channel_map(output: &Path) -> PathBuf {
     output.with_extension("channels.toml")
@@ -428,11 +410,15 @@ impl SynthCommand {
     pub fn run(self) -> anyhow::Result<()> {
         if let Some(plan) = self.plan()? {
             let result = synthesize(&plan.config)?;
-            write_atomic(&plan.output, &result.logger_csv)?;
-            write_atomic(&plan.channel_map, &result.channel_map)?;
+            // All three or none: a logger export without its channel map (or truth) that
+            // looks complete is worse than no output.
+            let mut staged = Staged::new();
+            staged.text(&plan.output, &result.logger_csv)?;
+            staged.text(&plan.channel_map, &result.channel_map)?;
             if let Some(t) = &plan.truth {
-                write_atomic(t, &result.truth_csv)?;
+                staged.text(t, &result.truth_csv)?;
             }
+            staged.commit()?;
             for ch in &result.channels {
                 eprintln!("{:<14} {:>6} lines, {:>5} unchanged samples not logged ({})", ch.name, ch.lines, ch.gaps, ch.tag);
             }

@@ -1,0 +1,83 @@
+//! Writing a command's result files: each is written to a temporary file beside its target
+//! and renamed into place, all of a command's files together once every one of them is
+//! written, so that a failure (a missing directory for the last file, a figure that cannot
+//! be drawn) leaves none of them behind looking complete.
+//!
+//! Rules every result file follows:
+//! - an existing target that is not a regular file (a directory, `/dev/null`, a device) is
+//!   refused: renaming onto it would replace the device node when run as root;
+//! - a result file is an ordinary file, readable by others (0644 on Unix: a temporary file
+//!   starts private).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context, Result};
+use tempfile::TempPath;
+
+/// Result files staged beside their targets, moved into place by [`Staged::commit`];
+/// dropped uncommitted, the temporary files are removed.
+#[derive(Default)]
+pub struct Staged {
+    files: Vec<(TempPath, PathBuf)>,
+}
+
+impl Staged {
+    pub fn new() -> Self {
+        Staged::default()
+    }
+
+    /// A temporary path beside `target`, with its extension (a figure's format follows
+    /// it), for the caller to write the file's content to. Fails now when the target's
+    /// directory does not exist or cannot be written, or the target is not a regular file.
+    pub fn path_for(&mut self, target: &Path) -> Result<PathBuf> {
+        check_target(target)?;
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let suffix = target.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+        let file = tempfile::Builder::new()
+            .prefix(".hangoff-")
+            .suffix(&suffix)
+            .tempfile_in(dir)
+            .with_context(|| format!("{}: cannot create a file beside it", target.display()))?;
+        let path = file.into_temp_path();
+        let staged = path.to_path_buf();
+        self.files.push((path, target.to_path_buf()));
+        Ok(staged)
+    }
+
+    /// Stage `text` as the content of `target`.
+    pub fn text(&mut self, target: &Path, text: &str) -> Result<()> {
+        let path = self.path_for(target)?;
+        std::fs::write(&path, text).with_context(|| format!("{}: writing", target.display()))
+    }
+
+    /// Move every staged file into place, in the order staged.
+    pub fn commit(self) -> Result<()> {
+        for (path, target) in self.files {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).with_context(|| format!("{}: setting permissions", target.display()))?;
+            }
+            path.persist(&target).map_err(|e| anyhow!("{}: {}", target.display(), e.error))?;
+        }
+        Ok(())
+    }
+}
+
+/// Write one result file atomically ([`Staged`] with one file).
+pub fn write_atomic(target: &Path, text: &str) -> Result<()> {
+    let mut staged = Staged::new();
+    staged.text(target, text)?;
+    staged.commit()
+}
+
+/// Refuse a target that exists and is not a regular file.
+pub fn check_target(target: &Path) -> Result<()> {
+    match std::fs::metadata(target) {
+        Ok(m) if !m.is_file() => bail!("{}: exists and is not a regular file; a result is written only to a new or an ordinary file", target.display()),
+        _ => Ok(()),
+    }
+}
