@@ -171,7 +171,10 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     let trace = write(dir.path(), "trace.csv", &f);
     let (ok, out, err) = hangoff(&["uplift-trace", &trace, "--threshold", "950", "--segments", "5"]);
     assert!(ok, "{err}");
-    assert!(out.contains("counted down-crossings below 950 kN: 100"), "{out}");
+    assert!(out.contains("counted down-crossings below 950 kN: 100") && out.contains("band-passed 0.04-0.2 Hz first (mean kept)"), "{out}");
+    let (ok, out, err) = hangoff(&["uplift-trace", &trace, "--threshold", "950", "--segments", "5", "--band", "none"]);
+    assert!(ok && out.contains("as recorded (--band none)") && out.contains("below 950 kN: 100"), "{err}");
+    fails_with(&["uplift-trace", &trace, "--threshold", "950", "--band", "0.3:0.1"], "--band '0.3:0.1': need 0 <= low < high");
     let (ok, out, err) = hangoff(&["force-spectrum", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "2", "--tp", "9", "--check-hours", "0.5"]);
     assert!(ok, "{err}");
     assert!(out.contains("standard deviation") && out.contains("check: 0.5 h synthesised"), "{out}");

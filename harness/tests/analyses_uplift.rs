@@ -5,6 +5,7 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
+use hangoff::signal::filter::FilterOptions;
 use hangoff::analyses::montecarlo::{monte_carlo, realisation, McMethod, McOptions};
 use hangoff::analyses::response::{GridOptions, WaveTransfer};
 use hangoff::analyses::stats::{clopper_pearson_interval, count_down_crossings, erfc, falls_below, normal_cdf, normal_quantile, wilson_interval};
@@ -221,7 +222,7 @@ fn trace_uplift_counts_and_estimates() {
     let n = 4000; // 1000 s, 100 periods, a whole number of periods per segment
     let values: Vec<f64> = (0..n).map(|i| mean + a * (2.0 * PI * f * i as f64 * dt).sin()).collect();
     let trace = Trace::new(0.0, dt, values.clone());
-    let r = trace_uplift("total_force", &trace, mean - 0.5 * a, Some(3600.0), &SpectrumOptions { segments: 5, ..SpectrumOptions::default() }).unwrap();
+    let r = trace_uplift("total_force", &trace, mean - 0.5 * a, Some(3600.0), &SpectrumOptions { segments: 5, ..SpectrumOptions::default() }, None).unwrap();
     assert_eq!(r.down_crossings, 100);
     assert_eq!(count_down_crossings(&values, mean - 0.5 * a), 100);
     assert!((r.m0 - a * a / 2.0).abs() < 1e-9 * r.m0, "{}", r.m0);
@@ -233,6 +234,24 @@ fn trace_uplift_counts_and_estimates() {
     let first = r.first_below_s.unwrap();
     // sin(2 pi f t) < -0.5 first at t = 7/12 period = 5.833 s; the first sample after it.
     assert!((first - 6.0).abs() < 1e-9, "{first}");
+    // Noise outside the wave band (a 0.4 Hz ripple, whole periods in the record and in
+    // each segment): as recorded, m0 = (a^2 + b^2)/2 and the crossings rate sqrt(m2/m0)/2 pi
+    // carry it; band-passed to the thesis's 0.04-0.2 Hz, only the wave is left, with the
+    // sinusoid's figures above.
+    let b = 0.6 * a;
+    let noisy: Vec<f64> = values.iter().enumerate().map(|(i, v)| v + b * (2.0 * PI * 0.4 * i as f64 * dt).sin()).collect();
+    let noisy = Trace::new(0.0, dt, noisy);
+    let seg = SpectrumOptions { segments: 5, ..SpectrumOptions::default() };
+    let raw = trace_uplift("total_force", &noisy, mean - 0.5 * a, None, &seg, None).unwrap();
+    assert!((raw.m0 - (a * a + b * b) / 2.0).abs() < 1e-9 * raw.m0, "{}", raw.m0);
+    let rate = ((f * f * a * a + 0.16 * b * b) / (a * a + b * b)).sqrt();
+    assert!((raw.estimate.zero_crossing_rate - rate).abs() < 1e-9, "{} vs {rate}", raw.estimate.zero_crossing_rate);
+    assert!(raw.down_crossings > 100, "the ripple adds crossings: {}", raw.down_crossings);
+    let band = FilterOptions::default();
+    let clean = trace_uplift("total_force", &noisy, mean - 0.5 * a, None, &seg, Some(&band)).unwrap();
+    assert!((clean.m0 - a * a / 2.0).abs() < 1e-9 * clean.m0, "{}", clean.m0);
+    assert!((clean.mean - mean).abs() < 1e-6 * mean && (clean.estimate.zero_crossing_rate - f).abs() < 1e-9);
+    assert_eq!((clean.down_crossings, clean.band_hz), (100, Some((0.04, 0.2))));
     // Parabolic refinement finds a dip between samples.
     assert!(!falls_below(&[2.0, 0.2, 0.2, 2.0], 0.1, false));
     assert!(falls_below(&[3.0, 1.0, 1.2], 0.9, true) == (1.0 - (1.2f64 - 3.0).powi(2) / (8.0 * (3.0 - 2.0 + 1.2)) < 0.9));

@@ -33,6 +33,7 @@ use serde::Serialize;
 
 use super::stats::{count_down_crossings, normal_cdf};
 use super::{AnalysisError, Result};
+use crate::signal::filter::{band_pass, FilterOptions};
 use crate::signal::spectrum::{energy_spectrum, SpectrumOptions};
 use crate::signal::Trace;
 
@@ -158,13 +159,16 @@ pub struct TraceUplift {
     /// Sample interval [s] and record length N dt [s].
     pub dt_s: f64,
     pub record_s: f64,
+    /// The band the trace was passed through first [Hz], if any.
+    pub band_hz: Option<(f64, f64)>,
     /// Mean of the samples [N].
     pub mean: f64,
     /// Moments of the trace's energy spectrum (signal::spectrum, in hertz: m0 [N^2],
     /// m2 [N^2 Hz^2]).
     pub m0: f64,
     pub m2_hz: f64,
-    /// Down-crossings of the threshold counted in the samples.
+    /// Down-crossings of the threshold counted in the samples (band-passed, when a band
+    /// was given).
     pub down_crossings: usize,
     /// Time of the first sample below the threshold [s from the trace start], if any.
     pub first_below_s: Option<f64>,
@@ -178,8 +182,23 @@ pub struct TraceUplift {
 /// Count the threshold down-crossings of `trace` and estimate the uplift probability over
 /// `duration_s` (default: the record length) from the trace's own mean and spectral
 /// moments (energy spectrum with `spectrum` options: thesis 5.3.3, 6 segments by default).
-pub fn trace_uplift(name: &str, trace: &Trace, threshold: f64, duration_s: Option<f64>, spectrum: &SpectrumOptions) -> Result<TraceUplift> {
+///
+/// With `band`, the trace is band-passed first with its mean kept (`keep_mean` is set), as
+/// thesis eq. 5.2 defines the spectrum on filtered values: a logged trace holds noise
+/// outside the wave band that raises m0 and, weighted by f^2, m2, and chatters across the
+/// threshold. With the thesis's own figures (std 311 kN raw, 268 kN filtered, threshold at
+/// the measured minimum) that noise takes the 3-hour probability from 0.13 to 0.75-0.97.
+/// `None` for a trace that is filtered already (a prediction of the pipeline).
+pub fn trace_uplift(name: &str, trace: &Trace, threshold: f64, duration_s: Option<f64>, spectrum: &SpectrumOptions, band: Option<&FilterOptions>) -> Result<TraceUplift> {
     trace.validate()?;
+    let filtered;
+    let trace = match band {
+        Some(options) => {
+            filtered = band_pass(trace, &FilterOptions { keep_mean: true, ..*options })?;
+            &filtered
+        }
+        None => trace,
+    };
     let es = energy_spectrum(trace, spectrum)?;
     let (m0, m2_hz) = (es.m0(), es.moment(2));
     let mean = trace.mean();
@@ -191,6 +210,7 @@ pub fn trace_uplift(name: &str, trace: &Trace, threshold: f64, duration_s: Optio
         samples: trace.len(),
         dt_s: trace.dt,
         record_s: record,
+        band_hz: band.map(|b| (b.band.low_hz, b.band.high_hz)),
         mean,
         m0,
         m2_hz,

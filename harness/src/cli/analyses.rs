@@ -37,7 +37,7 @@ use crate::report::WriteOptions;
 use crate::master::{InputTable, ResultTable};
 use crate::output::{write_atomic, Staged};
 use crate::seastate::{MotionSynthesis, RaoTable, SynthesisOptions, TabulatedSpectrum, WaveSpectrum};
-use crate::signal::filter::Band;
+use crate::signal::filter::{Band, FilterOptions};
 use crate::signal::spectrum::SpectrumOptions;
 use crate::signal::Trace;
 
@@ -202,6 +202,11 @@ pub enum AnalysesCommand {
         /// Segments averaged in the energy spectrum (thesis: 6).
         #[arg(long, default_value_t = 6)]
         segments: usize,
+        /// Band-pass the trace first, `low:high` [Hz] (mean kept), or `none` for a trace
+        /// that is filtered already. The thesis's band by default: its spectrum is of
+        /// filtered values (eq. 5.2), and noise outside the band inflates the estimate.
+        #[arg(long, default_value = "0.04:0.2")]
+        band: String,
         #[arg(long)]
         json: bool,
     },
@@ -750,7 +755,11 @@ impl AnalysesCommand {
                     println!("    rms standard deviation of the realisations {:.3} kN{}{}", kn(m.mean_variance.sqrt()), if stats.len() == 1 { format!(" (spectral {:.3} kN)", kn(stats[0].std)) } else { String::new() }, if m.warm_up_s > 0.0 { format!("; each after a {:.1} s warm-up", m.warm_up_s) } else { String::new() });
                 }
             }
-            AnalysesCommand::UpliftTrace { trace, column, threshold, duration, segments, json } => {
+            AnalysesCommand::UpliftTrace { trace, column, threshold, duration, segments, band, json } => {
+                let band = match band.as_str() {
+                    "none" => None,
+                    text => Some(FilterOptions { band: parse_band(text, "--band")?, ..FilterOptions::default() }),
+                };
                 let table = ResultTable::read_csv(&trace)?;
                 let values = table.column(&column).with_context(|| format!("{}: no column '{column}' (columns: {})", trace.display(), table.names().join(", ")))?.to_vec();
                 let dt = crate::analyses::timedomain::uniform_interval(table.time(), &trace.display().to_string())?;
@@ -760,12 +769,17 @@ impl AnalysesCommand {
                         bail!("--duration {d}: must be a positive number of hours");
                     }
                 }
-                let r = trace_uplift(&column, &tr, threshold * 1e3, duration.map(|h| h * 3600.0), &SpectrumOptions { segments, ..SpectrumOptions::default() })?;
+                let r = trace_uplift(&column, &tr, threshold * 1e3, duration.map(|h| h * 3600.0), &SpectrumOptions { segments, ..SpectrumOptions::default() }, band.as_ref())
+                    .with_context(|| format!("{}: column {column}", trace.display()))?;
                 if json {
                     println!("{}", serde_json::to_string_pretty(&r)?);
                     return Ok(());
                 }
                 println!("threshold down-crossings of {} in {} ({} samples, dt {} s, {:.3} h)", column, trace.display(), r.samples, r.dt_s, r.record_s / 3600.0);
+                match &band {
+                    Some(b) => println!("  band-passed {}-{} Hz first (mean kept)", b.band.low_hz, b.band.high_hz),
+                    None => println!("  as recorded (--band none)"),
+                }
                 println!("  counted down-crossings below {threshold} kN: {}", r.down_crossings);
                 match r.first_below_s {
                     Some(t) => println!("  first sample below the threshold at {t:.3} s"),
