@@ -207,3 +207,57 @@ fn a_command_that_fails_on_one_output_leaves_none_of_them() {
         assert_eq!(std::fs::metadata(at("f.csv")).unwrap().permissions().mode() & 0o777, 0o644);
     }
 }
+
+#[test]
+fn missing_derivatives_are_taken_band_passed_by_default() {
+    use hangoff::analyses::timedomain::{Derivatives, MotionRecord};
+    use hangoff::master::TimeTable;
+    use hangoff::signal::filter::Band;
+    // Pitch only: three wave components over a record that is not a whole number of their
+    // periods (as a logged one never is), rounded to the 0.01 degree resolution of the
+    // thesis's motion sensor (table 5.1).
+    let n = 2048;
+    let comps = [(0.004, 0.0977, 0.3), (0.007, 0.0871, 1.1), (0.003, 0.1463, 2.0)]; // (rad, Hz, phase)
+    let step = 0.01f64.to_radians();
+    let exact = |t: f64| -> (f64, f64) {
+        comps.iter().fold((0.0, 0.0), |(p, a), &(amp, f, ph)| {
+            let w = 2.0 * std::f64::consts::PI * f;
+            (p + amp * (w * t + ph).sin(), a - amp * w * w * (w * t + ph).sin())
+        })
+    };
+    let time: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let pitch: Vec<f64> = time.iter().map(|&t| (exact(t).0 / step).round() * step).collect();
+    let zeros = vec![0.0; n];
+    let table = TimeTable::from_columns(time.clone(), vec![("surge", zeros.clone()), ("heave", zeros), ("pitch", pitch)]).unwrap();
+    // The acceleration's rms error over the middle of the record, relative to its rms.
+    let error = |d: Derivatives| {
+        let r = MotionRecord::from_table(&table, d).unwrap();
+        let mid = n / 10..n - n / 10;
+        let e: f64 = mid.clone().map(|i| (r.inputs[i][8] - exact(time[i]).1).powi(2)).sum();
+        let a: f64 = mid.map(|i| exact(time[i]).1.powi(2)).sum();
+        (e / a).sqrt()
+    };
+    let (filtered, unfiltered) = (error(Derivatives::BandPassed(Band::default())), error(Derivatives::Spectral));
+    // Unfiltered, the rounding noise is amplified by (2 pi f)^2 up to the Nyquist frequency
+    // and the record's end jump rings through the whole record.
+    assert!(filtered < 0.03 && unfiltered > 2.0 * filtered, "rms error band-passed {filtered}, unfiltered {unfiltered}");
+
+    // The commands take missing derivatives band-passed unless told `--band none`.
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("time,surge,heave,pitch\n");
+    for (t, p) in time.iter().zip(table.column("pitch").unwrap()) {
+        text.push_str(&format!("{t},0,0,{p}\n"));
+    }
+    let bare = write(dir.path(), "bare.csv", &text);
+    let a = audacia();
+    let run = |extra: &[&str]| -> String {
+        let mut args = vec!["sensitivity", a.as_str(), bare.as_str(), "--set", "base", "--skip", "200", "--json"];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = hangoff(&args);
+        assert!(ok, "{err}");
+        out
+    };
+    let default = run(&[]);
+    assert_eq!(default, run(&["--band", "0.04:0.2"]));
+    assert_ne!(default, run(&["--band", "none"]));
+}

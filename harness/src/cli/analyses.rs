@@ -268,7 +268,8 @@ pub enum AnalysesCommand {
         skip: f64,
         #[arg(long, default_value_t = 400)]
         max_evaluations: usize,
-        /// Derive missing velocities/accelerations band-passed in low:high Hz instead of unfiltered.
+        /// How missing velocities/accelerations are derived: band-passed in `low:high` Hz
+        /// (default, when any is missing: the thesis's 0.04:0.2), or `none` (unfiltered).
         #[arg(long)]
         band: Option<String>,
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
@@ -297,6 +298,10 @@ pub enum AnalysesCommand {
         /// Seconds of a motion record left out (start-up).
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
+        /// How missing velocities/accelerations of a motion record are derived, as for
+        /// `calibrate --band`.
+        #[arg(long)]
+        band: Option<String>,
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
         #[arg(long, default_value = "band-limited")]
         hold: String,
@@ -382,6 +387,21 @@ pub enum AnalysesCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// How a motion record's missing velocities and accelerations are derived (`--band`):
+/// band-passed in the given band, or the thesis's 0.04-0.2 Hz when none is given and any
+/// is missing (thesis 5.4 differentiates after filtering: unfiltered, the record's end
+/// jump rings through the derivatives and the logger's resolution noise is amplified by
+/// (2 pi f)^2), or unfiltered with `none`. A record with all nine columns is used as it is
+/// unless a band is given.
+fn derivatives_for(table: &InputTable, band: Option<&str>) -> anyhow::Result<Derivatives> {
+    Ok(match band {
+        Some("none") => Derivatives::Spectral,
+        Some(text) => Derivatives::BandPassed(parse_band(text, "--band")?),
+        None if hangoff_linear::INPUT_NAMES.iter().all(|n| table.column(n).is_some()) => Derivatives::Spectral,
+        None => Derivatives::BandPassed(Band::default()),
+    })
 }
 
 fn parse_band(text: &str, option: &str) -> anyhow::Result<Band> {
@@ -837,11 +857,7 @@ impl AnalysesCommand {
                 let b = (lo.trim().parse::<f64>().context("--bounds low")?, hi.trim().parse::<f64>().context("--bounds high")?);
                 let items = parse_fit(&setup, &fit, b)?;
                 let table = InputTable::read_csv(&data)?;
-                let derivatives = match &band {
-                    Some(t) => Derivatives::BandPassed(parse_band(t, "--band")?),
-                    None => Derivatives::Spectral,
-                };
-                let motions = MotionRecord::from_table(&table, derivatives)?;
+                let motions = MotionRecord::from_table(&table, derivatives_for(&table, band.as_deref())?)?;
                 let m = table
                     .column(&measured)
                     .with_context(|| format!("{}: no measured column '{measured}' (columns: {})", data.display(), table.names().join(", ")))?
@@ -879,7 +895,7 @@ impl AnalysesCommand {
                 println!("  review before: {}", f(&r.review_before));
                 println!("  review after:  {}", f(&r.review_after));
             }
-            AnalysesCommand::Sensitivity { reeving, motions, set, sea, fraction, output, sheave, skip, hold, json } => {
+            AnalysesCommand::Sensitivity { reeving, motions, set, sea, fraction, output, sheave, skip, band, hold, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let sheave = match sheave {
                     Some(s) => s,
@@ -891,7 +907,8 @@ impl AnalysesCommand {
                     (Some(_), true) => bail!("give either a motion record or a sea state (--rao, --hs, --tp), not both"),
                     (None, false) => bail!("sensitivity needs a motion record (CSV) or a sea state (--rao, --hs, --tp)"),
                     (Some(p), false) => {
-                        record = MotionRecord::read_csv(p, Derivatives::Spectral)?;
+                        let table = InputTable::read_csv(p)?;
+                        record = MotionRecord::from_table(&table, derivatives_for(&table, band.as_deref())?)?;
                         Excitation::Record { motions: &record, skip_s: skip, hold: InputHold::parse(&hold)? }
                     }
                     (None, true) => {
