@@ -173,14 +173,21 @@ fn natural_frequencies_and_research_question_figures() {
     let phi = get("phi", "pitch");
     assert!((phi.static_gain - 1.0).abs() < 1e-3, "{}", phi.static_gain);
     // The dynamic amplification against the quasi-static response: close to 1 + (f/f1)^2
-    // in the wave band, and near 1/(2 zeta) ~ 4 at the first mode.
+    // in the wave band, and 1/(2 zeta) at the first mode.
     let tf = get("total_force", "heave");
     let f1 = frf.modes[0].frequency_hz;
     let band = 1.0 / (1.0 - (0.2 / f1).powi(2));
     assert!((tf.wave_band_daf - band).abs() < 0.01, "{} vs {band}", tf.wave_band_daf);
     assert!((tf.wave_band_daf_hz - 0.2).abs() < 1e-9);
-    assert!((3.0..6.0).contains(&tf.first_mode_daf), "{}", tf.first_mode_daf);
-    assert!((tf.peak_daf_hz - f1).abs() < 0.1, "{} vs {f1}", tf.peak_daf_hz);
+    // The one-DOF oscillator's figures with zeta = 0.12: 1/(2 zeta) at f1, and the peak
+    // 1/(2 zeta sqrt(1 - zeta^2)) at f1 sqrt(1 - 2 zeta^2) (on the 0.01 Hz grid). The sheave
+    // modes far above add 0.3 % (measured 4.179 against 4.167): within 1 %.
+    let zeta = frf.modes[0].damping_ratio;
+    let at_f1 = 1.0 / (2.0 * zeta);
+    assert!((tf.first_mode_daf - at_f1).abs() < 0.01 * at_f1, "{} vs {at_f1}", tf.first_mode_daf);
+    let (peak, peak_hz) = (at_f1 / (1.0 - zeta * zeta).sqrt(), f1 * (1.0 - 2.0 * zeta * zeta).sqrt());
+    assert!((tf.peak_daf - peak).abs() < 0.01 * peak, "{} vs {peak}", tf.peak_daf);
+    assert!((tf.peak_daf_hz - peak_hz).abs() <= 0.0051, "{} vs {peak_hz} Hz", tf.peak_daf_hz);
     // The quasi-static transfer at 0 Hz is the static gain.
     let qs = quasi_static_transfer_at(&model, 0.0).unwrap();
     assert!((qs[4][2] - frf.static_gain[4][2]).norm() <= 1e-9 * frf.static_gain[4][2].norm());

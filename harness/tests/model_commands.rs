@@ -70,16 +70,38 @@ fn modes_prints_the_calibrated_frequencies() {
     let base = first("base");
     let adjusted = first("adjusted");
     assert_eq!(base.len(), 45);
-    // docs/audacia.md: as close to the thesis's 0.35 Hz / 1.9 Hz as this model allows, and
-    // modes 2-5 at the thesis's 1.15-1.20 Hz.
-    assert!((base[0] - 0.293).abs() < 0.002, "{}", base[0]);
-    assert!((adjusted[0] - 1.573).abs() < 0.005, "{}", adjusted[0]);
+    // The stinger mode by hand (docs/audacia.md), from vessels/audacia.toml's values: with
+    // the sheaves free, cable n is a spring 100 / (1/K3_n + 10/K2 + 1/K1) on its ten parts
+    // at the lever c = 24.7816 m (the hinge A's distance from the line B-C), and gravity
+    // adds -g sum m r_z; the inertia about A is the three rods' m (d^2 + L^2/12) and the
+    // masses at B (lower block, rope, 20 bottom sheaves) m r_B^2: 3.0604e9 kg m^2.
+    let (c, inertia, gravity) = (24.7816_f64, 3.060_377e9, 6.98991e7);
+    let f_hand = |k1: f64, k2: f64, k3: [f64; 4]| {
+        let k_c: f64 = k3.iter().map(|k| 100.0 / (1.0 / k + 10.0 / k2 + 1.0 / k1)).sum();
+        ((k_c * c * c + gravity) / inertia).sqrt() / (2.0 * std::f64::consts::PI)
+    };
+    let hand_base = f_hand(1.21e6, 5.9e5, [1.53e5, 1.84e5, 1.61e5, 1.94e5]);
+    let hand_adjusted = f_hand(3.52e7, 1.71e7, [4.44e6, 5.34e6, 4.68e6, 5.64e6]);
+    // The sheaves' spin inertia, geared up by the rope, lowers both by 0.5 % (the hand
+    // figures leave it out), and in the same proportion: the ratio is the stiffness sets'.
+    for (f, hand) in [(base[0], hand_base), (adjusted[0], hand_adjusted)] {
+        assert!(f < hand && hand - f < 0.01 * hand, "first mode {f} Hz, by hand {hand} Hz");
+    }
+    let ratio = adjusted[0] / base[0];
+    assert!((ratio - hand_adjusted / hand_base).abs() < 1e-3 * ratio, "{ratio} vs {}", hand_adjusted / hand_base);
+    // And below the bound that holds for any geometry with the static force F = 1.892e7 N
+    // and the stinger's masses (sections, lower block, rope, 20 bottom sheaves: 1.04614e6
+    // kg): sqrt(k_c (g/F)^2 sum m) / 2 pi = 0.348 Hz for base.
+    let k_c_base: f64 = [1.53e5, 1.84e5, 1.61e5, 1.94e5].iter().map(|k| 100.0 / (1.0 / k + 10.0 / 5.9e5 + 1.0 / 1.21e6)).sum();
+    let bound = (k_c_base * (9.81 / 1.892e7_f64).powi(2) * 1.04614e6).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!(base[0] < bound && (bound - 0.348).abs() < 1e-3, "{} vs the bound {bound}", base[0]);
+    // Modes 2-5 at the thesis's 1.15-1.20 Hz (docs/audacia.md).
     for f in &base[1..5] {
         assert!((1.15 - 5e-4..=1.20 + 5e-4).contains(f), "mode at {f} Hz");
     }
     // The table form prints the same first frequency.
     let (ok, out, _) = hangoff(&["modes", path.to_str().unwrap(), "--set", "base"]);
-    assert!(ok && out.contains("0.2930"), "{out}");
+    assert!(ok && out.contains(&format!("{:.4}", base[0])), "{out}");
 }
 
 #[test]
