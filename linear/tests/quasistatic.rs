@@ -383,7 +383,9 @@ fn quasi_static_sheaves_agree_with_the_full_switching_model() {
         assert!((f - q).abs() < 0.02 * 7.0, "slack at {f} s (full) vs {q} s");
     }
     assert!(dphi < 0.05 * phi_range, "stinger motion differs by {dphi:e} of {phi_range:e} rad");
-    assert!((peak_full - peak_qs).abs() < 0.25 * peak_full, "peaks {peak_full} vs {peak_qs}");
+    // The snap peaks differed by 4.6 % (8.61 against 8.21 MN, docs/hybrid.md): twice that
+    // is the most the sheaves' own vibration may add.
+    assert!((peak_full - peak_qs).abs() < 0.10 * peak_full, "peaks {peak_full} vs {peak_qs}");
 }
 
 #[test]
