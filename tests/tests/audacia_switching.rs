@@ -72,11 +72,18 @@ fn run(reeving: &Reeving, set: &str, time_tolerance: f64) -> Run {
     let sea = sea(1.0);
     let options = HybridOptions { slack: true, friction: true, time_tolerance, ..Default::default() };
     let limit = options.max_events_per_step;
-    let mut p = at_rest(&linear_model(reeving, Some(set), None), options, &sea);
+    let model = linear_model(reeving, Some(set), None);
+    let mut p = at_rest(&model, options, &sea);
     let mut r = Run { slack: 0, sticks: 0, slips: 0, most: 0, limit, peak: 0.0 };
+    // Coulomb's law at every communication point, where switches are located exactly (with
+    // the largest tolerance it holds only to the guards' motion over 10 ms: see below).
+    let exact = time_tolerance == HybridOptions::default().time_tolerance;
     for i in 0..3 * 3600 {
-        let (a, du, _) = second(&sea, i);
+        let (a, du, b) = second(&sea, i);
         p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("{set}, tolerance {time_tolerance} s, step from {i} s: {e}"));
+        if exact {
+            obeys_coulomb(&model, &p, &b, &format!("{set}, {} s", i + 1));
+        }
         let ev = p.last_events();
         r.most = r.most.max(ev.len());
         r.slack += ev.iter().filter(|e| matches!(e.kind, EventKind::Slack(0))).count();
