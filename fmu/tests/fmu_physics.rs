@@ -144,12 +144,20 @@ fn free_vibration_from_1_1_times_the_static_state_decays_to_it() {
                 last = dev;
             }
         }
-        // Underdamped (modal, 5 %): phi swings through its equilibrium (thesis figure 7.10),
-        // then settles. The base case's viscous D2 overdamps the stinger DOF.
-        assert!(
-            damping_name == "viscous" || crossings >= 4,
-            "{damping_name}: phi crossed its equilibrium {crossings} times in 20 s"
-        );
+        // Underdamped (modal, 5 %): phi swings through its equilibrium (thesis figure 7.10)
+        // twice per period of the first mode's damped frequency f1 sqrt(1 - zeta^2), give
+        // or take the one the start may add or the end cut off; then it settles. The base
+        // case's viscous D2 overdamps the stinger DOF.
+        if damping_name == "modal" {
+            let model = d.m.linear_model().unwrap();
+            let m = hangoff_linear::modes::modes(&model.mass, &model.stiffness).unwrap();
+            let f_d = m.frequencies_hz()[0] * (1.0f64 - 0.05 * 0.05).sqrt();
+            let expected = 2.0 * f_d * 20.0;
+            assert!(
+                (crossings as f64 - expected).abs() <= 1.0,
+                "{damping_name}: phi crossed its equilibrium {crossings} times in 20 s, {expected:.1} expected"
+            );
+        }
         let (q, qd) = d.m.state().unwrap();
         let dev = (&q - &q_s).amax() / q_s.amax();
         assert!(
@@ -161,22 +169,26 @@ fn free_vibration_from_1_1_times_the_static_state_decays_to_it() {
             "velocities have not died out"
         );
     }
-    // Without damping the swing does not decay.
+    // Without damping the swing does not decay: the exact propagator keeps the energy about
+    // the equilibrium, 1/2 qd' M qd + 1/2 dq' K dq with dq = q - q_s, at its start value
+    // 1/2 (0.1 q_s)' K (0.1 q_s), to rounding, over 200 s (20 000 steps).
     let mut d = Direct::new(damping("none"), 2, &[]);
     let (q_s, _) = d.m.state().unwrap();
     d.m.set_state(&(&q_s * 1.1), &DVector::zeros(q_s.len()))
         .unwrap();
-    let mut late_max: f64 = 0.0;
-    for k in 0..20_000 {
+    let model = d.m.linear_model().unwrap().clone();
+    let energy = |q: &DVector<f64>, qd: &DVector<f64>| {
+        let dq = q - &q_s;
+        0.5 * qd.dot(&(&model.mass * qd)) + 0.5 * dq.dot(&(&model.stiffness * &dq))
+    };
+    let e0 = energy(&(&q_s * 1.1), &DVector::zeros(q_s.len()));
+    for _ in 0..20_000 {
         d.step(0.01);
-        if k >= 18_000 {
-            late_max = late_max.max((d.get("phi") - q_s[0]).abs());
-        }
     }
-    assert!(
-        late_max > 0.05 * q_s[0].abs(),
-        "undamped swing decayed to {late_max}"
-    );
+    let (q, qd) = d.m.state().unwrap();
+    let e = energy(&q, &qd);
+    assert!((e - e0).abs() < 1e-9 * e0, "undamped energy {e} against {e0} at the start");
+    assert!(0.5 * qd.dot(&(&model.mass * &qd)) > 1e-3 * e0, "still swinging (kinetic energy {:e})", 0.5 * qd.dot(&(&model.mass * &qd)));
 }
 
 /// Run pitch `a sin(w t)` from its steady state for `periods` periods with `per_period`
@@ -265,8 +277,9 @@ fn harmonic_pitch_far_below_the_first_mode_is_quasi_static() {
     let a = 0.7f64.to_radians();
     for integrator in [1, 2] {
         let (err, ss) = harmonic_run("modal", integrator, a, 0.007, 4000, 1);
+        // Measured 5.7e-5 (the chords and the force's amplification of them).
         assert!(
-            err < 1e-3,
+            err < 2e-4,
             "integrator {integrator}: FMU vs steady state {err:e}"
         );
         // ... and the steady state is the static answer to the instantaneous pitch.
@@ -275,8 +288,9 @@ fn harmonic_pitch_far_below_the_first_mode_is_quasi_static() {
         let q0 = static_equilibrium(&lm, &u).unwrap();
         u[2] = a;
         let q1 = static_equilibrium(&lm, &u).unwrap();
+        // At r = w / w1 = 3.8e-3 the dynamic part is of order r^2 = 1.4e-5 (measured 3.9e-5).
         assert!(
-            rel(ss.phi.amplitude, q1[0] - q0[0], q1[0] - q0[0]) < 1e-3,
+            rel(ss.phi.amplitude, q1[0] - q0[0], q1[0] - q0[0]) < 1e-4,
             "phi {} vs quasi-static {}",
             ss.phi.amplitude,
             q1[0] - q0[0]
@@ -289,14 +303,22 @@ fn harmonic_pitch_far_below_the_first_mode_is_quasi_static() {
             .unwrap();
         let qs_total = lm.outputs[total].eval(&q1, &qd, &u)
             - lm.outputs[total].eval(&q0, &qd, &DVector::zeros(9));
+        // The force follows psi = phi - pitch, far smaller than either, so its dynamic part
+        // is relatively larger (measured 0.42 %).
         assert!(
             rel(ss.outputs[total].amplitude, qs_total.abs(), qs_total) < 1e-2,
             "total force {} vs quasi-static {qs_total}",
             ss.outputs[total].amplitude
         );
+        // phi lags the pitch by the first mode's 2 zeta r / (1 - r^2) (5 % damping), to the
+        // sheaves' share (measured 3.770e-4 against 3.802e-4 rad).
+        let md = hangoff_linear::modes::modes(&lm.mass, &lm.stiffness).unwrap();
+        let r = 0.007 / md.omega[0];
+        let lag = 2.0 * 0.05 * r / (1.0 - r * r);
         assert!(
-            ss.phi.phase.abs() < 1e-2,
-            "quasi-static: in phase with the pitch"
+            (ss.phi.phase + lag).abs() < 0.05 * lag,
+            "quasi-static: phase {} against the first mode's lag {lag}",
+            ss.phi.phase
         );
     }
 }
