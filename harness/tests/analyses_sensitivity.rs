@@ -42,7 +42,15 @@ fn base_set_ranks_k2_first_and_pitch_over_heave_over_surge() {
     let r = sea_state_ranking("base");
     let first_parameter = r.ranking.iter().find(|e| e.varied == Varied::Parameter).unwrap();
     assert_eq!(first_parameter.name, "K2", "{:?}", r.ranking);
-    assert!((change(&r, "K2") + 0.014).abs() < 0.002, "{}", change(&r, "K2"));
+    // Scaling every mass, stiffness and viscous damping by one factor leaves the motion
+    // as it is (gravity and inertia forcing scale with the masses, the damping with them)
+    // and scales every tension by it: the force's std is homogeneous of degree 1 in them,
+    // so their elasticities sum to 1 (Euler), and their 2 % cuts change it by -2 % in all,
+    // to second order in the 2 % (4e-4 of a unit elasticity).
+    let homogeneous = ["M1", "M2", "M3", "m_LBS", "m_rope", "m_sheave", "K1", "K2", "K3_1", "K3_2", "K3_3", "K3_4", "D1", "D2"];
+    let total: f64 = homogeneous.iter().map(|n| change(&r, n)).sum();
+    assert!((total + 0.02).abs() < 1e-3, "the changes sum to {total}, not -0.02: {:?}", r.ranking);
+    assert!(change(&r, "K2") < -0.01, "K2 carries most of it: {}", change(&r, "K2"));
     assert_eq!(motions(&r), vec!["pitch", "heave", "surge"]);
     // Reducing pitch by 2 % reduces the (pitch-dominated) force std by about 2 %.
     assert!((change(&r, "pitch") + 0.02).abs() < 0.001);
