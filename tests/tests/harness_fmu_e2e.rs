@@ -26,16 +26,21 @@ fn build(set: &str, dir: &std::path::Path) -> Fmu {
     Fmu::open(&packaged.path).unwrap()
 }
 
-/// Inputs for pitch = a sin(w t) sampled every `dt` (velocity and acceleration exact).
-fn harmonic_pitch(a: f64, w: f64, dt: f64, n: usize) -> TimeTable {
+/// Inputs for motion channel c (0 surge, 1 heave, 2 pitch) = a sin(w t) sampled every `dt`
+/// (velocity and acceleration exact).
+fn harmonic(c: usize, a: f64, w: f64, dt: f64, n: usize) -> TimeTable {
     let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
     let mut cols: Vec<(&str, Vec<f64>)> = INPUT_NAMES.iter().map(|n| (*n, vec![0.0; t.len()])).collect();
     for (i, &ti) in t.iter().enumerate() {
-        cols[2].1[i] = a * (w * ti).sin();
-        cols[5].1[i] = a * w * (w * ti).cos();
-        cols[8].1[i] = -a * w * w * (w * ti).sin();
+        cols[c].1[i] = a * (w * ti).sin();
+        cols[c + 3].1[i] = a * w * (w * ti).cos();
+        cols[c + 6].1[i] = -a * w * w * (w * ti).sin();
     }
     TimeTable::from_columns(t, cols).unwrap()
+}
+
+fn harmonic_pitch(a: f64, w: f64, dt: f64, n: usize) -> TimeTable {
+    harmonic(2, a, w, dt, n)
 }
 
 #[test]
@@ -112,40 +117,48 @@ fn interpolated_harmonic_response(model: &hangoff_linear::LinearModel, damping: 
 }
 
 #[test]
-fn harmonic_pitch_at_one_second_steps_matches_the_exact_response_to_its_interpolation() {
-    // Issue 4: the FMU is exact for inputs linear between communication points, so at 1 s
-    // steps (five samples per period) it must reproduce the exact response to the straight
-    // lines between samples, images and all, to 1e-6 of the dynamic amplitude.
+fn harmonic_motions_at_one_second_steps_match_the_exact_response_to_their_interpolation() {
+    // Issues 4 and 6: the FMU is exact for inputs linear between communication points, so
+    // at 1 s steps (5 to 20 samples per period) it must reproduce the exact response to
+    // the straight lines between samples, images and all, to 1e-6 of the dynamic
+    // amplitude, for each motion channel and two wave frequencies.
     let dir = tempfile::tempdir().unwrap();
     let fmu = build("adjusted_modal", dir.path());
     let r = Reeving::load(&vessel("audacia.toml")).unwrap();
     let model = r.linear_model(r.set(Some("adjusted_modal")).unwrap());
     let damping = model.damping_matrix().unwrap();
-    let (a, w, dt, n) = (0.7_f64.to_radians(), 2.0 * PI * 0.2, 1.0, 600);
-    let inputs = harmonic_pitch(a, w, dt, n);
-    let out = simulate(&fmu, &inputs, &SimulationOptions { step: Some(dt), ..Default::default() }).unwrap();
-    // pitch = Im(a e^(i w t)), its rate Im(i w a e^(i w t)), its acceleration Im(-w^2 a e^(i w t)).
-    let amplitudes = [(2, Complex::new(a, 0.0)), (5, Complex::new(0.0, w * a)), (8, Complex::new(-w * w * a, 0.0))];
-    let dofs_part = interpolated_harmonic_response(&model, &damping, &amplitudes, w, dt);
     let q_static = hangoff_linear::static_equilibrium(&model, &DVector::zeros(9)).unwrap();
-    let time = out.time();
-    for name in ["load_cell_1", "load_cell_4", "total_force"] {
-        let idx = model.outputs.iter().position(|o| o.name == name).unwrap();
-        let row = &model.outputs[idx];
-        let static_value = row.eval(&q_static, &DVector::zeros(q_static.len()), &DVector::zeros(9));
-        let y = out.column(name).unwrap();
-        let (mut worst, mut amplitude) = (0.0_f64, 0.0_f64);
-        // After 300 s the start-up transient (slowest mode decays at 0.12 x 1.6 Hz) is gone.
-        for (k, &t) in time.iter().enumerate().filter(|(_, &t)| t > 300.0) {
-            // At a sample the interpolated inputs are the samples themselves; the DOFs'
-            // static part is q_static (K q = f_g at zero input), their harmonic part adds.
-            let direct: f64 = amplitudes.iter().map(|&(c, u)| row.u[c] * (u * Complex::new(0.0, w * t).exp()).im).sum();
-            let expected = static_value + direct + (dofs_part[idx] * Complex::new(0.0, w * t).exp()).im;
-            worst = worst.max((y[k] - expected).abs());
-            amplitude = amplitude.max((expected - static_value).abs());
+    let (dt, n) = (1.0, 600);
+    for (c, a) in [(0, 1.0), (1, 1.0), (2, 0.7_f64.to_radians())] {
+        for f in [0.05, 0.2] {
+            let w = 2.0 * PI * f;
+            let inputs = harmonic(c, a, w, dt, n);
+            let out = simulate(&fmu, &inputs, &SimulationOptions { step: Some(dt), ..Default::default() }).unwrap();
+            // x = Im(a e^(i w t)), its rate Im(i w a e^(i w t)), its acceleration Im(-w^2 a e^(i w t)).
+            let amplitudes = [(c, Complex::new(a, 0.0)), (c + 3, Complex::new(0.0, w * a)), (c + 6, Complex::new(-w * w * a, 0.0))];
+            let dofs_part = interpolated_harmonic_response(&model, &damping, &amplitudes, w, dt);
+            for name in ["load_cell_1", "load_cell_4", "total_force"] {
+                let idx = model.outputs.iter().position(|o| o.name == name).unwrap();
+                let row = &model.outputs[idx];
+                let static_value = row.eval(&q_static, &DVector::zeros(q_static.len()), &DVector::zeros(9));
+                let y = out.column(name).unwrap();
+                let (mut worst, mut amplitude) = (0.0_f64, 0.0_f64);
+                // After 300 s the start-up transient (slowest mode decays at 0.12 x 1.6 Hz) is gone.
+                for (k, &t) in out.time().iter().enumerate().filter(|(_, &t)| t > 300.0) {
+                    // At a sample the interpolated inputs are the samples themselves; the
+                    // DOFs' static part is q_static (K q = f_g at zero input), their
+                    // harmonic part adds.
+                    let e = Complex::new(0.0, w * t).exp();
+                    let direct: f64 = amplitudes.iter().map(|&(i, u)| row.u[i] * (u * e).im).sum();
+                    let expected = static_value + direct + (dofs_part[idx] * e).im;
+                    worst = worst.max((y[k] - expected).abs());
+                    amplitude = amplitude.max((expected - static_value).abs());
+                }
+                let what = format!("{} at {f} Hz, {name}", INPUT_NAMES[c]);
+                assert!(amplitude > 100.0, "{what}: the motion moves the force ({amplitude} N)");
+                assert!(worst < 1e-6 * amplitude, "{what}: error {worst} N vs amplitude {amplitude} N");
+            }
         }
-        assert!(amplitude > 1e4, "{name}: the harmonic moves the force ({amplitude} N)");
-        assert!(worst < 1e-6 * amplitude, "{name}: error {worst} N vs amplitude {amplitude} N");
     }
 }
 
