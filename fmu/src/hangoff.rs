@@ -1409,6 +1409,22 @@ mod tests {
         }
     }
 
+    /// Parameter values that pass their kind's check but whose ratios overflow (a sheave of
+    /// 1e-300 kg against a stinger of 1e5) give a step error, not a step that never returns
+    /// (the direct integrator's balancing looped on an infinite row).
+    #[test]
+    fn a_model_whose_numbers_overflow_fails_its_step_instead_of_hanging() {
+        for integrator in [0, 1] {
+            let mut m = Fmu::new();
+            m.set_integer(var("integrator"), integrator);
+            m.enter_initialization(&Experiment::default()).unwrap();
+            m.set_real(var("m_sheave"), 1e-300);
+            let outcome = m.exit_initialization().and_then(|_| m.do_step(0.0, 1.0));
+            let e = outcome.expect_err("an overflowing model cannot step");
+            assert!(!e.message.is_empty(), "integrator {integrator}: the error says why");
+        }
+    }
+
     /// The running model carries the values set for the constants; Audacia's stinger
     /// displaces no water, so no water level changes its static state.
     #[test]

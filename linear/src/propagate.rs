@@ -1253,8 +1253,17 @@ fn direct_disc(
 /// `dgebal` without permutations): the scaling-and-squaring error is relative to the
 /// norm of the matrix, which balancing can lower by orders of magnitude for the mixed
 /// units of q [rad], qd [rad/s] and the forcing blocks.
+/// The largest 1-norm of a balanced `Z` whose exponential is computed ([`balanced_exp`]).
+const MAX_EXP_NORM: f64 = 1e25;
+
 fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
     let n = z.nrows();
+    // A non-finite entry, or one so large that a row's sum overflows (parameters whose
+    // ratios overflow, e.g. a sheave of 1e-300 kg), has no exponential here: NaN, which the
+    // caller reports. Balancing an infinite row sum would never end (inf >= 2 inf).
+    if z.iter().any(|v| !v.is_finite()) || norm1(&z) > MAX_EXP_NORM * 1e100 || norm1(&z.transpose()) > MAX_EXP_NORM * 1e100 {
+        return DMatrix::from_element(n, n, f64::NAN);
+    }
     let mut d = vec![1.0_f64; n];
     // Each accepted rescaling lowers a row-plus-column norm by 5 %, so this terminates;
     // the cap only bounds the work for pathological inputs.
@@ -1269,7 +1278,7 @@ fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
                     r += z[(i, j)].abs();
                 }
             }
-            if c == 0.0 || r == 0.0 {
+            if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
                 continue;
             }
             let s = c + r;
@@ -1297,6 +1306,12 @@ fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
         if converged {
             break;
         }
+    }
+    // nalgebra's exponential estimates ||Z^10||^(1/10) to choose its squarings: beyond a
+    // norm of about 1e30 that overflows, the count becomes u64::MAX and it never returns.
+    // A physical model is nowhere near (balanced, |A h| is some 1e3 for Audacia at 1 s).
+    if z.iter().any(|v| !v.is_finite()) || norm1(&z) > MAX_EXP_NORM {
+        return DMatrix::from_element(n, n, f64::NAN);
     }
     let mut e = z.exp();
     for j in 0..n {
