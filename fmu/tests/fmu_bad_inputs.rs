@@ -514,6 +514,17 @@ fn saved_states_of_another_fmu_or_garbage_are_refused() {
             Status::Error
         );
         assert!(s.last().contains("bad header"));
+        // A machine state no state is saved in (StepInProgress = 4, Fatal = 9): the
+        // instance would be left unable to reset or be freed; and no machine state (10).
+        let mut fresh = vec![0 as fmi2Byte; size];
+        assert_eq!(fmi::fmi2SerializeFMUstate(s.c, state, fresh.as_mut_ptr(), size), Status::Ok);
+        let state_at = 12 + generated::GUID.len();
+        for (bad, why) in [(4, "is not one a state is saved in"), (9, "is not one a state is saved in"), (10, "invalid saved machine state 10")] {
+            let mut b = fresh.clone();
+            b[state_at] = bad;
+            assert_eq!(fmi::fmi2DeSerializeFMUstate(s.c, b.as_ptr(), size, &mut other), Status::Error, "machine state {bad}");
+            assert!(s.last().contains(why), "{bad}: {}", s.last());
+        }
         assert_eq!(
             fmi::fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), 3),
             Status::Error
@@ -549,4 +560,36 @@ fn inputs_and_parameters_read_back_even_when_the_outputs_cannot_be_computed() {
     let preview = s.get(r);
     unsafe { assert_eq!(fmi::fmi2ExitInitializationMode(s.c), Status::Ok) };
     assert_eq!(s.get(r), preview);
+}
+
+/// FMI 2.0, fmi2SetupExperiment: "if the environment tries to compute past stopTime the
+/// FMU has to return fmi2Status = fmi2Error". Up to stopTime (and to rounding) the steps
+/// run; one that would end past it is refused and leaves the instance where it was.
+#[test]
+fn a_step_past_the_stop_time_is_an_error() {
+    let mut s = Slave::new("stop");
+    unsafe {
+        assert_eq!(fmi::fmi2SetupExperiment(s.c, 0, 0.0, 0.0, FMI2_TRUE, 2.0), Status::Ok);
+        assert_eq!(fmi::fmi2EnterInitializationMode(s.c), Status::Ok);
+        assert_eq!(fmi::fmi2ExitInitializationMode(s.c), Status::Ok);
+    }
+    assert_eq!(s.step(1.0), Status::Ok, "{}", s.last());
+    // 0.1 ten times does not add up to 1 exactly: rounding is not "past".
+    for _ in 0..10 {
+        assert_eq!(s.step(0.1), Status::Ok, "{}", s.last());
+    }
+    assert_eq!(s.step(0.5), Status::Error);
+    assert!(s.last().contains("fmi2DoStep: a step from t = ") && s.last().contains("past stopTime = 2 s"), "{}", s.last());
+    let phi = s.get(vr("phi"));
+    assert!(phi.is_finite(), "the instance stays usable at its last point");
+    // Without a stop time there is no limit.
+    let mut free = Slave::new("free");
+    unsafe {
+        assert_eq!(fmi::fmi2SetupExperiment(free.c, 0, 0.0, 0.0, 0, 0.0), Status::Ok);
+        assert_eq!(fmi::fmi2EnterInitializationMode(free.c), Status::Ok);
+        assert_eq!(fmi::fmi2ExitInitializationMode(free.c), Status::Ok);
+    }
+    for _ in 0..3 {
+        assert_eq!(free.step(1.0), Status::Ok);
+    }
 }

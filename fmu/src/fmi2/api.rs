@@ -961,6 +961,11 @@ fn decode_state<M: CoSimModel>(b: &[u8]) -> Result<DecodedState<'_>, String> {
     let s = r.take(1)?[0];
     let state =
         MachineState::from_u8(s).ok_or_else(|| format!("invalid saved machine state {s}"))?;
+    // A state is saved only where fmi2GetFMUstate is allowed; any other (StepInProgress,
+    // StepCanceled, Fatal) would leave an instance that could not even be reset or freed.
+    if !state::FMU_STATE.contains(state) {
+        return Err(format!("the saved machine state {state:?} is not one a state is saved in"));
+    }
     let time = r.f64()?;
     let start_time = r.f64()?;
     let has_stop = r.take(1)?[0] != 0;
@@ -1302,9 +1307,10 @@ fn time_slack(time: f64, h: f64) -> f64 {
     1e-9 * (1.0 + time.abs() + h.abs())
 }
 
-/// `fmi2DoStep`, synchronous. `communicationStepSize` must be positive and finite and
-/// `currentCommunicationPoint` the instance's current time (to rounding): otherwise
-/// `fmi2Error` and the instance stays where it is. A model `Discard` leaves the instance in
+/// `fmi2DoStep`, synchronous. `communicationStepSize` must be positive and finite,
+/// `currentCommunicationPoint` the instance's current time (to rounding), and the step may
+/// not end past a stopTime given to `fmi2SetupExperiment`: otherwise `fmi2Error` and the
+/// instance stays where it is. A model `Discard` leaves the instance in
 /// `StepFailed` (restore a saved state or terminate); a model `Error` in `Error`.
 pub unsafe fn do_step<M: CoSimModel>(
     c: fmi2Component,
@@ -1329,6 +1335,16 @@ pub unsafe fn do_step<M: CoSimModel>(
                         inst.time
                     ),
                 );
+            }
+            // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past
+            // stopTime the FMU has to return fmi2Status = fmi2Error".
+            if let Some(stop) = inst.experiment.stop_time {
+                if t + h > stop + time_slack(stop, h) {
+                    return inst.error(
+                        F,
+                        &format!("a step from t = {t} s by {h} s ends at {} s, past stopTime = {stop} s set by fmi2SetupExperiment", t + h),
+                    );
+                }
             }
             match inst.model.do_step(t, h) {
                 Ok(()) => {
