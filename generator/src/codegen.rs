@@ -169,6 +169,20 @@ fn point_lit(p: [f64; 2]) -> String {
     format!("[{}, {}]", float_lit(p[0]), float_lit(p[1]))
 }
 
+/// Text for inside an XML comment, which may not hold `--` (nor end in `-`): a reeving
+/// path or set name like `my--vessel` would make the whole modelDescription invalid XML.
+/// Dashes are spaced apart there; the comment only informs.
+fn xml_comment(s: &str) -> String {
+    let mut out = xml_escape(s);
+    while out.contains("--") {
+        out = out.replace("--", "- -");
+    }
+    if out.ends_with('-') {
+        out.push(' ');
+    }
+    out
+}
+
 fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
@@ -388,9 +402,9 @@ impl Reeving {
         units.dedup();
         let mut x = tera::Context::new();
         x.insert("version", env!("CARGO_PKG_VERSION"));
-        x.insert("file", &xml_escape(&file));
+        x.insert("file", &xml_comment(&file));
         x.insert("sha256", &m.sha256);
-        x.insert("set", &set_name.as_deref().map(xml_escape));
+        x.insert("set", &set_name.as_deref().map(xml_comment));
         x.insert("model_name", &xml_escape(&m.name));
         x.insert("guid", &guid);
         x.insert("identifier", &m.model_identifier());
@@ -445,4 +459,16 @@ pub fn generate_fmu_sources(
     write("modelDescription.xml", &sources.model_description)?;
     write("equations.txt", &sources.equations)?;
     Ok(sources)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn comment_text_never_holds_a_double_dash() {
+        for (raw, want) in [("a--b", "a- -b"), ("a---b", "a- - -b"), ("set-", "set- "), ("x<&>", "x&lt;&amp;&gt;"), ("plain", "plain")] {
+            let got = super::xml_comment(raw);
+            assert_eq!(got, want);
+            assert!(!got.contains("--") && !got.ends_with('-'));
+        }
+    }
 }
