@@ -81,3 +81,18 @@ pub fn check_target(target: &Path) -> Result<()> {
         _ => Ok(()),
     }
 }
+
+/// Refuse a result file that is one of the command's inputs (or another of its results):
+/// writing it would destroy what the command reads, or one result the other.
+pub fn distinct(target: &Path, others: &[(&str, &Path)]) -> Result<()> {
+    let same = |a: &Path, b: &Path| match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => std::path::absolute(a).ok() == std::path::absolute(b).ok(),
+    };
+    for (what, other) in others {
+        if same(target, other) {
+            bail!("{}: is also the {what}; write the result to another file", target.display());
+        }
+    }
+    Ok(())
+}

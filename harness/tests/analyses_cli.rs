@@ -98,6 +98,9 @@ fn bad_inputs_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let data = write(dir.path(), "m.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale,Kx"], "unknown parameter 'Kx' (--fit); the parameters of");
+    fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--max-evaluations", "0"], "--max-evaluations 0: the fit needs at least one evaluation");
+    fails_with(&["uncertainty", &a, &data, "--temperature", "NaN"], "--temperature NaN: must be a finite number of degrees C");
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--output", "tension"], "unknown output 'tension'");
     fails_with(&["frf", &a, "--plot", "/tmp/x.svg", "--plot-output", "min_tension"], "only the linear outputs can be plotted");
     // Non-increasing RAO frequencies (the RAO reader's message, with file and line).

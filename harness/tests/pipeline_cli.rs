@@ -39,6 +39,25 @@ fn preprocess_of_an_empty_export_names_the_file() {
 }
 
 #[test]
+fn a_result_is_never_written_over_the_commands_own_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = root().join("data/logger/synthetic_audacia.csv");
+    let copy = dir.path().join("log.csv");
+    std::fs::copy(&log, &copy).unwrap();
+    let map = root().join("data/logger/synthetic_audacia.channels.toml");
+    let before = std::fs::read(&copy).unwrap();
+    let (ok, _, err) = hangoff(&["preprocess", "log.csv", "--channels", map.to_str().unwrap(), "-o", "./log.csv"], dir.path());
+    assert!(!ok && err.contains("is also the logger export it is made from"), "{err}");
+    assert_eq!(std::fs::read(&copy).unwrap(), before, "the export is untouched");
+    // synth: the truth file may not be the logger export it writes beside it.
+    let reeving = root().join("vessels/audacia.toml");
+    let rao = root().join("data/rao/audacia_example.csv");
+    let (ok, _, err) = hangoff(&["synth", reeving.to_str().unwrap(), "--rao", rao.to_str().unwrap(), "--hs", "1.5", "--tp", "11", "--duration", "60", "-o", "l.csv", "--truth", "l.csv"], dir.path());
+    assert!(!ok && err.contains("l.csv: is also the logger export"), "{err}");
+    assert!(!dir.path().join("l.csv").exists());
+}
+
+#[test]
 fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // Two short, flat-ish traces: no peak rises 190 kN above the mean, so the peak methods
     // cannot be computed, and the review says so instead of failing.

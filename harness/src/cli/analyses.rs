@@ -630,6 +630,9 @@ impl AnalysesCommand {
                     "fmu" => true,
                     other => bail!("--check-method {other}: expected propagator or fmu"),
                 };
+                if !(check_hours.is_finite() && check_hours >= 0.0) {
+                    bail!("--check-hours {check_hours}: must be a number of hours, 0 for no check record");
+                }
                 if (fmu.is_some() && !through_fmu) || (through_fmu && !(check_hours > 0.0)) {
                     bail!("--fmu and --check-method fmu go with --check-hours h (a check record run through the FMU)");
                 }
@@ -851,6 +854,9 @@ impl AnalysesCommand {
                 }
             }
             AnalysesCommand::Calibrate { reeving, data, set, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, json } => {
+                if max_evaluations == 0 {
+                    bail!("--max-evaluations 0: the fit needs at least one evaluation");
+                }
                 let measured = measured.unwrap_or_else(|| output.clone());
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let (lo, hi) = bounds.split_once(':').with_context(|| format!("--bounds '{bounds}': expected low:high"))?;
@@ -974,6 +980,9 @@ impl AnalysesCommand {
             AnalysesCommand::Uncertainty { reeving, data, set, output, measured, temperature, band, skip, hold, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let table = InputTable::read_csv(&data)?;
+                if !temperature.is_finite() {
+                    bail!("--temperature {temperature}: must be a finite number of degrees C");
+                }
                 let errors = MeasurementErrors { temperature_c: temperature, ..MeasurementErrors::default() };
                 let r = uncertainty(&setup, &table, &output, measured.as_deref(), &errors, parse_band(&band, "--band")?, skip, InputHold::parse(&hold)?)?;
                 if json {

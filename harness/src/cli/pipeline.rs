@@ -224,6 +224,7 @@ impl PipelineCommand {
     pub fn run(self) -> Result<()> {
         match self {
             PipelineCommand::Preprocess { logger, channels, output, skip_malformed, filter } => {
+                crate::output::distinct(&output, &[("logger export it is made from", &logger), ("channel map", &channels)])?;
                 let map = ChannelMap::load(&channels)?;
                 let data = read_logger_file(&logger, &map, &ReadOptions { skip_malformed, header_lines: 0 })?;
                 if let Some(note) = data.stats.note() {

@@ -39,7 +39,7 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
 use crate::logger::Timestamp;
-use crate::output::{write_atomic, Staged};
+use crate::output::{distinct, write_atomic, Staged};
 use crate::seastate::rao::RaoTable;
 use crate::seastate::rao_example::audacia_example_csv;
 use crate::seastate::spectrum::{TabulatedSpectrum, WaveSpectrum};
@@ -409,6 +409,10 @@ impl SynthCommand {
 
     pub fn run(self) -> anyhow::Result<()> {
         if let Some(plan) = self.plan()? {
+            distinct(&plan.output, &[("channel map", &plan.channel_map)])?;
+            if let Some(t) = &plan.truth {
+                distinct(t, &[("logger export", &plan.output), ("channel map", &plan.channel_map)])?;
+            }
             let result = synthesize(&plan.config)?;
             // All three or none: a logger export without its channel map (or truth) that
             // looks complete is worse than no output.
