@@ -1248,20 +1248,22 @@ fn direct_disc(
     Ok(DirectDisc { e })
 }
 
+/// The largest 1-norm of a balanced `Z` whose exponential is computed ([`balanced_exp`]),
+/// well below the 1e30 where nalgebra's estimate of `||Z^10||` overflows.
+const MAX_EXP_NORM: f64 = 1e25;
+
 /// `exp(Z)` through a diagonal similarity `D^-1 Z D` (powers of two, so exact) that brings
 /// each row's and column's off-diagonal norms together (Parlett and Reinsch, as LAPACK's
 /// `dgebal` without permutations): the scaling-and-squaring error is relative to the
 /// norm of the matrix, which balancing can lower by orders of magnitude for the mixed
 /// units of q [rad], qd [rad/s] and the forcing blocks.
-/// The largest 1-norm of a balanced `Z` whose exponential is computed ([`balanced_exp`]).
-const MAX_EXP_NORM: f64 = 1e25;
-
 fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
     let n = z.nrows();
-    // A non-finite entry, or one so large that a row's sum overflows (parameters whose
-    // ratios overflow, e.g. a sheave of 1e-300 kg), has no exponential here: NaN, which the
-    // caller reports. Balancing an infinite row sum would never end (inf >= 2 inf).
-    if z.iter().any(|v| !v.is_finite()) || norm1(&z) > MAX_EXP_NORM * 1e100 || norm1(&z.transpose()) > MAX_EXP_NORM * 1e100 {
+    // A non-finite entry, or entries so large that a row's or column's sum overflows
+    // (parameters whose ratios overflow, e.g. a sheave of 1e-300 kg), has no exponential
+    // here: NaN, which the caller reports. Balancing an infinite sum would never end
+    // (inf >= 2 inf).
+    if z.iter().any(|v| !v.is_finite()) || !norm1(&z).is_finite() || !norm1(&z.transpose()).is_finite() {
         return DMatrix::from_element(n, n, f64::NAN);
     }
     let mut d = vec![1.0_f64; n];
@@ -1309,7 +1311,6 @@ fn balanced_exp(mut z: DMatrix<f64>) -> DMatrix<f64> {
     }
     // nalgebra's exponential estimates ||Z^10||^(1/10) to choose its squarings: beyond a
     // norm of about 1e30 that overflows, the count becomes u64::MAX and it never returns.
-    // A physical model is nowhere near (balanced, |A h| is some 1e3 for Audacia at 1 s).
     if z.iter().any(|v| !v.is_finite()) || norm1(&z) > MAX_EXP_NORM {
         return DMatrix::from_element(n, n, f64::NAN);
     }
