@@ -58,6 +58,24 @@ fn a_result_is_never_written_over_the_commands_own_input() {
 }
 
 #[test]
+fn logger_options_with_a_motion_record_are_refused_not_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("time,surge,heave,pitch\n");
+    for i in 0..200 {
+        text.push_str(&format!("{i},0,{},0\n", 0.1 * (0.6 * i as f64).sin()));
+    }
+    std::fs::write(dir.path().join("m.csv"), text).unwrap();
+    let reeving = root().join("vessels/audacia.toml");
+    for (flags, named) in [(&["--dt", "0.5"][..], "--dt"), (&["--band-high", "0.3", "--taper", "hann"][..], "--band-high, --taper"), (&["--skip-malformed"][..], "--skip-malformed")] {
+        let mut args = vec!["run", reeving.to_str().unwrap(), "m.csv", "--report", "rep"];
+        args.extend_from_slice(flags);
+        let (ok, _, err) = hangoff(&args, dir.path());
+        assert!(!ok && err.contains(&format!("m.csv: a motion record is used as it was written; {named} apply to logger exports only")), "{flags:?}: {err}");
+        assert!(!dir.path().join("rep").exists());
+    }
+}
+
+#[test]
 fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // Two short, flat-ish traces: no peak rises 190 kN above the mean, so the peak methods
     // cannot be computed, and the review says so instead of failing.

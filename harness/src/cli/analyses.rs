@@ -959,7 +959,11 @@ impl AnalysesCommand {
                     reeving,
                     set,
                     modal_set,
-                    source: InputSource::detect(&input, channels.as_deref(), skip_malformed)?,
+                    source: {
+                        let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
+                        filter.check_for(&source, channels.as_deref(), skip_malformed)?;
+                        source
+                    },
                     preprocess: filter.options()?,
                     upsample: filter.upsample,
                     switching,

@@ -42,6 +42,48 @@ pub struct FilterArgs {
 }
 
 impl FilterArgs {
+    /// The preprocessing flags given other values than their defaults: a motion record is
+    /// used as it was written, so with one these would be ignored.
+    fn changed(&self) -> Vec<&'static str> {
+        // The defaults as clap has them, so that the two cannot drift apart.
+        #[derive(clap::Parser)]
+        struct Defaults {
+            #[command(flatten)]
+            filter: FilterArgs,
+        }
+        let d = <Defaults as clap::Parser>::parse_from(["defaults"]).filter;
+        let mut out = Vec::new();
+        for (flag, differs) in [
+            ("--dt", self.dt != d.dt),
+            ("--resample", self.resample != d.resample),
+            ("--band-low", self.band_low != d.band_low),
+            ("--band-high", self.band_high != d.band_high),
+            ("--taper", self.taper != d.taper),
+        ] {
+            if differs {
+                out.push(flag);
+            }
+        }
+        out
+    }
+
+    /// Refuse the logger-export options for a motion record (instead of ignoring them).
+    pub fn check_for(&self, source: &InputSource, channels: Option<&Path>, skip_malformed: bool) -> Result<()> {
+        if let InputSource::Motions(path) = source {
+            let mut given = self.changed();
+            if channels.is_some() {
+                given.push("--channels");
+            }
+            if skip_malformed {
+                given.push("--skip-malformed");
+            }
+            if !given.is_empty() {
+                bail!("{}: a motion record is used as it was written; {} apply to logger exports only", path.display(), given.join(", "));
+            }
+        }
+        Ok(())
+    }
+
     pub fn options(&self) -> Result<PreprocessOptions> {
         let interpolation = match self.resample.as_str() {
             "logger" => Interpolation::Logger,
@@ -240,6 +282,7 @@ impl PipelineCommand {
                 // An earlier report there is replaced, anything else refused, before the run.
                 check_target(&report, true)?;
                 let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
+                filter.check_for(&source, channels.as_deref(), skip_malformed)?;
                 let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching)?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
