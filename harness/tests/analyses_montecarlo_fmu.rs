@@ -90,7 +90,8 @@ fn fmu_realisations_match_the_propagator_and_the_synthesised_force() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["monte_carlo"]["method"], "Fmu");
-    assert!((v["monte_carlo"]["dt_s"].as_f64().unwrap() - dt).abs() < 1e-9 * dt || v["monte_carlo"]["dt_s"].as_f64().unwrap() < dt);
+    let dt_s = v["monte_carlo"]["dt_s"].as_f64().unwrap();
+    assert!(dt_s > 0.0 && dt_s <= dt * (1.0 + 1e-9), "the realisations' step {dt_s} s, at most the FMU's finest {dt} s");
     let out = run(&["--set", "base", "--threshold", &thr, "--fmu", path.to_str().unwrap()]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("parameter"), "{}", String::from_utf8_lossy(&out.stderr));
 

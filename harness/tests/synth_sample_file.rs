@@ -101,10 +101,18 @@ fn lines_have_the_logger_format_and_quirks() {
         }
     }
     assert!(gaps > 0, "some samples repeat at the logger's resolution and are left out");
-    // Loads are in tons: about 1/40 of the total force each.
+    // Loads are in tons: cable 1's static tension (its share of the stinger's weight, from
+    // the model's static equilibrium, divided by one tonne-force), which the record's mean
+    // of the logged lines holds to its sampling error: a cell's std of some 0.7 t over about
+    // 80 wave periods in 900 s, 0.08 t (measured 0.004 t).
+    let reeving = hangoff_generator::Reeving::load(&root().join("vessels/audacia.toml")).unwrap();
+    let model = reeving.linear_model(reeving.set(Some("adjusted")).unwrap());
+    let q = hangoff_linear::static_equilibrium(&model, &nalgebra::DVector::zeros(9)).unwrap();
+    let zero = nalgebra::DVector::zeros(q.len());
+    let static_t = model.output("load_cell_1").unwrap().eval(&q, &zero, &nalgebra::DVector::zeros(9)) / TONNE_FORCE;
     let lc: Vec<f64> = per_tag[&format!("{}.SHS.LoadCell1", hangoff::cli::synth::TAG_PREFIX)].iter().map(|(_, v)| v.parse().unwrap()).collect();
     let mean = lc.iter().sum::<f64>() / lc.len() as f64;
-    assert!((40.0..60.0).contains(&mean), "load cell 1 mean {mean} t");
+    assert!((mean - static_t).abs() < 0.3, "load cell 1 mean {mean} t, static {static_t} t");
 }
 
 #[test]

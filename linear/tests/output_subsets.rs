@@ -163,7 +163,7 @@ fn finiteness_bound_is_never_wrong() {
 }
 
 #[test]
-#[should_panic]
+#[should_panic(expected = "output rows 0..4 of 54 into a buffer of 3")]
 fn outputs_range_checks_the_buffer() {
     let m = chain_model(&ChainSpec::default());
     let p = Propagator::new(&m, Integrator::Modal, fmu_rows(&m, false)).unwrap();
@@ -172,7 +172,7 @@ fn outputs_range_checks_the_buffer() {
 }
 
 #[test]
-#[should_panic]
+#[should_panic(expected = "output row 54 out of range")]
 fn output_rows_checks_the_rows() {
     let m = chain_model(&ChainSpec::default());
     let rows = fmu_rows(&m, false);
