@@ -76,6 +76,22 @@ fn logger_options_with_a_motion_record_are_refused_not_ignored() {
 }
 
 #[test]
+fn a_band_above_the_records_nyquist_frequency_is_refused_when_upsampling() {
+    // The bundled export resampled at 1 s has nothing above 0.5 Hz; upsampled, a band up to
+    // 0.8 Hz would pass only the spline's artefacts.
+    let dir = tempfile::tempdir().unwrap();
+    let log = root().join("data/logger/synthetic_audacia.csv");
+    let map = root().join("data/logger/synthetic_audacia.channels.toml");
+    let args = |high: &'static str| vec!["preprocess".to_string(), log.display().to_string(), "--channels".into(), map.display().to_string(), "-o".into(), "m.csv".into(), "--upsample".into(), "4".into(), "--band-high".into(), high.into()];
+    let run = |a: Vec<String>| hangoff(&a.iter().map(String::as_str).collect::<Vec<_>>(), dir.path());
+    let (ok, _, err) = run(args("0.8"));
+    assert!(!ok && err.contains("the band's upper edge 0.8 Hz is above the Nyquist frequency 0.5 Hz of the record resampled at 1 s"), "{err}");
+    assert!(!dir.path().join("m.csv").exists());
+    let (ok, _, err) = run(args("0.5"));
+    assert!(ok, "up to the Nyquist frequency is fine: {err}");
+}
+
+#[test]
 fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // Two short, flat-ish traces: no peak rises 190 kN above the mean, so the peak methods
     // cannot be computed, and the review says so instead of failing.

@@ -44,6 +44,16 @@ pub fn preprocess(data: &LoggerData, options: &PreprocessOptions) -> Result<Moti
     if options.upsample == 0 {
         bail!("upsample factor must be at least 1");
     }
+    // Upsampling adds no content above the resampled record's Nyquist frequency: a band
+    // reaching above it would pass only the spline's interpolation artefacts there.
+    let nyquist = 0.5 / options.dt;
+    if options.upsample > 1 && options.band.high_hz > nyquist * (1.0 + 1e-12) {
+        bail!(
+            "the band's upper edge {} Hz is above the Nyquist frequency {nyquist} Hz of the record resampled at {} s: upsampling adds nothing there (lower --band-high, or resample finer with --dt)",
+            options.band.high_hz,
+            options.dt
+        );
+    }
     let resampled = data.resample(options.dt, options.interpolation).context("resampling the logger channels")?;
     let trace = |role: Role| -> Result<crate::signal::Trace> {
         let ch = data
