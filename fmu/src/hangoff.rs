@@ -1247,6 +1247,24 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                 bytes.len() - c.at
             ));
         }
+        // What fmi2Set* would have refused, and a phase that does not go with the saved
+        // propagator state (a running model without one, or one before initialisation with
+        // one), are refused here too: they would panic or step with stale numerics later.
+        if !usize::try_from(damping_model).is_ok_and(|i| i < Self::spec().damping_models.len()) {
+            return Err(format!("damping_model = {damping_model} in the saved state is not one of the FMU's"));
+        }
+        if !(0..=2).contains(&integrator) {
+            return Err(format!("integrator = {integrator} in the saved state: must be 0, 1 or 2"));
+        }
+        if let Some(i) = params.iter().position(|v| !v.is_finite()) {
+            return Err(format!("parameter {} = {} in the saved state is not finite", Self::spec().parameters[i].name, params[i]));
+        }
+        if u.iter().chain(&du).any(|v| !v.is_finite()) {
+            return Err("the saved state's inputs or their slopes are not finite".into());
+        }
+        if (phase == Phase::Running) != prop_state.is_some() {
+            return Err(format!("the saved model phase {phase:?} does not go with {} propagator state", if prop_state.is_some() { "a" } else { "no" }));
+        }
         // Restore the propagator first, so that a failure leaves `self` unchanged.
         if let Some(state) = prop_state {
             if self.numerics_match(&params, damping_model, integrator, &switching) {
@@ -1512,6 +1530,23 @@ mod tests {
             lin.do_step(k as f64, 1.0).unwrap();
             hy.do_step(k as f64, 1.0).unwrap();
             assert!(hy.last_events().unwrap().is_empty());
+        }
+    }
+
+    /// A snapshot whose model phase does not go with its propagator state (a running
+    /// model's, relabelled as not yet initialised) is refused, and leaves the model as it
+    /// was: it used to restore and then panic, or step with numerics for other values.
+    #[test]
+    fn a_snapshot_whose_phase_contradicts_its_contents_is_refused() {
+        let a = running(2);
+        let mut snap = a.snapshot();
+        for phase in [0u8, 1] {
+            snap[1] = phase;
+            let mut b = running(2);
+            let before = b.snapshot();
+            let e = b.restore(&snap).unwrap_err();
+            assert!(e.contains("does not go with a propagator state"), "{e}");
+            assert_eq!(b.snapshot(), before, "nothing changed");
         }
     }
 

@@ -525,6 +525,11 @@ fn saved_states_of_another_fmu_or_garbage_are_refused() {
             assert_eq!(fmi::fmi2DeSerializeFMUstate(s.c, b.as_ptr(), size, &mut other), Status::Error, "machine state {bad}");
             assert!(s.last().contains(why), "{bad}: {}", s.last());
         }
+        // A NaN time (it would switch off the communication-point check).
+        let mut b = fresh.clone();
+        b[state_at + 1..state_at + 9].copy_from_slice(&f64::NAN.to_le_bytes());
+        assert_eq!(fmi::fmi2DeSerializeFMUstate(s.c, b.as_ptr(), size, &mut other), Status::Error);
+        assert!(s.last().contains("the saved time NaN s"), "{}", s.last());
         assert_eq!(
             fmi::fmi2SerializeFMUstate(s.c, state, bytes.as_mut_ptr(), 3),
             Status::Error

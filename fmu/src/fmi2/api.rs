@@ -972,6 +972,11 @@ fn decode_state<M: CoSimModel>(b: &[u8]) -> Result<DecodedState<'_>, String> {
     let stop = r.f64()?;
     let has_tol = r.take(1)?[0] != 0;
     let tol = r.f64()?;
+    // What fmi2SetupExperiment and fmi2DoStep would not have let through: a NaN time would
+    // switch off the communication-point check.
+    if !(time.is_finite() && start_time.is_finite()) || (has_stop && !(stop.is_finite() && stop >= start_time)) || (has_tol && !(tol.is_finite() && tol > 0.0)) {
+        return Err(format!("the saved time {time} s or experiment (start {start_time}, stop {stop}, tolerance {tol}) is not one this FMU can be in"));
+    }
     Ok(DecodedState {
         state,
         time,
