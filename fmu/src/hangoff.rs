@@ -791,8 +791,11 @@ impl Numerics {
                 Ok(())
             }
             (Saved::Switching(state, peak), None, Some(h)) => {
-                // restore_state checks everything before it changes anything.
-                h.propagator.restore_state(&state, u).map_err(linear_error)?;
+                // Into a copy: the quasi-static model sets the stinger's state before it
+                // rebuilds the ropes, which can still fail (a restore is rare, a copy cheap).
+                let mut restored = h.propagator.clone();
+                restored.restore_state(&state, u).map_err(linear_error)?;
+                h.propagator = restored;
                 h.peak = peak;
                 Ok(())
             }
