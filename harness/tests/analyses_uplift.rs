@@ -177,10 +177,10 @@ fn propagator_realisations_match_the_synthesised_force() {
 /// of the minimum over segments is bounded by its segments' on the same realisations: at
 /// least the governing segment's (a realisation in which that segment dips below the
 /// threshold is one in which the minimum does; the union bound is 1 here, 48 segments
-/// being alike). Rice-Poisson
-/// itself is conservative at a threshold 3.8 std down: the crossings of a narrow-band
-/// process come in wave groups, so the first passage is rarer than independent crossings
-/// at Rice's rate would make it (here 0.15 against a Monte Carlo 0.10 for the minimum).
+/// being alike). Rice-Poisson itself is conservative at a threshold 3.8 std down: the
+/// crossings of a narrow-band process come in wave groups, so the first passage is rarer
+/// than independent crossings at Rice's rate would make it (here 0.15 against a Monte
+/// Carlo 0.10 for the minimum).
 #[test]
 fn min_tension_bounds_and_the_monte_carlo_estimate() {
     let model = model("adjusted_modal");
