@@ -25,7 +25,8 @@
 //! by numerical integration so that m0 is exactly `Hs^2 / 16` for every gamma, as for PM:
 //! the parameter Hs then *is* the spectrum's significant wave height `4 sqrt(m0)`.
 //! [`JonswapNormalisation::Dnv`] uses DNV's closed form `C = 1 - 0.287 ln(gamma)`, which
-//! is within about 1 % of exact for 1 <= gamma <= 7. gamma = 1 is PM exactly.
+//! is within 0.25 % of exact for 1 <= gamma <= 5 and 1.75 % off at gamma = 7 (0.4415
+//! against 0.4494). gamma = 1 is PM exactly.
 //!
 //! A **tabulated** spectrum is piecewise linear between its points and zero outside them;
 //! its moments are integrated exactly for that shape. The CSV format is described in
