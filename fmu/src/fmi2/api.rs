@@ -23,6 +23,7 @@
 #![allow(clippy::missing_safety_doc)] // the module documentation states the contract
 
 use std::ffi::{c_int, CStr, CString};
+use std::io::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
@@ -279,7 +280,8 @@ pub unsafe fn instantiate<M: CoSimModel>(
     const F: &str = "fmi2Instantiate";
     let result = catch_unwind(AssertUnwindSafe(|| {
         if functions.is_null() {
-            eprintln!(
+            let _ = writeln!(
+                std::io::stderr(),
                 "{}: {F}: the callback functions structure is NULL",
                 M::MODEL_IDENTIFIER
             );
@@ -288,7 +290,8 @@ pub unsafe fn instantiate<M: CoSimModel>(
         // SAFETY: non-NULL pointer to the importer's structure (FMI contract).
         let callbacks = unsafe { *functions };
         let Some(logger) = callbacks.logger else {
-            eprintln!(
+            let _ = writeln!(
+                std::io::stderr(),
                 "{}: {F}: the callback functions have no logger (functions->logger is NULL)",
                 M::MODEL_IDENTIFIER
             );
@@ -347,7 +350,10 @@ pub unsafe fn instantiate<M: CoSimModel>(
     match result {
         Ok(c) => c,
         Err(payload) => {
-            eprintln!(
+            // Not eprintln!, which panics when stderr cannot be written: outside the
+            // catch_unwind that panic would abort the importer.
+            let _ = writeln!(
+                std::io::stderr(),
                 "{}: {F}: internal error (panic): {}",
                 M::MODEL_IDENTIFIER,
                 panic_text(&*payload)
