@@ -527,7 +527,9 @@ fn saved_states_of_another_fmu_or_garbage_are_refused() {
         }
         // A NaN time (it would switch off the communication-point check).
         let mut b = fresh.clone();
-        b[state_at + 1..state_at + 9].copy_from_slice(&f64::NAN.to_le_bytes());
+        for (k, byte) in f64::NAN.to_le_bytes().into_iter().enumerate() {
+            b[state_at + 1 + k] = byte as fmi2Byte;
+        }
         assert_eq!(fmi::fmi2DeSerializeFMUstate(s.c, b.as_ptr(), size, &mut other), Status::Error);
         assert!(s.last().contains("the saved time NaN s"), "{}", s.last());
         assert_eq!(
