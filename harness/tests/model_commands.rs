@@ -82,8 +82,9 @@ fn modes_prints_the_calibrated_frequencies() {
     };
     let hand_base = f_hand(1.21e6, 5.9e5, [1.53e5, 1.84e5, 1.61e5, 1.94e5]);
     let hand_adjusted = f_hand(3.52e7, 1.71e7, [4.44e6, 5.34e6, 4.68e6, 5.64e6]);
-    // The sheaves' spin inertia, geared up by the rope, lowers both by 0.5 % (the hand
-    // figures leave it out), and in the same proportion: the ratio is the stiffness sets'.
+    // The model's frequencies lie 0.5 % below the hand figures, for both sets by the same
+    // factor, as an inertia the hand figures leave out would put them (the sheaves' spin,
+    // geared up by the rope, is one): so the ratio is the stiffness sets' to 1e-3.
     for (f, hand) in [(base[0], hand_base), (adjusted[0], hand_adjusted)] {
         assert!(f < hand && hand - f < 0.01 * hand, "first mode {f} Hz, by hand {hand} Hz");
     }
