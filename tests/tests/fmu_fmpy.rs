@@ -207,7 +207,10 @@ fn fmpy_simulate_fmu_runs_the_fmu_with_held_inputs() {
         2000.0,
     );
     eprintln!("simulate_fmu (held inputs): largest error {err:e}");
-    assert!(err < 2e-2, "simulate_fmu vs steady state {err:e}");
+    // Holding each value over a step of h = T/2000 delays the inputs by h/2: a phase error
+    // of w h/2 = pi/2000 = 1.571e-3 of the amplitude, and nothing else (measured 1.576e-3).
+    let delay = std::f64::consts::PI / 2000.0;
+    assert!((err - delay).abs() < 0.05 * delay, "simulate_fmu vs steady state {err:e}, the hold's delay {delay:e}");
 }
 
 /// Run an FMU through the harness's importer for `n` steps of `h` with a pitch sine,
