@@ -183,13 +183,9 @@ fn a_reeving_whose_parts_pass_through_the_hinge_is_refused() {
     // Move B and C so that the rope line through them passes through the hinge A (zero lever).
     let text = SMALL.replace("C = [-60.0, 15.0]", "C = [-70.0, 15.0]").replace("B = [-60.0, 5.0]", "B = [-60.0, 10.0]");
     // Line from B (-60, 10) to C (-70, 15) extended passes through (-50, 5) = A.
-    let r = Reeving::from_str(&text, Path::new("through_hinge.toml"), text.as_bytes());
-    match r {
-        Ok(r) => {
-            let e = RigidLinks::from_reeving(&r, None).unwrap_err().to_string();
-            assert!(e.contains("through_hinge.toml") && e.contains("zero lever"), "{e}");
-        }
-        // The generator may already refuse it (the stinger is then not restrained).
-        Err(e) => assert!(e.to_string().contains("through_hinge.toml"), "{e}"),
-    }
+    // The generator takes the file (the elastic model is still restrained); it is the
+    // rigid-links model that has no lever to balance the moment with.
+    let r = Reeving::from_str(&text, Path::new("through_hinge.toml"), text.as_bytes()).expect("the generator takes the file");
+    let e = RigidLinks::from_reeving(&r, None).unwrap_err().to_string();
+    assert!(e.contains("through_hinge.toml") && e.contains("zero lever"), "{e}");
 }
