@@ -39,24 +39,26 @@ fn harmonic(c: usize, a: f64, w: f64, dt: f64, n: usize) -> TimeTable {
     TimeTable::from_columns(t, cols).unwrap()
 }
 
-fn harmonic_pitch(a: f64, w: f64, dt: f64, n: usize) -> TimeTable {
-    harmonic(2, a, w, dt, n)
+/// The Audacia FMU of set `adjusted_modal` (modal damping, table 7.15, decays the start-up
+/// transient within a record), its linear model and physical damping matrix.
+fn adjusted_modal(dir: &std::path::Path) -> (Fmu, hangoff_linear::LinearModel, DMatrix<f64>) {
+    let fmu = build("adjusted_modal", dir);
+    let r = Reeving::load(&vessel("audacia.toml")).unwrap();
+    let model = r.linear_model(r.set(Some("adjusted_modal")).unwrap());
+    let damping = model.damping_matrix().unwrap();
+    (fmu, model, damping)
 }
 
 #[test]
 fn harmonic_pitch_through_the_harness_matches_the_steady_state() {
     let dir = tempfile::tempdir().unwrap();
-    // Modal damping (table 7.15) decays the start-up transient within the record.
-    let fmu = build("adjusted_modal", dir.path());
-    let r = Reeving::load(&vessel("audacia.toml")).unwrap();
-    let model = r.linear_model(r.set(Some("adjusted_modal")).unwrap());
-    let damping = model.damping_matrix().unwrap();
+    let (fmu, model, damping) = adjusted_modal(dir.path());
     let a = 0.7_f64.to_radians();
     let w = 2.0 * PI * 0.1; // in the wave band
     // Fine sampling: linear interpolation of a sine between samples shrinks it by (w dt)^2/12.
     let dt = 0.01;
     let n = 60_000;
-    let inputs = harmonic_pitch(a, w, dt, n);
+    let inputs = harmonic(2, a, w, dt, n);
     let out = simulate(&fmu, &inputs, &SimulationOptions { step: Some(dt), ..Default::default() }).unwrap();
     let ss = steady_state(&model, &damping, MotionChannel::Pitch, a, w).unwrap();
     let time = out.time();
@@ -123,10 +125,7 @@ fn harmonic_motions_at_one_second_steps_match_the_exact_response_to_their_interp
     // the straight lines between samples, images and all, to 1e-6 of the dynamic
     // amplitude, for each motion channel and two wave frequencies.
     let dir = tempfile::tempdir().unwrap();
-    let fmu = build("adjusted_modal", dir.path());
-    let r = Reeving::load(&vessel("audacia.toml")).unwrap();
-    let model = r.linear_model(r.set(Some("adjusted_modal")).unwrap());
-    let damping = model.damping_matrix().unwrap();
+    let (fmu, model, damping) = adjusted_modal(dir.path());
     let q_static = hangoff_linear::static_equilibrium(&model, &DVector::zeros(9)).unwrap();
     let (dt, n) = (1.0, 600);
     for (c, a) in [(0, 1.0), (1, 1.0), (2, 0.7_f64.to_radians())] {
