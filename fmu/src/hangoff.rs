@@ -336,6 +336,33 @@ impl<S: VesselSpec> HangoffModel<S> {
         })
     }
 
+    /// The rule for an Integer parameter's value (fmi2SetInteger, and a restored state).
+    fn check_integer_role(role: Role, value: i32) -> Result<(), String> {
+        match role {
+            Role::DampingModel => {
+                let names = Self::spec().damping_models;
+                if usize::try_from(value).is_ok_and(|i| i < names.len()) {
+                    Ok(())
+                } else {
+                    let list: Vec<String> = names
+                        .iter()
+                        .enumerate()
+                        .map(|(i, n)| format!("{i} = {n}"))
+                        .collect();
+                    Err(format!("must be one of {}", list.join(", ")))
+                }
+            }
+            Role::Integrator => {
+                if (0..=2).contains(&value) {
+                    Ok(())
+                } else {
+                    Err("must be 0 (automatic), 1 (direct) or 2 (modal)".into())
+                }
+            }
+            r => Err(format!("{r:?} is not an Integer variable")),
+        }
+    }
+
     /// Evaluate the generated model and build its propagator (after the parameter check).
     fn build_numerics(
         params: &[f64],
@@ -943,29 +970,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     }
 
     fn check_integer(&self, var: usize, value: i32) -> Result<(), String> {
-        match self.roles[var] {
-            Role::DampingModel => {
-                let names = Self::spec().damping_models;
-                if usize::try_from(value).is_ok_and(|i| i < names.len()) {
-                    Ok(())
-                } else {
-                    let list: Vec<String> = names
-                        .iter()
-                        .enumerate()
-                        .map(|(i, n)| format!("{i} = {n}"))
-                        .collect();
-                    Err(format!("must be one of {}", list.join(", ")))
-                }
-            }
-            Role::Integrator => {
-                if (0..=2).contains(&value) {
-                    Ok(())
-                } else {
-                    Err("must be 0 (automatic), 1 (direct) or 2 (modal)".into())
-                }
-            }
-            r => Err(format!("{r:?} is not an Integer variable")),
-        }
+        Self::check_integer_role(self.roles[var], value)
     }
 
     fn set_integer(&mut self, var: usize, value: i32) {
@@ -1253,12 +1258,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         // What fmi2Set* would have refused, and a phase that does not go with the saved
         // propagator state (a running model without one, or one before initialisation with
         // one), are refused here too: they would panic or step with stale numerics later.
-        if !usize::try_from(damping_model).is_ok_and(|i| i < Self::spec().damping_models.len()) {
-            return Err(format!("damping_model = {damping_model} in the saved state is not one of the FMU's"));
-        }
-        if !(0..=2).contains(&integrator) {
-            return Err(format!("integrator = {integrator} in the saved state: must be 0, 1 or 2"));
-        }
+        Self::check_integer_role(Role::DampingModel, damping_model).map_err(|why| format!("damping_model = {damping_model} in the saved state: {why}"))?;
+        Self::check_integer_role(Role::Integrator, integrator).map_err(|why| format!("integrator = {integrator} in the saved state: {why}"))?;
         if let Some(i) = params.iter().position(|v| !v.is_finite()) {
             return Err(format!("parameter {} = {} in the saved state is not finite", Self::spec().parameters[i].name, params[i]));
         }
