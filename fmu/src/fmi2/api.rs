@@ -27,7 +27,7 @@ use std::io::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::instance::{
+use super::instance::{SavedState, 
     call_logger, Instance, RunKind, CAT_DISCARD, CAT_ERROR, INSTANCE_MAGIC, LOG_CATEGORIES,
 };
 use super::model::{CoSimModel, Experiment};
@@ -912,17 +912,9 @@ pub unsafe fn set_boolean<M: CoSimModel>(
 // FMU state
 // ---------------------------------------------------------------------------------------
 
-/// A saved FMU state: the serialised bytes, so that serialising is a copy.
-///
-/// Byte layout (little endian): `b"HOFMUST1"`, u32 GUID length, GUID bytes, u8 machine
-/// state, f64 time, f64 start time, u8 stop-time flag, f64 stop time, u8 tolerance flag,
-/// f64 tolerance, then the model's own snapshot ([`CoSimModel::snapshot`]).
-struct SavedState {
-    magic: u64,
-    bytes: Vec<u8>,
-}
-
-const STATE_MAGIC: u64 = 0x6861_6e67_6f66_6673; // "hangoffs"
+/// Byte layout of a saved state (little endian): `b"HOFMUST1"`, u32 GUID length, GUID
+/// bytes, u8 machine state, f64 time, f64 start time, u8 stop-time flag, f64 stop time, u8
+/// tolerance flag, f64 tolerance, then the model's own snapshot ([`CoSimModel::snapshot`]).
 const STATE_TAG: &[u8; 8] = b"HOFMUST1";
 
 fn encode_state<M: CoSimModel>(inst: &Instance<M>) -> Vec<u8> {
@@ -1018,15 +1010,34 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// The saved state behind `s`, if it is one of ours.
-unsafe fn saved<'a>(s: fmi2FMUstate) -> Option<&'a mut SavedState> {
-    if s.is_null() {
-        return None;
+/// Where in `inst.saved_states` the state behind `s` is, if it is one this instance made
+/// and has not freed. The pointer is only compared, never read: a foreign or freed one is
+/// reported, not dereferenced.
+fn saved_index<M: CoSimModel>(inst: &Instance<M>, s: fmi2FMUstate) -> Option<usize> {
+    inst.saved_states.iter().position(|b| ptr::eq(&**b as *const SavedState, s as *const SavedState))
+}
+
+/// Store `bytes` as the state `*state_out`: a new one of this instance when it is NULL, else
+/// the given one (which must be this instance's) overwritten.
+unsafe fn store_state<M: CoSimModel>(inst: &mut Instance<M>, function: &str, state_out: *mut fmi2FMUstate, bytes: Vec<u8>) -> Status {
+    // SAFETY: the caller checked that state_out is not NULL; it points to the importer's
+    // fmi2FMUstate variable (FMI contract).
+    let existing = unsafe { *state_out };
+    if existing.is_null() {
+        let mut saved = Box::new(SavedState::new(bytes));
+        let p = &mut *saved as *mut SavedState as fmi2FMUstate;
+        inst.saved_states.push(saved);
+        // SAFETY: as above.
+        unsafe { *state_out = p };
+        return Status::Ok;
     }
-    let p = s as *mut SavedState;
-    // SAFETY: pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate (FMI contract);
-    // the magic check is a best-effort guard against foreign pointers.
-    unsafe { ((*p).magic == STATE_MAGIC).then(|| &mut *p) }
+    match saved_index(inst, existing) {
+        Some(i) => {
+            inst.saved_states[i].bytes = bytes;
+            Status::Ok
+        }
+        None => inst.error(function, "*FMUstate is neither NULL nor a state of this instance"),
+    }
 }
 
 /// `fmi2GetFMUstate`: a new state when `*state` is NULL, else the given one is overwritten.
@@ -1041,21 +1052,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(
                 return inst.error(F, "FMUstate is NULL");
             }
             let bytes = encode_state(inst);
-            let existing = *state_out;
-            if existing.is_null() {
-                *state_out = Box::into_raw(Box::new(SavedState {
-                    magic: STATE_MAGIC,
-                    bytes,
-                })) as fmi2FMUstate;
-            } else {
-                match saved(existing) {
-                    Some(s) => s.bytes = bytes,
-                    None => {
-                        return inst.error(F, "*FMUstate is neither NULL nor a state of this FMU")
-                    }
-                }
-            }
-            Status::Ok
+            store_state(inst, F, state_out, bytes)
         })
     }
 }
@@ -1066,22 +1063,32 @@ pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi2Component, fmu_state: fmi2FMUs
     const F: &str = "fmi2SetFMUstate";
     unsafe {
         call::<M>(c, F, state::FMU_STATE, |inst| {
-            let Some(s) = saved(fmu_state) else {
-                return inst.error(F, "FMUstate is NULL or not a state of this FMU");
+            let Some(i) = saved_index(inst, fmu_state) else {
+                return inst.error(F, "FMUstate is NULL or not a state of this instance");
             };
-            let d = match decode_state::<M>(&s.bytes) {
-                Ok(d) => d,
-                Err(why) => return inst.error(F, &why),
-            };
-            if let Err(why) = inst.model.restore(d.model) {
-                return inst.error(F, &why);
-            }
-            inst.state = d.state;
-            inst.time = d.time;
-            inst.experiment = d.experiment;
-            Status::Ok
+            // The bytes were checked when they were saved or deserialised; decoding borrows
+            // them while the model restores, so they are taken out and put back.
+            let bytes = std::mem::take(&mut inst.saved_states[i].bytes);
+            let status = restore_state(inst, F, &bytes);
+            inst.saved_states[i].bytes = bytes;
+            status
         })
     }
+}
+
+/// Restore the instance (machine state, time, experiment and model) from saved bytes.
+fn restore_state<M: CoSimModel>(inst: &mut Instance<M>, function: &str, bytes: &[u8]) -> Status {
+    let d = match decode_state::<M>(bytes) {
+        Ok(d) => d,
+        Err(why) => return inst.error(function, &why),
+    };
+    if let Err(why) = inst.model.restore(d.model) {
+        return inst.error(function, &why);
+    }
+    inst.state = d.state;
+    inst.time = d.time;
+    inst.experiment = d.experiment;
+    Status::Ok
 }
 
 /// `fmi2FreeFMUstate`: a NULL pointer (or `*FMUstate == NULL`) is ignored.
@@ -1095,14 +1102,13 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(
             if fmu_state.is_null() || (*fmu_state).is_null() {
                 return Status::Ok;
             }
-            match saved(*fmu_state) {
-                Some(s) => {
-                    s.magic = 0;
-                    drop(Box::from_raw(s as *mut SavedState));
+            match saved_index(inst, *fmu_state) {
+                Some(i) => {
+                    drop(inst.saved_states.swap_remove(i));
                     *fmu_state = ptr::null_mut();
                     Status::Ok
                 }
-                None => inst.error(F, "FMUstate is not a state of this FMU"),
+                None => inst.error(F, "FMUstate is not a state of this instance"),
             }
         })
     }
@@ -1116,9 +1122,10 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
     const F: &str = "fmi2SerializedFMUstateSize";
     unsafe {
         call::<M>(c, F, state::FMU_STATE, |inst| {
-            let Some(s) = saved(fmu_state) else {
-                return inst.error(F, "FMUstate is NULL or not a state of this FMU");
+            let Some(i) = saved_index(inst, fmu_state) else {
+                return inst.error(F, "FMUstate is NULL or not a state of this instance");
             };
+            let s = &inst.saved_states[i];
             if size.is_null() {
                 return inst.error(F, "size is NULL");
             }
@@ -1137,9 +1144,10 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(
     const F: &str = "fmi2SerializeFMUstate";
     unsafe {
         call::<M>(c, F, state::FMU_STATE, |inst| {
-            let Some(s) = saved(fmu_state) else {
-                return inst.error(F, "FMUstate is NULL or not a state of this FMU");
+            let Some(i) = saved_index(inst, fmu_state) else {
+                return inst.error(F, "FMUstate is NULL or not a state of this instance");
             };
+            let s = &inst.saved_states[i];
             if size < s.bytes.len() {
                 return inst.error(F, &format!("size = {size} is smaller than the serialised state ({} bytes; see fmi2SerializedFMUstateSize)", s.bytes.len()));
             }
@@ -1175,21 +1183,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
                 return inst.error(F, &why);
             }
             let bytes = src.to_vec();
-            let existing = *state_out;
-            if existing.is_null() {
-                *state_out = Box::into_raw(Box::new(SavedState {
-                    magic: STATE_MAGIC,
-                    bytes,
-                })) as fmi2FMUstate;
-            } else {
-                match saved(existing) {
-                    Some(s) => s.bytes = bytes,
-                    None => {
-                        return inst.error(F, "*FMUstate is neither NULL nor a state of this FMU")
-                    }
-                }
-            }
-            Status::Ok
+            store_state(inst, F, state_out, bytes)
         })
     }
 }

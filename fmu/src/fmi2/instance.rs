@@ -54,7 +54,46 @@ pub(crate) struct Instance<M: CoSimModel> {
     /// [`Instance::run_of`]; `output_runs` the same for Real outputs.
     input_runs: Vec<u32>,
     output_runs: Vec<u32>,
+    /// The FMU states this instance made (`fmi2GetFMUstate`, `fmi2DeSerializeFMUstate`)
+    /// and has not freed: an `fmi2FMUstate` is the address of one of these boxes. The
+    /// instance owns them, so `fmi2FreeInstance` frees what the importer left (after a
+    /// fatal error `fmi2FreeFMUstate` is not allowed, so nothing else could), and a
+    /// pointer is recognised by looking it up here, never by reading where it points.
+    pub(crate) saved_states: Vec<Box<SavedState>>,
     pub(crate) model: M,
+}
+
+/// A saved FMU state: the serialised bytes (layout in `api::encode_state`), so that
+/// serialising is a copy.
+pub(crate) struct SavedState {
+    pub(crate) bytes: Vec<u8>,
+}
+
+impl SavedState {
+    pub(crate) fn new(bytes: Vec<u8>) -> Self {
+        #[cfg(test)]
+        live_states::LIVE.with(|n| n.set(n.get() + 1));
+        Self { bytes }
+    }
+}
+
+/// How many saved states are alive on this thread (unit tests only: each test runs on its
+/// own thread, so one test's count is not disturbed by the others').
+#[cfg(test)]
+pub(crate) mod live_states {
+    thread_local! {
+        pub(crate) static LIVE: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+    pub(crate) fn count() -> usize {
+        LIVE.with(|n| n.get())
+    }
+}
+
+#[cfg(test)]
+impl Drop for SavedState {
+    fn drop(&mut self) {
+        live_states::LIVE.with(|n| n.set(n.get() - 1));
+    }
 }
 
 /// The two kinds of variable runs the per-step calls take a fast path for.
@@ -120,6 +159,7 @@ impl<M: CoSimModel> Instance<M> {
             output_runs: runs(M::variables(), |v| {
                 v.var_type == VarType::Real && v.causality == Causality::Output
             }),
+            saved_states: Vec::new(),
             model: M::new(),
         })
     }

@@ -800,6 +800,62 @@ fn saved_states_round_trip_bit_for_bit() {
 }
 
 #[test]
+fn saved_states_belong_to_their_instance_and_are_freed_with_it() {
+    use super::instance::live_states;
+    let before = live_states::count();
+    let f = instantiate(c"inst");
+    let g = instantiate(c"other");
+    f.init();
+    g.init();
+    let (mut a, mut b, mut c): (fmi2FMUstate, fmi2FMUstate, fmi2FMUstate) = (ptr::null_mut(), ptr::null_mut(), ptr::null_mut());
+    unsafe {
+        assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut a), Status::Ok);
+        assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut b), Status::Ok);
+        assert_eq!(api::get_fmu_state::<Mock>(g.c, &mut c), Status::Ok);
+        assert_eq!(live_states::count(), before + 3);
+        // Another instance's state is not this one's (a serialised state moves between
+        // instances): not set, not overwritten, not freed.
+        assert_eq!(api::set_fmu_state::<Mock>(g.c, a), Status::Error);
+        assert!(g.last_error().contains("fmi2SetFMUstate: FMUstate is NULL or not a state of this instance"), "{}", g.last_error());
+        assert_eq!(api::get_fmu_state::<Mock>(g.c, &mut a), Status::Error);
+        assert!(g.last_error().contains("*FMUstate is neither NULL nor a state of this instance"), "{}", g.last_error());
+        let mut a_copy = a;
+        assert_eq!(api::free_fmu_state::<Mock>(g.c, &mut a_copy), Status::Error);
+        assert_eq!(a_copy, a, "a refused free leaves the pointer as it was");
+        // A freed state is recognised as gone (its pointer is looked up, not read).
+        let stale = b;
+        assert_eq!(api::free_fmu_state::<Mock>(f.c, &mut b), Status::Ok);
+        assert!(b.is_null());
+        assert_eq!(live_states::count(), before + 2);
+        assert_eq!(api::set_fmu_state::<Mock>(f.c, stale), Status::Error);
+        // The state left with f is still f's to use.
+        assert_eq!(api::set_fmu_state::<Mock>(f.c, a), Status::Ok);
+    }
+    // Freeing the instances frees the states the importer left, one each.
+    drop(f);
+    assert_eq!(live_states::count(), before + 1);
+    drop(g);
+    assert_eq!(live_states::count(), before);
+}
+
+#[test]
+fn a_fatal_instance_frees_its_states_when_it_is_freed() {
+    use super::instance::live_states;
+    let before = live_states::count();
+    let f = instantiate(c"inst");
+    f.set_real(1000, 13.0);
+    f.init();
+    let mut s: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(unsafe { api::get_fmu_state::<Mock>(f.c, &mut s) }, Status::Ok);
+    assert_eq!(f.step(0.0, 1.0), Status::Fatal);
+    // After a fatal error only fmi2FreeInstance is allowed, so the instance frees it.
+    assert_eq!(unsafe { api::free_fmu_state::<Mock>(f.c, &mut s) }, Status::Error);
+    assert_eq!(live_states::count(), before + 1);
+    drop(f);
+    assert_eq!(live_states::count(), before);
+}
+
+#[test]
 fn a_panic_becomes_fatal_and_does_not_unwind() {
     let f = instantiate(c"inst");
     f.set_real(1000, 13.0);
