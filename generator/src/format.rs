@@ -7,19 +7,18 @@
 
 use std::collections::BTreeMap;
 
+use serde::de::{self, DeserializeOwned, Deserializer};
 use serde::Deserialize;
 
 /// A number, or the name of a parameter of `[parameters]` (so users can tune it).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum ValueSpec {
     Number(f64),
     Name(String),
 }
 
 /// A coordinate pair, or the name of a point.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum PointSpec {
     Coordinates([f64; 2]),
     Name(String),
@@ -32,7 +31,7 @@ pub struct ReevingFile {
     #[serde(default)]
     pub parameters: BTreeMap<String, ParameterSpec>,
     /// Ship-fixed named points.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xz_map")]
     pub points: BTreeMap<String, [f64; 2]>,
     pub terminals: BTreeMap<String, TerminalSpec>,
     pub stinger: StingerSpec,
@@ -90,8 +89,7 @@ pub struct VesselSpec {
 }
 
 /// `name = 1.0` or `name = { value = 1.0, unit = "N/m", description = "..." }`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum ParameterSpec {
     Plain(f64),
     Full(FullParameterSpec),
@@ -128,7 +126,7 @@ pub struct StingerSpec {
     /// Name of the ship-fixed hinge point (in `[points]`).
     pub hinge: String,
     /// Stinger-fixed named points in the reference configuration.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xz_map")]
     pub points: BTreeMap<String, [f64; 2]>,
     pub parts: Vec<PartSpec>,
 }
@@ -155,7 +153,7 @@ pub struct PartSpec {
     /// Shift of the CoG from where `rod` puts it [m] (the thesis's 'note on the centre of
     /// gravity': the sections' real CoG is not at half length). The inertia stays about
     /// the shifted CoG.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xz_opt")]
     pub cog_offset: Option<[f64; 2]>,
     /// Volume of water a `rod` part displaces per metre of its length [m^3/m] (static
     /// buoyancy, thesis 7.3.5), along the rod's centre line from `from` to `to`.
@@ -215,13 +213,12 @@ pub struct SheaveBlockSpec {
     #[serde(default)]
     pub inertia: Option<ValueSpec>,
     /// Per-sheave positions overriding the block point, keyed by sheave id.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xz_map")]
     pub positions: BTreeMap<String, [f64; 2]>,
 }
 
 /// A list of integer ids, as a list or a range string.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum IdListSpec {
     List(Vec<u32>),
     Ranges(String),
@@ -253,8 +250,7 @@ pub enum LoadCellEnd {
 
 /// `[1, 25, 2, ...]`, or `{ alternate = ["1-6", "25-29"] }` for a run that alternates
 /// between two blocks (1, 25, 2, 26, ..., 29, 6).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum SheavePathSpec {
     List(Vec<u32>),
     Alternate(AlternateSpec),
@@ -267,8 +263,7 @@ pub struct AlternateSpec {
 }
 
 /// Stiffness of each segment of a cable, from `from` to `to`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum StiffnessSpec {
     /// One entry per segment.
     PerSegment(Vec<SegmentStiffnessSpec>),
@@ -286,8 +281,7 @@ pub struct GroupedStiffnessSpec {
 
 /// A stiffness [N/m] as a number or parameter name, or `{ rope = "name" }` derived from
 /// rope properties and the segment's reference length.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SegmentStiffnessSpec {
     Value(ValueSpec),
     Rope(RopeRefSpec),
@@ -361,4 +355,147 @@ pub struct SetSpec {
     /// Parameter values that override `[parameters]`.
     #[serde(default)]
     pub values: BTreeMap<String, f64>,
+}
+
+// ---------------------------------------------------------------------------------------
+// The enums above that take one of several kinds of value
+// ---------------------------------------------------------------------------------------
+//
+// They are told apart by the kind of TOML value (number, string, array, table), and the
+// chosen variant is then read by its own rules. serde's untagged enums try every variant
+// and report only "data did not match any variant of untagged enum ...", which hides what
+// is wrong (a misspelt key, a string where a number belongs) from someone editing a file.
+
+/// "a string", "an array", ... for messages.
+fn kind_of(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+/// Read `v` as a `T`, its errors passed on as they are (the file's parser adds the line).
+fn read<T: DeserializeOwned, E: de::Error>(v: toml::Value) -> Result<T, E> {
+    T::deserialize(v).map_err(|e| E::custom(e.message()))
+}
+
+fn wrong<E: de::Error>(expected: &str, v: &toml::Value) -> E {
+    E::custom(format!("expected {expected}, found {}", kind_of(v)))
+}
+
+/// A TOML integer or float as f64 (an integer is a number here: `mass = 1000`).
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+impl<'de> Deserialize<'de> for ValueSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = toml::Value::deserialize(d)?;
+        match (&v, number(&v)) {
+            (_, Some(x)) => Ok(Self::Number(x)),
+            (toml::Value::String(name), _) => Ok(Self::Name(name.clone())),
+            _ => Err(wrong("a number or the name of a parameter", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for PointSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            v @ toml::Value::Array(_) => xz_of(read(v)?, "").map(Self::Coordinates),
+            toml::Value::String(name) => Ok(Self::Name(name)),
+            v => Err(wrong("coordinates [x, z] or the name of a point", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ParameterSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = toml::Value::deserialize(d)?;
+        if let Some(x) = number(&v) {
+            return Ok(Self::Plain(x));
+        }
+        match v {
+            toml::Value::Table(_) => read(v).map(Self::Full),
+            v => Err(wrong("a number or a table { value = ..., unit = \"...\", description = \"...\" }", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for IdListSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            v @ toml::Value::Array(_) => read(v).map(Self::List),
+            toml::Value::String(ranges) => Ok(Self::Ranges(ranges)),
+            v => Err(wrong("a list of sheave ids or a range string like \"1-6, 13-18\"", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SheavePathSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            v @ toml::Value::Array(_) => read(v).map(Self::List),
+            v @ toml::Value::Table(_) => read(v).map(Self::Alternate),
+            v => Err(wrong("a list of sheave ids or { alternate = [\"1-6\", \"25-29\"] }", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for StiffnessSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            v @ toml::Value::Array(_) => read(v).map(Self::PerSegment),
+            v @ toml::Value::Table(_) => read(v).map(Self::Grouped),
+            v => Err(wrong("a list with one stiffness per segment or { first = ..., others = ..., last = ... }", &v)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SegmentStiffnessSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match toml::Value::deserialize(d)? {
+            v @ toml::Value::Table(_) => read(v).map(Self::Rope),
+            v => read(v).map(Self::Value),
+        }
+    }
+}
+
+
+// ---------------------------------------------------------------------------------------
+// Coordinates
+// ---------------------------------------------------------------------------------------
+//
+// Read as lists and checked for length: serde reads `[f64; 2]` from the first two elements
+// and the TOML reader does not object to a third, so `[x, y, z]` from a 3-D drawing would
+// silently become the point (x, y).
+
+fn xz_of<E: de::Error>(v: Vec<f64>, name: &str) -> Result<[f64; 2], E> {
+    <[f64; 2]>::try_from(v.as_slice()).map_err(|_| {
+        let of = if name.is_empty() { String::new() } else { format!(" of '{name}'") };
+        E::custom(format!("the coordinates{of} must be [x, z] in metres (2 numbers), found {} number{}", v.len(), if v.len() == 1 { "" } else { "s" }))
+    })
+}
+
+fn xz_map<'de, D: Deserializer<'de>>(d: D) -> Result<BTreeMap<String, [f64; 2]>, D::Error> {
+    BTreeMap::<String, Vec<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|(name, v)| {
+            let xz = xz_of(v, &name)?;
+            Ok((name, xz))
+        })
+        .collect()
+}
+
+fn xz_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    Option::<Vec<f64>>::deserialize(d)?.map(|v| xz_of(v, "")).transpose()
 }

@@ -131,6 +131,48 @@ fn unknown_keys_are_rejected_not_ignored() {
     assert_mentions(&m, &["load_cel"]);
 }
 
+/// Fields that take one of several kinds of value (a number or a table, a list or a table,
+/// ...) report what is wrong inside the kind given, not only that no kind matched.
+#[test]
+fn fields_of_several_kinds_say_what_is_wrong_inside_the_one_given() {
+    let m = message("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = { value = 2000.0, units = \"kg\" }");
+    assert_mentions(&m, &["line 12", "unknown field `units`, expected one of `value`, `unit`, `description`"]);
+    let m = message("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = \"heavy\"");
+    assert_mentions(&m, &["expected a number or a table { value = ..., unit = \"...\", description = \"...\" }, found a string"]);
+    let m = message("k1 = { value = 3.0e6", "k1 = { value = \"3e6\"");
+    assert_mentions(&m, &["invalid type: string \"3e6\", expected f64"]);
+    let m = message("sheaves = { alternate = [[1, 3], [2]] }", "sheaves = { alternat = [[1, 3], [2]] }");
+    assert_mentions(&m, &["unknown field `alternat`, expected `alternate`"]);
+    let m = message("sheaves = { alternate = [[1, 3], [2]] }", "sheaves = { alternate = [[1, 3], 2] }");
+    assert_mentions(&m, &["expected a list of sheave ids or a range string like \"1-6, 13-18\", found an integer"]);
+    let m = message("stiffness = [\"k3\", \"k2\", \"k2\", \"k1\"]", "stiffness = { first = \"k3\", other = \"k2\", last = \"k1\" }");
+    assert_mentions(&m, &["unknown field `other`, expected one of `first`, `last`, `others`"]);
+    let m = message("stiffness = [\"k3\", \"k2\", \"k2\", \"k1\"]", "stiffness = [\"k3\", true, \"k2\", \"k1\"]");
+    assert_mentions(&m, &["expected a number or the name of a parameter, found a boolean"]);
+    let m = message("stiffness = [\"k3\", \"k2\", \"k2\", \"k1\"]", "stiffness = [\"k3\", { rop = \"r\" }, \"k2\", \"k1\"]");
+    assert_mentions(&m, &["unknown field `rop`, expected `rope`"]);
+    let m = message("point = \"C\"", "point = 3");
+    assert_mentions(&m, &["expected coordinates [x, z] or the name of a point, found an integer"]);
+    // An integer is a number wherever a number is asked for.
+    assert!(load_with("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = 2000").is_ok());
+}
+
+/// TOML's reader lets serde take the first two numbers of a longer list: `[x, y, z]` from a
+/// 3-D drawing must not silently become the point (x, y).
+#[test]
+fn coordinates_are_exactly_two_numbers() {
+    // A map of points is read as a whole, so the line is its table's ([points], line 19)
+    // and the message names the point.
+    let m = message("A = [-50.0, 5.0]", "A = [-50.0, 0.0, 5.0]");
+    assert_mentions(&m, &["line 19", "the coordinates of 'A' must be [x, z] in metres (2 numbers), found 3 numbers"]);
+    let m = message("P2 = [-70.0, 3.0]", "P2 = [-70.0]");
+    assert_mentions(&m, &["the coordinates of 'P2' must be [x, z] in metres (2 numbers), found 1 number"]);
+    let m = message("point = [-50.0, 15.0]", "point = [-50.0, 15.0, 0.0]");
+    assert_mentions(&m, &["the coordinates must be [x, z] in metres (2 numbers), found 3 numbers"]);
+    let m = message("point = \"C\"", "point = [-60.0, 15.0, 1.0]");
+    assert_mentions(&m, &["found 3 numbers"]);
+}
+
 #[test]
 fn unused_parameter_is_reported() {
     let m = message("g = 9.81", "g = 9.81\nk4 = 1.0");
