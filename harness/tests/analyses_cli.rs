@@ -126,6 +126,17 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--points", "0"], "--points = 0: a frequency grid needs at least 2 points");
     let csv = dir.path().join("t.csv").display().to_string();
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:0", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 0: the grid needs at least one point");
+    // Sizes that would not fit in memory are refused before anything is computed (they
+    // used to end in an out-of-memory abort).
+    fails_with(&["frf", &a, "--points", "100000001"], "--points = 100000001: at most 100000");
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:5000", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 5000: at most 1000 per axis");
+    assert!(!Path::new(&csv).exists(), "no table is written");
+    // 1e6 h at the check's 0.22 s step: 1.64e10 samples.
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "--check-hours 1000000: duration = 3600000000: at a step of");
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "more than the 2e7 this tool holds in memory");
+    let synth_out = dir.path().join("synth.csv").display().to_string();
+    fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--duration", "1e9", "-o", &synth_out], "--duration 1000000000 s: the forces are computed every 0.05 s, and that makes 2.0000e10 samples");
+    assert!(!Path::new(&synth_out).exists());
     // Missing sea-state options.
     fails_with(&["uplift", &a, "--rao", &r, "--tp", "9", "--threshold", "17000", "--duration", "1"], "a sea state needs --hs [m]");
     fails_with(&["uplift", &a, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1"], "a sea state needs --rao FILE");

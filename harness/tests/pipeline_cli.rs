@@ -92,6 +92,23 @@ fn a_band_above_the_records_nyquist_frequency_is_refused_when_upsampling() {
 }
 
 #[test]
+fn a_step_or_factor_that_would_not_fit_in_memory_is_refused_and_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = root().join("data/logger/synthetic_audacia.csv").display().to_string();
+    let map = root().join("data/logger/synthetic_audacia.channels.toml").display().to_string();
+    // The bundled export spans 0.012-3599.013 s: 3.6e12 points at 1 ns.
+    let (ok, _, err) = hangoff(&["preprocess", &log, "--channels", &map, "-o", "m.csv", "--dt", "1e-9"], dir.path());
+    let grid = "invalid grid: 0.012 s to 3599.0130000000004 s at a step of 0.000000001 s: that makes 3.5990e12 samples, more than the 2e7 this tool holds in memory (use a larger step)";
+    assert!(!ok && err.contains(grid), "{err}");
+    // The resampler's error is its own message's last part, and is said once.
+    assert_eq!(err.matches("invalid grid").count(), 1, "{err}");
+    // 3599 samples at 1 s upsampled 1e8 times.
+    let (ok, _, err) = hangoff(&["preprocess", &log, "--channels", &map, "-o", "m.csv", "--resample", "cubic", "--upsample", "100000000"], dir.path());
+    assert!(!ok && err.contains("3599 samples upsampled by 100000000: that makes 3.5980e11 samples, more than the 2e7 this tool holds in memory (use a smaller factor)"), "{err}");
+    assert!(!dir.path().join("m.csv").exists());
+}
+
+#[test]
 fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // Two short, flat-ish traces: no peak rises 190 kN above the mean, so the peak methods
     // cannot be computed, and the review says so instead of failing.

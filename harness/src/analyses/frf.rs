@@ -61,6 +61,10 @@ impl Default for FrfGrid {
     }
 }
 
+/// The most frequencies a grid may have: 100 000 resolve 3 Hz to 0.03 mHz, and the CSV
+/// table (a row per frequency, output and motion) is then already some 500 MB.
+pub const MAX_POINTS: usize = 100_000;
+
 impl FrfGrid {
     /// The frequencies [Hz]. Errors name `--fmin`, `--fmax` or `--points`.
     pub fn frequencies(&self) -> Result<Vec<f64>> {
@@ -70,6 +74,13 @@ impl FrfGrid {
                 name: "--points".into(),
                 value: n as f64,
                 reason: "a frequency grid needs at least 2 points".into(),
+            });
+        }
+        if n > MAX_POINTS {
+            return Err(AnalysisError::InvalidValue {
+                name: "--points".into(),
+                value: n as f64,
+                reason: format!("at most {MAX_POINTS} (the table has a row per point, output and motion)"),
             });
         }
         if !(a.is_finite() && a >= 0.0) {

@@ -12,6 +12,9 @@ use super::uplift::{min_tension_bounds, rice_poisson};
 use super::{AnalysisError, Result};
 use crate::seastate::WaveSpectrum;
 
+/// The most values one axis of an operability grid may have.
+pub const MAX_GRID_POINTS: usize = 1000;
+
 /// An inclusive range of `n` evenly spaced values, written `a:b:n` on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GridRange {
@@ -40,6 +43,13 @@ impl GridRange {
     pub fn check(&self, option: &str) -> Result<()> {
         if self.n == 0 {
             return Err(AnalysisError::InvalidValue { name: format!("{option} points"), value: 0.0, reason: "the grid needs at least one point".into() });
+        }
+        if self.n > MAX_GRID_POINTS {
+            return Err(AnalysisError::InvalidValue {
+                name: format!("{option} points"),
+                value: self.n as f64,
+                reason: format!("at most {MAX_GRID_POINTS} per axis (each cell is a response spectrum; a map of more cells than pixels shows nothing more)"),
+            });
         }
         for v in [self.start, self.end] {
             super::positive(option, v)?;

@@ -83,7 +83,8 @@ impl MotionRecord {
     pub fn from_synthesis(synthesis: &MotionSynthesis, dt: f64, duration_s: f64) -> Result<MotionRecord> {
         super::positive("dt", dt)?;
         super::positive("duration", duration_s)?;
-        let n = (duration_s / dt).round() as usize + 1;
+        let n = crate::signal::sample_count((duration_s / dt).round() + 1.0)
+            .map_err(|why| AnalysisError::InvalidValue { name: "duration".into(), value: duration_s, reason: format!("at a step of {dt} s {why}") })?;
         Ok(MotionRecord {
             time: (0..n).map(|i| i as f64 * dt).collect(),
             inputs: synthesis.series(0.0, dt, n),

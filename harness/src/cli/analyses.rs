@@ -639,7 +639,7 @@ impl AnalysesCommand {
                 let check = if check_hours > 0.0 {
                     let dt = if through_fmu { default_dt(&[st], &rao).min(fmu_dt(&model)?) } else { default_dt(&[st], &rao) };
                     let synth = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed, ..SynthesisOptions::default() })?;
-                    let record = MotionRecord::from_synthesis(&synth, dt, check_hours * 3600.0)?;
+                    let record = MotionRecord::from_synthesis(&synth, dt, check_hours * 3600.0).map_err(|e| anyhow::anyhow!("--check-hours {check_hours}: {e}"))?;
                     let y = if through_fmu {
                         // The FMU starts at static equilibrium too; the inputs carry the
                         // band-limited hold's pre-filter, as the propagator's do.

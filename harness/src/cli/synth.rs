@@ -206,7 +206,8 @@ pub fn synthesize(cfg: &SynthConfig) -> anyhow::Result<SynthOutput> {
     // FL propagation on the grid t_j = -WARM_UP + j h, recording from t = -1 s.
     let h = PROPAGATION_STEP;
     let steps_warm = (WARM_UP / h).round() as usize;
-    let steps_total = steps_warm + ((cfg.duration + 2.0) / h).ceil() as usize;
+    let steps_total = crate::signal::sample_count(steps_warm as f64 + ((cfg.duration + 2.0) / h).ceil())
+        .map_err(|why| anyhow::anyhow!("--duration {} s: the forces are computed every {h} s, and {why}", cfg.duration))?;
     let time = |j: usize| -WARM_UP + h * j as f64;
     let mut u_prev = synthesis.inputs(time(0));
     let q0 = hangoff_linear::static_equilibrium(&model, &DVector::from_row_slice(&u_prev))?;

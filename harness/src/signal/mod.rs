@@ -124,6 +124,21 @@ pub enum SignalError {
     InvalidParameter { name: &'static str, reason: String },
 }
 
+/// The most samples one trace or record may be made to hold: 2e7, a three-hour record at
+/// 0.54 ms (160 MB a channel). Past it a mistyped step or duration would end in an
+/// out-of-memory abort, with nothing said, instead of an error.
+pub const MAX_SAMPLES: usize = 20_000_000;
+
+/// `count` (a number of samples, computed in floating point so that a huge one does not
+/// wrap) as a `usize`, or why it is too many.
+pub fn sample_count(count: f64) -> Result<usize, String> {
+    if count.is_finite() && count >= 0.0 && count <= MAX_SAMPLES as f64 {
+        Ok(count as usize)
+    } else {
+        Err(format!("that makes {count:.4e} samples, more than the {:.0e} this tool holds in memory", MAX_SAMPLES as f64))
+    }
+}
+
 /// Fails on the first non-finite value.
 pub(crate) fn check_finite(values: &[f64]) -> Result<(), SignalError> {
     match values.iter().position(|v| !v.is_finite()) {

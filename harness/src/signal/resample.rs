@@ -81,7 +81,8 @@ impl UniformGrid {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ResampleError::BadGrid { reason: format!("step {dt} s must be positive and finite") });
         }
-        let len = ((end - start) / dt + 1e-9).floor() as usize + 1;
+        let len = super::sample_count(((end - start) / dt + 1e-9).floor() + 1.0)
+            .map_err(|why| ResampleError::BadGrid { reason: format!("{start} s to {end} s at a step of {dt} s: {why} (use a larger step)") })?;
         UniformGrid::new(start, dt, len)
     }
 
@@ -239,7 +240,9 @@ pub fn upsample(trace: &Trace, factor: usize, method: Interpolation) -> Result<T
     if trace.is_empty() {
         return Err(ResampleError::Empty);
     }
-    let grid = UniformGrid::new(trace.t0, trace.dt / factor as f64, (trace.len() - 1) * factor + 1)?;
+    let len = super::sample_count((trace.len() - 1) as f64 * factor as f64 + 1.0)
+        .map_err(|why| ResampleError::BadGrid { reason: format!("{} samples upsampled by {factor}: {why} (use a smaller factor)", trace.len()) })?;
+    let grid = UniformGrid::new(trace.t0, trace.dt / factor as f64, len)?;
     resample(&trace.times(), &trace.values, &grid, method)
 }
 
