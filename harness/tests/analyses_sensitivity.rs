@@ -151,3 +151,39 @@ fn uncertainty_follows_table_5_1() {
     let msg = uncertainty(&setup, &table, "total_force", Some("nope"), &e, Band::default(), 0.0, InputHold::BandLimited).unwrap_err().to_string();
     assert!(msg.contains("no measured column 'nope' (columns: surge, heave, pitch, measured)"), "{msg}");
 }
+
+/// The pitch error's effect in closed form. For a Gaussian record x with standard deviation
+/// sigma, the "maximum" case x + e sign(x) is (1 + c e) x plus a part uncorrelated with x
+/// at every lag, with c = E|x| / sigma^2 = sqrt(2/pi) / sigma (Bussgang's theorem); so any
+/// linear response's standard deviation changes by +c e (and by -c e in the "minimum"
+/// case), to first order in e / sigma. The derivatives are derived from the perturbed
+/// displacement and so scale with it. Surge and heave are zero: their error is then a
+/// constant offset, which moves the mean only.
+#[test]
+fn a_pitch_error_changes_the_force_std_by_e_times_sqrt_2_over_pi_over_sigma() {
+    let e = MeasurementErrors::default();
+    let setup = ModelSetup::load(&root("vessels/audacia.toml"), Some("base")).unwrap();
+    let rao = RaoTable::load(&root("data/rao/audacia_example.csv")).unwrap();
+    let synth = MotionSynthesis::new(&WaveSpectrum::jonswap(2.0, 9.0, 3.3).unwrap(), &rao, SynthesisOptions { seed: 3, components: 600, ..SynthesisOptions::default() }).unwrap();
+    let record = MotionRecord::from_synthesis(&synth, 0.5, 4.0 * 3600.0).unwrap();
+    let pitch: Vec<f64> = record.inputs.iter().map(|u| u[2]).collect();
+    let zeros = vec![0.0; pitch.len()];
+    let table = InputTable::from_columns(record.time.clone(), vec![("surge", zeros.clone()), ("heave", zeros), ("pitch", pitch.clone())]).unwrap();
+    let r = uncertainty(&setup, &table, "total_force", None, &e, Band::default(), 200.0, InputHold::BandLimited).unwrap();
+    // c from the record itself (its E|x| and variance: the sample's own Bussgang factor).
+    let n = pitch.len() as f64;
+    let mean = pitch.iter().sum::<f64>() / n;
+    let var = pitch.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    let c = pitch.iter().map(|x| x.abs()).sum::<f64>() / n / var;
+    let sigma = var.sqrt();
+    assert!((c * sigma - (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.02, "a Gaussian record: c sigma = {} vs sqrt(2/pi)", c * sigma);
+    let expected = c * e.pitch_abs_rad;
+    let (up, down) = (r.predicted[0].std_change, r.predicted[1].std_change);
+    println!("pitch sigma {:.4} deg, e/sigma {:.4}: std change +{up:.5} / {down:.5}, closed form +-{expected:.5}", sigma.to_degrees(), e.pitch_abs_rad / sigma);
+    assert!(expected > 0.01, "the test needs an error that matters: {expected}");
+    // Second order in e / sigma (0.078 here) and the sample's departure from Gaussian are
+    // what is left: measured 0.5 % and 1 % of the change.
+    for (got, sign) in [(up, 1.0), (down, -1.0)] {
+        assert!((got - sign * expected).abs() < 0.03 * expected, "std change {got} vs {}", sign * expected);
+    }
+}

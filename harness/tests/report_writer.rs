@@ -233,7 +233,7 @@ fn a_failed_write_leaves_nothing_and_keeps_an_existing_report() {
     let file = dir.path().join("plain-file");
     std::fs::write(&file, "x").unwrap();
     let e = report().write(&file.join("review"), &WriteOptions::default()).unwrap_err();
-    assert!(matches!(e, ReportError::Io { .. }), "{e}");
+    assert!(matches!(e, ReportError::Report { .. }) && e.to_string().contains("plain-file is not a directory"), "{e}");
     assert_eq!(entries(dir.path()), vec!["plain-file".to_string(), "review".to_string()]);
     // With overwrite a good report replaces the old one, and only it remains.
     let w2 = report().write(&target, &WriteOptions { overwrite: true, ..Default::default() }).unwrap();
@@ -390,4 +390,32 @@ fn a_report_replaces_only_an_empty_directory_or_a_report_of_its_own() {
     // The check a command makes before its computation says the same.
     assert_eq!(hangoff::report::check_target(&empty, true).unwrap_err().to_string(), e);
     assert!(hangoff::report::check_target(&dir.path().join("new"), false).is_ok());
+}
+
+#[test]
+fn a_report_that_cannot_be_made_where_it_is_asked_for_is_refused_before_anything_is_drawn() {
+    let dir = tempfile::tempdir().unwrap();
+    // A directory on the way is a file: refused by the check a command makes before it
+    // computes, naming the file, not a temporary path.
+    let file = dir.path().join("motions.csv");
+    std::fs::write(&file, "time,pitch\n").unwrap();
+    let target = file.join("reports").join("run1");
+    let e = hangoff::report::check_target(&target, true).unwrap_err().to_string();
+    assert!(e.contains(&format!("cannot make the report there: {} is not a directory", file.display())), "{e}");
+    assert!(report().write(&target, &WriteOptions::default()).is_err());
+    assert_eq!(entries(dir.path()), vec!["motions.csv".to_string()], "the probe leaves nothing behind");
+    // Directories still to be made are fine: the nearest one that exists is probed.
+    let deep = dir.path().join("a").join("b").join("rep");
+    assert!(hangoff::report::check_target(&deep, false).is_ok());
+    assert!(!dir.path().join("a").exists(), "a check makes nothing");
+    // A directory without write permission (root may write anywhere, so only for others).
+    use std::os::unix::fs::PermissionsExt;
+    let locked = dir.path().join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+    if std::fs::write(locked.join("x"), "").is_err() {
+        let e = hangoff::report::check_target(&locked.join("rep"), false).unwrap_err().to_string();
+        assert!(e.contains(&format!("cannot create files in {}", locked.display())), "{e}");
+    }
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
 }

@@ -355,6 +355,7 @@ const MANIFEST: &str = ".hangoff-report";
 /// [`Report::write`] checks this; a command checks it before a long computation too.
 pub fn check_target(target: &Path, overwrite: bool) -> Result<(), ReportError> {
     let refuse = |reason: String| ReportError::Report { path: target.to_path_buf(), reason };
+    can_create_beside(target).map_err(refuse)?;
     if !target.exists() {
         return Ok(());
     }
@@ -362,6 +363,31 @@ pub fn check_target(target: &Path, overwrite: bool) -> Result<(), ReportError> {
         return Err(refuse("the target exists (use overwrite to replace it)".into()));
     }
     replaceable(target).map_err(refuse)
+}
+
+/// Why a report could not be built beside `target` (it is built in a temporary directory
+/// there and renamed into place), if it could not: the nearest directory that exists on the
+/// way to it is probed by making a temporary directory in it, removed at once. So a
+/// read-only or mistyped location is reported before a run, not as a temporary path after it.
+fn can_create_beside(target: &Path) -> Result<(), String> {
+    let mut existing = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    while !existing.exists() {
+        existing = match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
+    if !existing.is_dir() {
+        return Err(format!("cannot make the report there: {} is not a directory", existing.display()));
+    }
+    tempfile::Builder::new()
+        .prefix(".hangoff-report-probe-")
+        .tempdir_in(existing)
+        .map(drop)
+        .map_err(|e| format!("cannot make the report there: cannot create files in {}: {e}", existing.display()))
 }
 
 /// Why an existing `target` may not be replaced by a report, if it may not: it is not a
