@@ -9,8 +9,9 @@
 //!   unknown value reference, a value of the wrong base type, a variable that cannot be set
 //!   in this state, a value the model rejects: `fmi2Error` with a message naming the
 //!   variable). A rejected set changes nothing, and the instance stays in its state;
-//! - runs inside `std::panic::catch_unwind`: a panic becomes `fmi2Fatal`, a logged message
-//!   and the `Fatal` state, and never unwinds into the importer. This relies on the crate
+//! - runs inside `std::panic::catch_unwind` ([`panics`](super::panics)): a panic becomes
+//!   `fmi2Fatal`, a logged message with its location and the `Fatal` state, and never
+//!   unwinds into the importer, nor prints to its stderr. This relies on the crate
 //!   being built with `panic = "unwind"` (Cargo's default); with `panic = "abort"` a panic
 //!   would abort the importing process instead.
 //!
@@ -24,27 +25,17 @@
 
 use std::ffi::{c_int, CStr, CString};
 use std::io::Write as _;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::instance::{SavedState, 
-    call_logger, Instance, RunKind, CAT_DISCARD, CAT_ERROR, INSTANCE_MAGIC, LOG_CATEGORIES,
+use super::instance::{
+    call_logger, Instance, RunKind, SavedState, CAT_DISCARD, CAT_ERROR, INSTANCE_MAGIC,
+    LOG_CATEGORIES,
 };
+use super::panics;
 use super::model::{CoSimModel, Experiment};
 use super::state::{self, MachineState, Mask};
 use super::types::*;
 use crate::descriptors::{Causality, VarType, Variability, Variable};
-
-/// The text of a panic payload.
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic payload".to_string()
-    }
-}
 
 /// The instance behind `c`, if `c` is non-NULL and looks like one of ours.
 unsafe fn instance_ptr<M: CoSimModel>(c: fmi2Component) -> Option<*mut Instance<M>> {
@@ -73,22 +64,21 @@ unsafe fn call<M: CoSimModel>(
     };
     // SAFETY: see instance_ptr; the importer does not call one instance concurrently.
     let inst = unsafe { &mut *p };
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    let result = panics::catch(|| {
         if let Err(s) = inst.check_state(function, allowed) {
             return s;
         }
         inst.trace(|| function.to_string());
         body(&mut *inst)
-    }));
+    });
     match result {
         Ok(status) => status,
-        Err(payload) => {
-            let text = panic_text(&*payload);
+        Err(text) => {
             inst.state = MachineState::Fatal;
             // Logging itself must not unwind either.
-            let _ = catch_unwind(AssertUnwindSafe(|| {
+            let _ = panics::catch(|| {
                 inst.log(Status::Fatal, CAT_ERROR, &format!("{function}: internal error (panic): {text}; the instance is unusable, free it"))
-            }));
+            });
             Status::Fatal
         }
     }
@@ -278,7 +268,8 @@ pub unsafe fn instantiate<M: CoSimModel>(
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     const F: &str = "fmi2Instantiate";
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    panics::install_hook();
+    let result = panics::catch(|| {
         if functions.is_null() {
             let _ = writeln!(
                 std::io::stderr(),
@@ -346,17 +337,16 @@ pub unsafe fn instantiate<M: CoSimModel>(
             }
             None => ptr::null_mut(),
         }
-    }));
+    });
     match result {
         Ok(c) => c,
-        Err(payload) => {
+        Err(text) => {
             // Not eprintln!, which panics when stderr cannot be written: outside the
             // catch_unwind that panic would abort the importer.
             let _ = writeln!(
                 std::io::stderr(),
-                "{}: {F}: internal error (panic): {}",
-                M::MODEL_IDENTIFIER,
-                panic_text(&*payload)
+                "{}: {F}: internal error (panic): {text}",
+                M::MODEL_IDENTIFIER
             );
             ptr::null_mut()
         }
@@ -370,7 +360,7 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
     let Some(p) = (unsafe { instance_ptr::<M>(c) }) else {
         return;
     };
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = panics::catch(|| {
         // SAFETY: pointer from fmi2Instantiate, not yet freed (magic intact).
         let inst = unsafe { &mut *p };
         if inst.check_state(F, state::FREE_INSTANCE).is_err() {
@@ -380,7 +370,7 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
         inst.magic = 0;
         // SAFETY: created by Box::into_raw in `instantiate`.
         drop(unsafe { Box::from_raw(p) });
-    }));
+    });
 }
 
 // ---------------------------------------------------------------------------------------

@@ -6,11 +6,13 @@
 //! - [`state`]: the state machine and the states each function may be called in;
 //! - [`model`]: the [`CoSimModel`] trait a model implements;
 //! - [`api`]: every FMI function as a generic Rust function over the model;
+//! - `panics`: panics caught, and kept off the importer's stderr;
 //! - [`export_fmi2!`](crate::export_fmi2): the `extern "C"` symbols for one model.
 //!
 //! Threading: every instance is an independent heap object reached only through its
-//! pointer; the layer has no global mutable state, so instances may live on different
-//! threads (one thread at a time per instance, as the standard requires).
+//! pointer; the layer has no global mutable state (the panic hook, set once, keeps its
+//! state per thread), so instances may live on different threads (one thread at a time
+//! per instance, as the standard requires).
 //!
 //! Panics: every exported function catches unwinding panics and turns them into
 //! `fmi2Fatal`; this needs `panic = "unwind"`, Cargo's default, which this crate assumes
@@ -20,6 +22,7 @@ pub mod api;
 pub mod export;
 pub(crate) mod instance;
 pub mod model;
+mod panics;
 pub mod state;
 pub mod types;
 

@@ -863,15 +863,43 @@ fn a_panic_becomes_fatal_and_does_not_unwind() {
     assert_eq!(f.step(0.0, 1.0), Status::Fatal);
     let r = f.capture.last().unwrap();
     assert_eq!(r.status, Status::Fatal as i32);
+    // The message says where: the mock model's panic in this file.
     assert!(
-        r.message
-            .contains("fmi2DoStep: internal error (panic): unlucky gain"),
+        r.message.contains(&format!("fmi2DoStep: internal error (panic): unlucky gain (at {}:", file!())),
         "{}",
         r.message
     );
     assert_eq!(f.get_real(100).0, Status::Error);
     assert!(f.last_error().contains("state Fatal"));
     // freeing a fatal instance is allowed (Drop)
+}
+
+/// Run by [`a_caught_panic_prints_nothing_to_the_importers_stderr`] in a child process
+/// (ignored otherwise): a model panic inside fmi2DoStep, then one outside any FMI function.
+#[test]
+#[ignore = "run as a child process by a_caught_panic_prints_nothing_to_the_importers_stderr"]
+fn panic_child() {
+    let f = instantiate(c"inst");
+    f.set_real(1000, 13.0);
+    f.init();
+    assert_eq!(f.step(0.0, 1.0), Status::Fatal);
+    drop(f);
+    eprintln!("child: the FMI panic was caught");
+    // Outside an FMI function the previous hook still reports.
+    let _ = std::panic::catch_unwind(|| panic!("a panic of the host's own"));
+}
+
+#[test]
+fn a_caught_panic_prints_nothing_to_the_importers_stderr() {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "fmi2::tests::panic_child", "--ignored", "--nocapture", "--test-threads=1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let (inside, outside) = err.split_once("child: the FMI panic was caught").unwrap_or_else(|| panic!("the child did not get there: {err}"));
+    assert!(!inside.contains("panicked") && !inside.contains("unlucky gain"), "stderr during the FMI call: {inside}");
+    assert!(outside.contains("a panic of the host's own"), "the previous hook reports other panics: {outside}");
 }
 
 #[test]
