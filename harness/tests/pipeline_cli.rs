@@ -128,6 +128,20 @@ fn review_reports_figures_it_cannot_compute_with_the_reason() {
     let reason = v["peak_amplitude_correlation"]["not_computed"]["reason"].as_str().or_else(|| v["peak_amplitude_correlation"]["reason"].as_str());
     assert!(reason.is_some(), "peak correlation should be 'not computed' with a reason: {}", v["peak_amplitude_correlation"]);
     assert!(v["standard_deviation"].to_string().contains("predicted"), "the other figures are computed");
+    // With a threshold for forces of this size (--peak-threshold in kN) the peaks count: one
+    // a period of 4 pi s in 600 s, each predicted one paired with the measured one 0.2 s
+    // later, and sampled at 1 s each crest is read at most 0.25 rad of phase off, so the
+    // mean amplitude difference lies between -1000 N (11 kN against 10 kN) and cos(0.25)
+    // times that.
+    let (ok, out, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--peak-threshold", "5"], dir.path());
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["options"]["peak_threshold_above_mean"], 5000.0);
+    assert_eq!((v["peaks"]["predicted"].as_u64(), v["peaks"]["paired"].as_u64()), (Some(48), Some(48)), "{}", v["peaks"]);
+    let d = v["mean_peak_amplitude_difference"]["value"].as_f64().unwrap();
+    assert!((-1000.0..=-1000.0 * 0.25f64.cos()).contains(&d), "{d}");
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--peak-threshold=-1"], dir.path());
+    assert!(!ok && err.contains("--peak-threshold -1: must be a number of kN, 0 or more"), "{err}");
     let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv", "--column", "phi"], dir.path());
     assert!(!ok && err.contains("no column phi"), "{err}");
     // A report goes into a new directory, or replaces an earlier report; a folder of the

@@ -196,6 +196,12 @@ pub enum PipelineCommand {
         /// Column to compare (the measured file may hold it as `measured_<column>`).
         #[arg(long, default_value = "total_force")]
         column: String,
+        /// The peak methods (3-6) count the peaks that rise more than this above their
+        /// trace's mean [kN]. The thesis's 190 kN (6.2.1) is for the total force: a single
+        /// load cell carries a fortieth of it, and about 1 % of the mean keeps the thesis's
+        /// proportion.
+        #[arg(long, value_name = "KN", default_value_t = 190.0)]
+        peak_threshold: f64,
         /// Write an HTML + JSON report here (a new directory, or an earlier hangoff report,
         /// which is replaced); otherwise print the figures as JSON.
         #[arg(long)]
@@ -287,7 +293,10 @@ impl PipelineCommand {
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }
-            PipelineCommand::Review { predicted, measured, column, report } => {
+            PipelineCommand::Review { predicted, measured, column, peak_threshold, report } => {
+                if !(peak_threshold.is_finite() && peak_threshold >= 0.0) {
+                    bail!("--peak-threshold {peak_threshold}: must be a number of kN, 0 or more");
+                }
                 if let Some(dir) = &report {
                     check_target(dir, true)?;
                 }
@@ -295,7 +304,8 @@ impl PipelineCommand {
                 let m = TimeTable::read_csv(&measured)?;
                 let pt = trace_of(&p, &[column.clone()], &predicted)?;
                 let mt = trace_of(&m, &[format!("measured_{column}"), column.clone()], &measured)?;
-                let figures = review(&pt, &mt, &ReviewOptions::default())?;
+                let options = ReviewOptions { peak_threshold_above_mean: peak_threshold * 1e3, ..ReviewOptions::default() };
+                let figures = review(&pt, &mt, &options)?;
                 match report {
                     Some(dir) => {
                         let index = write_review_report(&figures, &pt, &mt, &column, &dir)?;
