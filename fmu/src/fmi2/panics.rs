@@ -37,22 +37,28 @@ pub(crate) fn install_hook() {
 }
 
 /// Run `f`, and if it panics, return the panic's message and location instead
-/// ("message (at file:line)").
+/// ("message (at file:line)"). Inlined like `catch_unwind` itself: it wraps every FMI
+/// call, and a call through it cost some 40 instructions more (callgrind).
+#[inline(always)]
 pub(crate) fn catch<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     DEPTH.with(|d| d.set(d.get() + 1));
     let result = catch_unwind(AssertUnwindSafe(f));
     DEPTH.with(|d| d.set(d.get() - 1));
-    result.map_err(|payload| {
-        let text = if let Some(s) = payload.downcast_ref::<&str>() {
-            (*s).to_string()
-        } else if let Some(s) = payload.downcast_ref::<String>() {
-            s.clone()
-        } else {
-            "unknown panic payload".to_string()
-        };
-        match LOCATION.with(|c| c.borrow_mut().take()) {
-            Some(at) => format!("{text} (at {at})"),
-            None => text,
-        }
-    })
+    result.map_err(describe)
+}
+
+/// The message and location of a caught panic.
+#[cold]
+fn describe(payload: Box<dyn std::any::Any + Send>) -> String {
+    let text = if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    };
+    match LOCATION.with(|c| c.borrow_mut().take()) {
+        Some(at) => format!("{text} (at {at})"),
+        None => text,
+    }
 }
