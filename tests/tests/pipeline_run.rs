@@ -56,3 +56,48 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
     assert!(csv.lines().next().unwrap().contains("fl_total_force"));
     assert_eq!(csv.lines().count(), 3601, "one row per second of the one-hour record");
 }
+
+/// `run` with a prebuilt FMU (`--fmu`, for a machine without this source tree or cargo)
+/// predicts exactly what it does with the FMU it builds itself; an FMU of another set, or
+/// one given with the switching model on, is refused before the run, naming why.
+#[test]
+fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
+    use hangoff::models::switching::SwitchingOptions;
+    use hangoff::package::{build_fmu, PackageOptions};
+    use hangoff::pipeline::run_with_progress;
+    let root = workspace_root();
+    let dir = tempfile::tempdir().unwrap();
+    let reeving = root.join("vessels/audacia.toml");
+    // Ten minutes of the bundled record, preprocessed (a motion record).
+    let logger = root.join("data/logger/synthetic_audacia.csv");
+    let (record, _) = InputSource::detect(&logger, None, false).unwrap().load(&PreprocessOptions::default()).unwrap();
+    let full = dir.path().join("full.csv");
+    record.write_csv(&full).unwrap();
+    let text = std::fs::read_to_string(&full).unwrap();
+    let motions = dir.path().join("motions.csv");
+    std::fs::write(&motions, text.lines().take(601).collect::<Vec<_>>().join("\n") + "\n").unwrap();
+    let source = InputSource::detect(&motions, None, false).unwrap();
+    let fmu = |set: &str| {
+        let output = dir.path().join(format!("{set}.fmu"));
+        build_fmu(&PackageOptions { reeving: reeving.clone(), set: Some(set.into()), output: output.clone(), workspace: None, verbose: false }).unwrap();
+        output
+    };
+    let (adjusted, base) = (fmu("adjusted"), fmu("base"));
+    let run_with = |fmu: Option<&std::path::Path>, switching: &SwitchingOptions| {
+        run_with_progress(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, switching, fmu, &|_| {})
+    };
+    let built = run_with(None, &SwitchingOptions::default()).unwrap();
+    let given = run_with(Some(&adjusted), &SwitchingOptions::default()).unwrap();
+    assert_eq!(built.fl.len(), given.fl.len());
+    for (a, b) in built.fl.iter().zip(&given.fl) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "{}", a.name);
+    }
+    assert_eq!(given.fl[0].values.len(), 600, "the header and 600 samples were kept");
+    let e = format!("{:#}", run_with(Some(&base), &SwitchingOptions::default()).unwrap_err());
+    // The first parameter that differs, in alphabetical order (D1 before K1).
+    assert!(e.contains(&format!("{}: parameter D1 is 1200 in the FMU but 42000 in {} (set adjusted); build the FMU for this set", base.display(), reeving.display())), "{e}");
+    let slack = SwitchingOptions { slack: true, ..SwitchingOptions::default() };
+    let e = format!("{:#}", run_with(Some(&adjusted), &slack).unwrap_err());
+    assert!(e.contains("with --slack or --friction the FL prediction comes from the switching model"), "{e}");
+}

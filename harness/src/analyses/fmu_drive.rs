@@ -3,10 +3,14 @@
 //! between samples (value and slope per step, `fmi2SetRealInputDerivatives`), one
 //! communication step per sample interval, outputs read at every sample.
 //!
-//! Used by the FMU method of [`super::montecarlo`] and the FMU check of `hangoff
-//! force-spectrum`. [`check_parameters`] makes sure an FMU given by the user was built for
-//! the parameter set the other estimates use.
+//! Used by the FMU method of [`super::montecarlo`], the FMU check of `hangoff
+//! force-spectrum` and the FL prediction of `hangoff run`. [`vessel_fmu`] opens the FMU a
+//! user gives, after [`check_parameters`] has made sure it was built for the parameter set
+//! the other estimates use, or builds one.
 
+use std::path::Path;
+
+use anyhow::Context as _;
 use hangoff_generator::DampingKind;
 use hangoff_linear::{LinearModel, INPUT_NAMES};
 
@@ -14,6 +18,7 @@ use super::{AnalysisError, ModelSetup, OutputSel, Result};
 use crate::fmi::model_description::VariableKind;
 use crate::fmi::Fmu;
 use crate::master::{simulate, InputTable, SimulationOptions};
+use crate::package::{build_fmu, PackageOptions};
 
 /// The FMU output of a selection: a contract output, `phi` or `min_tension` (the FMU has
 /// no sheave rotations).
@@ -74,4 +79,22 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
         }
     }
     Ok(())
+}
+
+/// The FMU at `given`, checked against `setup` ([`check_parameters`]), or one built for the
+/// reeving file and set in a temporary folder (kept alive by the returned guard).
+pub fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: Option<&Path>) -> anyhow::Result<(Fmu, Option<tempfile::TempDir>)> {
+    match given {
+        Some(p) => {
+            let fmu = Fmu::open(p)?;
+            check_parameters(&fmu, setup, &p.display().to_string())?;
+            Ok((fmu, None))
+        }
+        None => {
+            let dir = tempfile::tempdir().context("creating a temporary folder for the FMU")?;
+            let options = PackageOptions { reeving: reeving.to_path_buf(), set: set.map(str::to_string), output: dir.path().join("model.fmu"), workspace: None, verbose: false };
+            let packaged = build_fmu(&options).context("building the FMU")?;
+            Ok((Fmu::open(&packaged.path)?, Some(dir)))
+        }
+    }
 }

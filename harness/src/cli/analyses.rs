@@ -7,7 +7,7 @@
 //! (SI units) instead of the tables.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
@@ -17,10 +17,8 @@ use serde_json::json;
 
 use crate::analyses::calibrate::{calibrate, parse_fit, CalibrationOptions, MeasuredRecord, Objective};
 use crate::analyses::frf::{amplification, compute_frf, governing_motion, transfer_unit, FrfGrid, TypicalAmplitudes};
-use crate::analyses::fmu_drive::{check_parameters, drive, fmu_output};
+use crate::analyses::fmu_drive::{drive, fmu_output, vessel_fmu};
 use crate::analyses::montecarlo::{monte_carlo_with, McMethod, McOptions};
-use crate::fmi::Fmu;
-use crate::package::{build_fmu, PackageOptions};
 use crate::analyses::operability::{operability, GridRange};
 use crate::analyses::optimise::NelderMeadOptions;
 use crate::analyses::plot::{frf_plot, operability_plot};
@@ -328,6 +326,10 @@ pub enum AnalysesCommand {
         /// has it, else the set with modal damping).
         #[arg(long)]
         modal_set: Option<String>,
+        /// The FMU of the reeving file and set for the FL prediction (`hangoff build-fmu`),
+        /// instead of building one; its parameters must be the set's.
+        #[arg(long, value_name = "FMU")]
+        fmu: Option<PathBuf>,
         /// Channel map of a logger export (default: <stem>.channels.toml beside it).
         #[arg(long)]
         channels: Option<PathBuf>,
@@ -451,24 +453,6 @@ fn default_dt(stats: &[ResponseStatistics], rao: &RaoTable) -> f64 {
 fn fmu_dt(model: &hangoff_linear::LinearModel) -> anyhow::Result<f64> {
     let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
     Ok(1.0 / (crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD * f1))
-}
-
-/// The FMU at `given` (checked against the set: [`check_parameters`]) or one built for the
-/// reeving file and set in a temporary folder (kept alive by the returned guard).
-fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: Option<&Path>) -> anyhow::Result<(Fmu, Option<tempfile::TempDir>)> {
-    match given {
-        Some(p) => {
-            let fmu = Fmu::open(p)?;
-            check_parameters(&fmu, setup, &p.display().to_string())?;
-            Ok((fmu, None))
-        }
-        None => {
-            let dir = tempfile::tempdir().context("creating a temporary folder for the FMU")?;
-            let options = PackageOptions { reeving: reeving.to_path_buf(), set: set.map(str::to_string), output: dir.path().join("model.fmu"), workspace: None, verbose: false };
-            let packaged = build_fmu(&options).context("building the FMU")?;
-            Ok((Fmu::open(&packaged.path)?, Some(dir)))
-        }
-    }
 }
 
 fn print_estimate(e: &UpliftEstimate) {
@@ -937,7 +921,7 @@ impl AnalysesCommand {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, input, report, set, modal_set, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
+            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
@@ -967,6 +951,7 @@ impl AnalysesCommand {
                     preprocess: filter.options()?,
                     upsample: filter.upsample,
                     switching,
+                    fmu,
                     fraction,
                     skip_s: skip,
                     sea,

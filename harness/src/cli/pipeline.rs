@@ -177,6 +177,11 @@ pub enum PipelineCommand {
         channels: Option<PathBuf>,
         #[arg(long)]
         skip_malformed: bool,
+        /// The FMU of the reeving file and set for the FL prediction (`hangoff build-fmu`),
+        /// instead of building one (which needs this source tree and cargo); its parameters
+        /// must be the set's.
+        #[arg(long, value_name = "FMU")]
+        fmu: Option<PathBuf>,
         /// Where to write the report (index.html, summary.json, predictions.csv, and
         /// slack_events.csv with --slack or --friction): a new directory, or one holding an
         /// earlier hangoff report and nothing else, which is replaced.
@@ -244,8 +249,9 @@ fn run_shown(
     options: &PreprocessOptions,
     upsample: Option<usize>,
     switching: &SwitchingOptions,
+    fmu: Option<&Path>,
 ) -> Result<RunResult> {
-    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, switching, stage))
+    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, switching, fmu, stage))
 }
 
 fn workspace_file(rel: &str) -> PathBuf {
@@ -282,14 +288,14 @@ impl PipelineCommand {
                 record.write_csv(&output)?;
                 println!("wrote {} ({} samples at {} s)", output.display(), record.len(), record.dt);
             }
-            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, report, filter, switching } => {
+            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, fmu, report, filter, switching } => {
                 let switching = switching.options()?;
                 let options = filter.options()?;
                 // An earlier report there is replaced, anything else refused, before the run.
                 check_target(&report, true)?;
                 let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
                 filter.check_for(&source, channels.as_deref(), skip_malformed)?;
-                let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching)?;
+                let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching, fmu.as_deref())?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }
@@ -320,7 +326,7 @@ impl PipelineCommand {
                 let logger = workspace_file("data/logger/synthetic_audacia.csv");
                 let source = InputSource::detect(&logger, None, false)?;
                 eprintln!("demo: {} with {} (synthetic, see data/README.md)", logger.display(), reeving.display());
-                let result = run_shown(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default())?;
+                let result = run_shown(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default(), None)?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }

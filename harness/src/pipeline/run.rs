@@ -14,7 +14,8 @@ use crate::logger::{read_logger_file, ChannelMap, ReadOptions};
 use crate::master::{simulate, SimulationOptions};
 use crate::models::rigid_links::RigidLinks;
 use crate::models::switching::{SwitchingModel, SwitchingOptions, SwitchingRun};
-use crate::package::{build_fmu, PackageOptions};
+use crate::analyses::fmu_drive::vessel_fmu;
+use crate::analyses::ModelSetup;
 use crate::review::{review, ReviewOptions, ReviewReport};
 use crate::signal::Trace;
 
@@ -157,20 +158,10 @@ pub fn automatic_upsampling(dt: f64, f1: f64) -> usize {
     ((SAMPLES_PER_FIRST_MODE_PERIOD * f1 * dt).ceil() as usize).clamp(1, 64)
 }
 
-/// Predict the FL outputs by building the vessel's FMU and driving it through the harness
-/// with the record's inputs (piecewise linear between samples), recording every `output_dt`
-/// seconds (a multiple of the record's step; the master splits the steps at the samples).
-pub fn predict_fl(reeving: &Path, set: Option<&str>, record: &MotionRecord, output_dt: f64) -> Result<Vec<Series>> {
-    let dir = tempfile::tempdir().context("creating a temporary folder for the FMU")?;
-    let packaged = build_fmu(&PackageOptions {
-        reeving: reeving.to_path_buf(),
-        set: set.map(str::to_string),
-        output: dir.path().join("model.fmu"),
-        workspace: None,
-        verbose: false,
-    })
-    .context("building the FMU")?;
-    let fmu = Fmu::open(&packaged.path)?;
+/// Predict the FL outputs by driving the vessel's FMU through the harness with the
+/// record's inputs (piecewise linear between samples), recording every `output_dt` seconds
+/// (a multiple of the record's step; the master splits the steps at the samples).
+pub fn predict_fl(fmu: &Fmu, record: &MotionRecord, output_dt: f64) -> Result<Vec<Series>> {
     let options = SimulationOptions { step: Some(output_dt), ..Default::default() };
     let result = simulate(&fmu, &record.input_table()?, &options)?;
     Ok(result
@@ -190,13 +181,16 @@ pub fn run(
     options: &PreprocessOptions,
     upsample: Option<usize>,
 ) -> Result<RunResult> {
-    run_with_progress(reeving_path, set, source, options, upsample, &SwitchingOptions::default(), &|_| {})
+    run_with_progress(reeving_path, set, source, options, upsample, &SwitchingOptions::default(), None, &|_| {})
 }
 
 /// [`run`] with the switching options (`--slack`, `--friction`: the FL prediction then
 /// comes from the switching model, [`crate::models::switching`], on the same inputs and
 /// from the same static equilibrium; with both off the FMU gives it as in [`run`]),
-/// telling `stage` what it is doing (for a progress display).
+/// telling `stage` what it is doing (for a progress display). `fmu` is an FMU of the
+/// reeving file and set to use instead of building one (its parameters are checked against
+/// the set's before anything else is done).
+#[allow(clippy::too_many_arguments)]
 pub fn run_with_progress(
     reeving_path: &Path,
     set: Option<&str>,
@@ -204,12 +198,24 @@ pub fn run_with_progress(
     options: &PreprocessOptions,
     upsample: Option<usize>,
     switching: &SwitchingOptions,
+    fmu: Option<&Path>,
     stage: &dyn Fn(&str),
 ) -> Result<RunResult> {
     switching.check()?;
+    if let (Some(p), true) = (fmu, switching.on()) {
+        bail!("--fmu {}: with --slack or --friction the FL prediction comes from the switching model (docs/hybrid.md), not from an FMU", p.display());
+    }
     stage("reading the reeving file");
     let reeving = Reeving::load(reeving_path)?;
     let set_ref = reeving.set(set)?;
+    let given_fmu = match fmu {
+        Some(p) => {
+            stage("checking the FMU");
+            let setup = ModelSetup::from_reeving(reeving.clone(), set)?;
+            Some(vessel_fmu(&setup, reeving_path, set, Some(p))?.0)
+        }
+        None => None,
+    };
     let model = reeving.linear_model(set_ref);
     let switching_model = switching
         .on()
@@ -239,10 +245,18 @@ pub fn run_with_progress(
         ));
     }
     let (fl, switching_run) = match &switching_model {
-        None => {
-            stage("building the FMU and running the FL model");
-            (predict_fl(reeving_path, set, &fine, record.dt)?, None)
-        }
+        None => match &given_fmu {
+            Some(f) => {
+                stage("running the FL model (the FMU given)");
+                (predict_fl(f, &fine, record.dt)?, None)
+            }
+            None => {
+                stage("building the FMU and running the FL model");
+                let setup = ModelSetup::from_reeving(reeving.clone(), set)?;
+                let (built, _dir) = vessel_fmu(&setup, reeving_path, set, None)?;
+                (predict_fl(&built, &fine, record.dt)?, None)
+            }
+        },
         Some(m) => {
             let what = m.options().describe();
             stage(&format!("running the switching model ({what})"));

@@ -73,6 +73,8 @@ pub struct StudyInputs {
     /// Slack ropes and bearing friction for the FL prediction (`--slack`, `--friction`;
     /// both off: the linear FMU).
     pub switching: SwitchingOptions,
+    /// An FMU of the reeving file and set for the FL prediction (`None`: one is built).
+    pub fmu: Option<PathBuf>,
     /// Fraction by which the sensitivity reduces each parameter and motion [-].
     pub fraction: f64,
     /// Start-up left out of every statistic [s].
@@ -194,7 +196,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
         Some(s) => Some(s.transfer(&setup.model())?),
         None => None,
     };
-    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.preprocess, inputs.upsample, &inputs.switching, stage)?;
+    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.preprocess, inputs.upsample, &inputs.switching, inputs.fmu.as_deref(), stage)?;
     let mut report = Report::new(format!("Research questions: {}", setup.label()));
     report.meta("reeving file", setup.label());
     report.meta("record", source_name(&inputs.source));
