@@ -45,9 +45,6 @@ pub enum SimulationError {
     /// Start, stop or step cannot make a simulation.
     #[error("{0}")]
     Timing(String),
-
-    #[error("cannot write result file '{path}': {error}")]
-    Write { path: PathBuf, error: std::io::Error },
 }
 
 type Result<T, E = SimulationError> = std::result::Result<T, E>;
@@ -271,41 +268,31 @@ impl TimeTable {
         self.columns[column][index]
     }
 
-    /// Writes `time,<names...>` rows to `path` atomically: into a temporary file in the same
-    /// folder, renamed over `path` only when complete, so no partial file looks finished.
-    /// Numbers are written in the shortest form that reads back to the same value.
-    pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let write_error = |error: std::io::Error| SimulationError::Write { path: path.to_path_buf(), error };
-        let dir = match path.parent() {
-            Some(dir) if !dir.as_os_str().is_empty() => dir,
-            _ => Path::new("."),
-        };
-        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
-            // Renaming onto a device (as root) or a directory would replace it.
-            return Err(write_error(std::io::Error::other("exists and is not a regular file")).into());
+    /// Writes `time,<names...>` rows to `path` as a result file ([`crate::output`]: staged
+    /// beside it and renamed into place when complete, so no partial file looks finished;
+    /// a target that is not a regular file is refused; 0644). Numbers are written in the
+    /// shortest form that reads back to the same value.
+    pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
+        use anyhow::Context as _;
+        let mut staged = crate::output::Staged::new();
+        let temp = staged.path_for(path)?;
+        let file = std::fs::File::create(&temp).with_context(|| format!("{}: writing", path.display()))?;
+        self.write_rows(BufWriter::new(file)).with_context(|| format!("{}: writing", path.display()))?;
+        staged.commit()
+    }
+
+    /// The CSV text of [`TimeTable::write_csv`], to `out`.
+    fn write_rows(&self, out: impl std::io::Write) -> csv::Result<()> {
+        let mut writer = csv::Writer::from_writer(out);
+        writer.write_record(std::iter::once("time").chain(self.names.iter().map(String::as_str)))?;
+        let mut row: Vec<String> = Vec::with_capacity(self.names.len() + 1);
+        for (i, &t) in self.time.iter().enumerate() {
+            row.clear();
+            row.push(format_number(t));
+            row.extend(self.columns.iter().map(|c| format_number(c[i])));
+            writer.write_record(&row)?;
         }
-        let mut temp = tempfile::Builder::new().prefix(".hangoff-result-").suffix(".tmp").tempfile_in(dir).map_err(write_error)?;
-        {
-            let mut writer = csv::Writer::from_writer(BufWriter::new(temp.as_file_mut()));
-            let csv_error = |e: csv::Error| write_error(std::io::Error::other(e));
-            writer.write_record(std::iter::once("time").chain(self.names.iter().map(String::as_str))).map_err(csv_error)?;
-            let mut row: Vec<String> = Vec::with_capacity(self.names.len() + 1);
-            for (i, &t) in self.time.iter().enumerate() {
-                row.clear();
-                row.push(format_number(t));
-                row.extend(self.columns.iter().map(|c| format_number(c[i])));
-                writer.write_record(&row).map_err(csv_error)?;
-            }
-            writer.flush().map_err(write_error)?;
-        }
-        temp.as_file().sync_all().map_err(write_error)?;
-        // A temporary file is private (0600); a result is an ordinary file.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            temp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(write_error)?;
-        }
-        temp.persist(path).map_err(|e| write_error(e.error))?;
+        writer.flush()?;
         Ok(())
     }
 }
