@@ -9,7 +9,7 @@
 //!   unknown value reference, a value of the wrong base type, a variable that cannot be set
 //!   in this state, a value the model rejects: `fmi2Error` with a message naming the
 //!   variable). A rejected set changes nothing, and the instance stays in its state;
-//! - runs inside `std::panic::catch_unwind` ([`panics`](super::panics)): a panic becomes
+//! - runs inside `std::panic::catch_unwind` (the `panics` module): a panic becomes
 //!   `fmi2Fatal`, a logged message with its location and the `Fatal` state, and never
 //!   unwinds into the importer, nor prints to its stderr. This relies on the crate
 //!   being built with `panic = "unwind"` (Cargo's default); with `panic = "abort"` a panic

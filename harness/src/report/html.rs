@@ -377,7 +377,9 @@ fn can_create_beside(target: &Path) -> Result<(), String> {
     while !existing.exists() {
         existing = match existing.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
+            // A relative path's first component is in the working directory.
+            _ if existing != Path::new(".") => Path::new("."),
+            _ => return Err("cannot make the report there: the working directory no longer exists".into()),
         };
     }
     if !existing.is_dir() {
