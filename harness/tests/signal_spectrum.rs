@@ -102,26 +102,52 @@ fn equal_energy_bins() {
     let steps: usize = bins.iter().map(|b| b.steps).sum();
     assert_eq!(steps, s.frequencies.len(), "every line is in exactly one bin");
 
-    // The target is the most energetic run of 5 lines; every bin but the last reaches it and
-    // closes on the line that does.
+    // Thesis 5.3.3: the target is set so that the largest peak's bin is at most 5 steps
+    // wide: it is the most energetic run of 5 lines, and that run is the peak's bin. Walking
+    // away from it, every bin but the outermost two reaches the target and closes on the
+    // line that does.
     let e: Vec<f64> = s.density.iter().map(|d| d * s.df).collect();
-    let target = e.windows(5).map(|w| w.iter().sum::<f64>()).fold(0.0, f64::max);
-    let mut first = 0;
+    let sums: Vec<f64> = e.windows(5).map(|w| w.iter().sum::<f64>()).collect();
+    let target = sums.iter().copied().fold(0.0, f64::max);
+    let peak_start = sums.iter().position(|&v| v == target).unwrap();
+    let starts: Vec<usize> = bins.iter().scan(0, |at, b| {
+        let first = *at;
+        *at += b.steps;
+        Some(first)
+    }).collect();
+    let p = starts.iter().position(|&f| f == peak_start).expect("a bin starts at the peak run");
+    assert_eq!((bins[p].steps, bins[p].energy), (5, target), "the peak's bin is the run");
+    assert!((bins[p].f_center - 0.08).abs() <= s.df, "the run is centred on the 0.08 Hz peak: {}-{}", bins[p].f_first, bins[p].f_last);
     for (i, b) in bins.iter().enumerate() {
-        let last = first + b.steps - 1;
-        if i + 1 < bins.len() {
+        let (first, last) = (starts[i], starts[i] + b.steps - 1);
+        if i != p && i != 0 && i + 1 != bins.len() {
             assert!(b.energy >= target * (1.0 - 1e-12), "bin {i} holds {} < {target}", b.energy);
-            assert!(b.energy - e[last] < target, "bin {i} should have closed one line earlier");
+            // The line it closed on is the one furthest from the peak.
+            let closing = if i < p { e[first] } else { e[last] };
+            assert!(b.energy - closing < target, "bin {i} should have closed one line earlier");
         }
         assert!((b.density - b.energy / (b.steps as f64 * s.df)).abs() <= 1e-12 * b.density.abs().max(1.0));
         assert!((b.f_center - 0.5 * (b.f_first + b.f_last)).abs() < 1e-15);
-        first = last + 1;
     }
     // Narrow at the peak, wide where the spectrum is weak.
-    let peak_bin = bins.iter().find(|b| b.f_first <= 0.08 + 1e-12 && b.f_last >= 0.08 - 1e-12).unwrap();
-    assert!(peak_bin.steps <= 6, "peak bin {} steps", peak_bin.steps);
-    assert!(bins.iter().map(|b| b.steps).min().unwrap() <= 5);
     assert!(bins[0].steps > 20, "the low-energy start is one wide bin, {} steps", bins[0].steps);
+    assert!(bins[bins.len() - 1].steps > 20, "and so is the high-frequency end, {} steps", bins[bins.len() - 1].steps);
+    // A spectrum that is zero below its band (band-passed) still has a 5-step peak bin:
+    // walking up from 0 Hz its first bin ran from 0 Hz into the peak.
+    let mut flat = s.clone();
+    for (f, d) in flat.frequencies.iter().zip(flat.density.iter_mut()) {
+        if *f < 0.07 {
+            *d = 0.0;
+        }
+    }
+    let bins = flat.equal_energy_bins(5).unwrap();
+    let peak_bin = bins.iter().find(|b| b.f_first <= 0.08 + 1e-12 && b.f_last >= 0.08 - 1e-12).unwrap();
+    assert!(peak_bin.steps <= 5, "{} steps", peak_bin.steps);
+    assert!((bins.iter().map(|b| b.energy).sum::<f64>() - flat.m0()).abs() < 1e-12 * flat.m0());
+    // All zero: one bin.
+    let mut zero = s.clone();
+    zero.density.iter_mut().for_each(|d| *d = 0.0);
+    assert_eq!(zero.equal_energy_bins(5).unwrap().len(), 1);
     assert!(s.equal_energy_bins(0).unwrap_err().to_string().contains("at least 1 step"));
 }
 

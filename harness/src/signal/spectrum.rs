@@ -185,11 +185,15 @@ impl EnergySpectrum {
     /// Equal-energy binning (thesis 5.3.3): consecutive lines are gathered into bins of about
     /// equal energy, narrow where the spectrum is energetic and wide where it is not.
     ///
-    /// The target energy per bin is the largest energy held by any `max_steps` consecutive
-    /// lines (the thesis uses 5), so the bins that cover the spectral peak are about
-    /// `max_steps` lines wide. Walking up from 0 Hz, a bin closes as soon as it holds the
-    /// target; the last bin takes whatever is left and may hold less. The bins' energies sum
-    /// to `m0`. An all-zero spectrum gives a single bin.
+    /// The thesis defines the target energy per bin "in such a way that the maximum spectral
+    /// peaks have a bin width of no more than five times the frequency step": the target is
+    /// the energy of the most energetic `max_steps` consecutive lines (the thesis uses 5),
+    /// and those lines are the peak's bin. The other bins are gathered walking away from it,
+    /// down to 0 Hz and up to the last line: a bin closes on the line that brings it to the
+    /// target, and the two outermost bins take whatever is left and may hold less. (Walking
+    /// up from 0 Hz instead, the bin that reaches the peak starts wherever the one before it
+    /// closed, and is up to twice `max_steps` wide.) The bins, in frequency order, hold `m0`
+    /// between them. An all-zero spectrum gives a single bin.
     ///
     /// Errors: `max_steps = 0`.
     pub fn equal_energy_bins(&self, max_steps: usize) -> Result<Vec<EnergyBin>, SignalError> {
@@ -197,19 +201,33 @@ impl EnergySpectrum {
             return Err(SignalError::InvalidParameter { name: "equal-energy bin width", reason: "must be at least 1 step".into() });
         }
         let energy: Vec<f64> = self.density.iter().map(|e| e * self.df).collect();
-        let w = max_steps.min(energy.len());
-        let target = energy.windows(w).map(|win| win.iter().sum::<f64>()).fold(0.0, f64::max);
-        let mut bins = Vec::new();
-        let mut start = 0;
-        let mut acc = 0.0;
-        for (k, e) in energy.iter().enumerate() {
-            acc += e;
-            let last = k + 1 == energy.len();
-            // The relative slack keeps a bin that reaches the target up to round-off closed.
-            if (target > 0.0 && acc >= target * (1.0 - 1e-12)) || last {
+        let n = energy.len();
+        let w = max_steps.min(n);
+        // The first of the most energetic windows (ties: the lowest frequency).
+        let (peak_start, target) = energy.windows(w).map(|win| win.iter().sum::<f64>()).enumerate().fold((0, f64::NEG_INFINITY), |best, (i, e)| if e > best.1 { (i, e) } else { best });
+        if !(target > 0.0) {
+            return Ok(vec![self.bin(0, n - 1, energy.iter().sum())]);
+        }
+        // The relative slack keeps a bin that reaches the target up to round-off closed.
+        let full = |acc: f64| acc >= target * (1.0 - 1e-12);
+        let peak_end = peak_start + w - 1;
+        let mut below = Vec::new();
+        let (mut end, mut acc) = (peak_start, 0.0);
+        for k in (0..peak_start).rev() {
+            acc += energy[k];
+            if full(acc) || k == 0 {
+                below.push(self.bin(k, end - 1, acc));
+                (end, acc) = (k, 0.0);
+            }
+        }
+        let mut bins: Vec<EnergyBin> = below.into_iter().rev().collect();
+        bins.push(self.bin(peak_start, peak_end, energy[peak_start..=peak_end].iter().sum()));
+        let (mut start, mut acc) = (peak_end + 1, 0.0);
+        for k in peak_end + 1..n {
+            acc += energy[k];
+            if full(acc) || k + 1 == n {
                 bins.push(self.bin(start, k, acc));
-                start = k + 1;
-                acc = 0.0;
+                (start, acc) = (k + 1, 0.0);
             }
         }
         Ok(bins)
