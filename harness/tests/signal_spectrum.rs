@@ -51,6 +51,14 @@ fn peak_frequency_density_and_m0() {
     // Energy in bands: 0.04-0.2 Hz holds the first two tones.
     assert!((s.band_energy(&Band::default()) - 2.5).abs() < 1e-9);
     assert!((s.band_energy(&Band::new(0.2, 0.4)) - 0.125).abs() < 1e-9);
+    // Bands that share an edge on a line (0.12 Hz, the second tone's): each alone holds it in
+    // full, 2.5 and 0.5; as a set they share it, so that they add up to their union's 2.5.
+    let (lower, upper) = (Band::new(0.04, 0.12), Band::new(0.12, 0.2));
+    assert!((s.band_energy(&lower) - 2.5).abs() < 1e-9 && (s.band_energy(&upper) - 0.5).abs() < 1e-9);
+    let shared = s.band_energies(&[lower, upper]);
+    assert!((shared[0] - 2.25).abs() < 1e-9 && (shared[1] - 0.25).abs() < 1e-9, "{shared:?}");
+    assert!((shared[0] + shared[1] - s.band_energy(&Band::new(0.04, 0.2))).abs() < 1e-9);
+    assert!((s.band_energies(&[Band::new(0.2, 0.4)])[0] - 0.125).abs() < 1e-9, "one band: its whole energy");
     // First moment: Σ f·A²/2 = 0.08·2 + 0.12·0.5 + 0.3·0.125.
     assert!((s.moment(1) - (0.16 + 0.06 + 0.0375)).abs() < 1e-9);
     // Six segments reduce the error by 1/√6: the thesis's factor 2.45.

@@ -128,8 +128,8 @@ impl Objective {
                 let em = energy_spectrum(&Trace::new(0.0, dt, measured.to_vec()), spectrum)?;
                 let floor = 1e-12 * var_m;
                 let mut band_sum = 0.0;
-                for b in bands {
-                    band_sum += ((ep.band_energy(b) + floor) / (em.band_energy(b) + floor)).ln().powi(2);
+                for (p, m) in ep.band_energies(bands).into_iter().zip(em.band_energies(bands)) {
+                    band_sum += ((p + floor) / (m + floor)).ln().powi(2);
                 }
                 let band_term = if bands.is_empty() { 0.0 } else { band_sum / bands.len() as f64 };
                 Ok(((mp - mm) / sm).powi(2) + ((sp - sm) / sm).powi(2) + band_term)

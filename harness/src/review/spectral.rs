@@ -88,10 +88,8 @@ fn summary(s: &EnergySpectrum, band: &Band, bands: &[Band]) -> Result<SpectrumSu
         std_dev: m0.sqrt(),
         band_energies: bands
             .iter()
-            .map(|b| {
-                let energy = s.band_energy(b);
-                BandEnergy { band: *b, energy, fraction: if m0 > 0.0 { energy / m0 } else { 0.0 } }
-            })
+            .zip(s.band_energies(bands))
+            .map(|(b, energy)| BandEnergy { band: *b, energy, fraction: if m0 > 0.0 { energy / m0 } else { 0.0 } })
             .collect(),
     })
 }

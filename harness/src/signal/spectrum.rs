@@ -172,6 +172,28 @@ impl EnergySpectrum {
         best
     }
 
+    /// Energies in each of `bands` \[unit²\], a line's energy shared equally among the bands
+    /// that contain it: adjacent bands share their edge line (bands are closed, so that a
+    /// band edge on a line keeps it), and counted in full in both, the fractions of a
+    /// partition such as 0.04-0.07-0.10 Hz would add up to more than the whole. So the
+    /// energies add up to the energy of the bands' union.
+    pub fn band_energies(&self, bands: &[Band]) -> Vec<f64> {
+        let mut out = vec![0.0; bands.len()];
+        for (f, e) in self.frequencies.iter().zip(&self.density) {
+            let holders = bands.iter().filter(|b| b.contains(*f, self.df)).count();
+            if holders == 0 {
+                continue;
+            }
+            let share = e * self.df / holders as f64;
+            for (b, o) in bands.iter().zip(out.iter_mut()) {
+                if b.contains(*f, self.df) {
+                    *o += share;
+                }
+            }
+        }
+        out
+    }
+
     /// Energy in `band`, `Σ_{f_k ∈ band} E(f_k)·df` \[unit²\].
     pub fn band_energy(&self, band: &Band) -> f64 {
         self.frequencies
