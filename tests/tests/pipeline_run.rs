@@ -97,6 +97,13 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     let e = format!("{:#}", run_with(Some(&base), &SwitchingOptions::default()).unwrap_err());
     // The first parameter that differs, in alphabetical order (D1 before K1).
     assert!(e.contains(&format!("{}: parameter D1 is 1200 in the FMU but 42000 in {} (set adjusted); build the FMU for this set", base.display(), reeving.display())), "{e}");
+    // The same parameters but a moved hinge: the FMU's GUID, from the file's bytes, shows it.
+    let moved = dir.path().join("moved.toml");
+    let text = std::fs::read_to_string(&reeving).unwrap();
+    assert!(text.contains("A = [-110.0, 6.0]"));
+    std::fs::write(&moved, text.replace("A = [-110.0, 6.0]", "A = [-100.0, 9.0]")).unwrap();
+    let e = format!("{:#}", run_with_progress(&moved, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default(), Some(&adjusted), &|_| {}).unwrap_err());
+    assert!(e.contains(&format!("{}: built from another reeving file, or another version of {}", adjusted.display(), moved.display())) && e.contains("rebuild it"), "{e}");
     let slack = SwitchingOptions { slack: true, ..SwitchingOptions::default() };
     let e = format!("{:#}", run_with(Some(&adjusted), &slack).unwrap_err());
     assert!(e.contains("with --slack or --friction the FL prediction comes from the switching model"), "{e}");

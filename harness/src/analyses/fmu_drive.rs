@@ -48,10 +48,15 @@ pub fn drive(fmu: &Fmu, t0: f64, dt: f64, inputs: &[[f64; 9]], outputs: &[String
 }
 
 /// Check that `fmu` was built for `setup`: every parameter of the reeving file is an FMU
-/// parameter whose start value equals the set's value (to 1e-12 relative), and the FMU's
-/// `damping_model` is the set's. Errors name the parameter and both values.
+/// parameter whose start value equals the set's value (to 1e-12 relative), the FMU's
+/// `damping_model` is the set's, and its GUID is the one the generator gives this file's
+/// bytes and set ([`hangoff_generator::codegen::guid`]): the parameters alone do not show a
+/// moved point or another reeving. Errors name the parameter and both values, or say that
+/// the FMU was built from another version of the file.
 pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result<()> {
     let md = fmu.model_description();
+    let expected_guid = hangoff_generator::codegen::guid(&setup.reeving.model.sha256, setup.set.as_deref());
+    let same_file = md.guid == expected_guid;
     for (p, &v) in setup.reeving.model.parameters.iter().zip(&setup.values) {
         let start = match md.variable(&p.name).map(|s| &s.kind) {
             Some(VariableKind::Real { start, .. }) => *start,
@@ -60,6 +65,9 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
         match start {
             Some(s) if (s - v).abs() <= 1e-12 * v.abs().max(s.abs()) => {}
             Some(s) => return Err(AnalysisError::Invalid(format!("{fmu_name}: parameter {} is {s} in the FMU but {v} in {}; build the FMU for this set", p.name, setup.label()))),
+            None if same_file => {
+                return Err(AnalysisError::Invalid(format!("{fmu_name}: no Real parameter {}: it was built from {} by another version of hangoff; rebuild it (hangoff build-fmu)", p.name, setup.file())))
+            }
             None => return Err(AnalysisError::Invalid(format!("{fmu_name}: no Real parameter {} of {}; is it the FMU of this reeving file?", p.name, setup.file()))),
         }
     }
@@ -77,6 +85,13 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
         if i64::from(h) != w {
             return Err(AnalysisError::Invalid(format!("{fmu_name}: damping_model {h} in the FMU, but {} uses {} damping ({w})", setup.label(), setup.damping.name())));
         }
+    }
+    if !same_file {
+        return Err(AnalysisError::Invalid(format!(
+            "{fmu_name}: built from another reeving file, or another version of {} (its GUID is {}; this file's bytes and set give {expected_guid}): its points, parts or reeving may differ although its parameters agree; rebuild it (hangoff build-fmu)",
+            setup.file(),
+            md.guid
+        )));
     }
     Ok(())
 }
