@@ -1001,10 +1001,10 @@ impl<'a> Reader<'a> {
 }
 
 /// Where in `inst.saved_states` the state behind `s` is, if it is one this instance made
-/// and has not freed. The pointer is only compared, never read: a foreign or freed one is
-/// reported, not dereferenced.
+/// and has not freed. `s` is a handle ([`SavedState::handle`]), only compared: a foreign,
+/// stale or made-up one is reported, never dereferenced.
 fn saved_index<M: CoSimModel>(inst: &Instance<M>, s: fmi2FMUstate) -> Option<usize> {
-    inst.saved_states.iter().position(|b| ptr::eq(&**b as *const SavedState, s as *const SavedState))
+    inst.saved_states.iter().position(|saved| saved.handle == s.addr())
 }
 
 /// Store `bytes` as the state `*state_out`: a new one of this instance when it is NULL, else
@@ -1014,11 +1014,11 @@ unsafe fn store_state<M: CoSimModel>(inst: &mut Instance<M>, function: &str, sta
     // fmi2FMUstate variable (FMI contract).
     let existing = unsafe { *state_out };
     if existing.is_null() {
-        let mut saved = Box::new(SavedState::new(bytes));
-        let p = &mut *saved as *mut SavedState as fmi2FMUstate;
+        let saved = SavedState::new(bytes);
+        let token = saved.token();
         inst.saved_states.push(saved);
         // SAFETY: as above.
-        unsafe { *state_out = p };
+        unsafe { *state_out = token };
         return Status::Ok;
     }
     match saved_index(inst, existing) {

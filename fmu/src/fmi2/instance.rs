@@ -55,25 +55,37 @@ pub(crate) struct Instance<M: CoSimModel> {
     input_runs: Vec<u32>,
     output_runs: Vec<u32>,
     /// The FMU states this instance made (`fmi2GetFMUstate`, `fmi2DeSerializeFMUstate`)
-    /// and has not freed: an `fmi2FMUstate` is the address of one of these boxes. The
-    /// instance owns them, so `fmi2FreeInstance` frees what the importer left (after a
-    /// fatal error `fmi2FreeFMUstate` is not allowed, so nothing else could), and a
-    /// pointer is recognised by looking it up here, never by reading where it points.
-    pub(crate) saved_states: Vec<Box<SavedState>>,
+    /// and has not freed. The instance owns them, so `fmi2FreeInstance` frees what the
+    /// importer left (after a fatal error `fmi2FreeFMUstate` is not allowed, so nothing
+    /// else could). The importer holds a handle, never an address ([`SavedState::handle`]).
+    pub(crate) saved_states: Vec<SavedState>,
     pub(crate) model: M,
 }
 
 /// A saved FMU state: the serialised bytes (layout in `api::encode_state`), so that
 /// serialising is a copy.
 pub(crate) struct SavedState {
+    /// What the importer holds as the `fmi2FMUstate`: a number, unique in the process and
+    /// never reused, passed as a pointer that is only ever compared. An address would be
+    /// handed out again by the allocator once freed, so a stale `fmi2FMUstate` would pass
+    /// for a newer state; a foreign or freed handle is found in no instance's list.
+    pub(crate) handle: usize,
     pub(crate) bytes: Vec<u8>,
 }
 
 impl SavedState {
     pub(crate) fn new(bytes: Vec<u8>) -> Self {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        // Starts well above the small numbers a confused importer might pass.
+        static NEXT: AtomicUsize = AtomicUsize::new(0x1000);
         #[cfg(test)]
         live_states::LIVE.with(|n| n.set(n.get() + 1));
-        Self { bytes }
+        Self { handle: NEXT.fetch_add(1, Ordering::Relaxed), bytes }
+    }
+
+    /// The handle as the importer holds it.
+    pub(crate) fn token(&self) -> fmi2FMUstate {
+        std::ptr::without_provenance_mut(self.handle)
     }
 }
 

@@ -11,7 +11,7 @@
 //!
 //! Threading: every instance is an independent heap object reached only through its
 //! pointer; the layer has no global mutable state (the panic hook, set once, keeps its
-//! state per thread), so instances may live on different threads (one thread at a time
+//! state per thread; saved-state handles come from an atomic counter), so instances may live on different threads (one thread at a time
 //! per instance, as the standard requires).
 //!
 //! Panics: every exported function catches unwinding panics and turns them into

@@ -38,7 +38,8 @@ pub(crate) fn install_hook() {
 
 /// Run `f`, and if it panics, return the panic's message and location instead
 /// ("message (at file:line)"). Inlined like `catch_unwind` itself: it wraps every FMI
-/// call, and a call through it cost some 40 instructions more (callgrind).
+/// call, and called out of line it cost 472 instructions more per communication step of
+/// four calls, against 42 inlined (callgrind, docs/performance.md).
 #[inline(always)]
 pub(crate) fn catch<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     DEPTH.with(|d| d.set(d.get() + 1));

@@ -828,6 +828,19 @@ fn saved_states_belong_to_their_instance_and_are_freed_with_it() {
         assert!(b.is_null());
         assert_eq!(live_states::count(), before + 2);
         assert_eq!(api::set_fmu_state::<Mock>(f.c, stale), Status::Error);
+        // Also once a new state has been made: an address would be reused by the allocator
+        // and the stale pointer pass for the new state; a handle is never reused.
+        let mut d: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut d), Status::Ok);
+        assert_ne!(d, stale);
+        assert_eq!(api::set_fmu_state::<Mock>(f.c, stale), Status::Error);
+        assert!(f.last_error().contains("FMUstate is NULL or not a state of this instance"), "{}", f.last_error());
+        // Made-up handles (below the first one handed out, or far above) are refused
+        // without being read.
+        for bogus in [1usize, 0xfff, usize::MAX] {
+            assert_eq!(api::set_fmu_state::<Mock>(f.c, ptr::without_provenance_mut(bogus)), Status::Error);
+        }
+        assert_eq!(api::free_fmu_state::<Mock>(f.c, &mut d), Status::Ok);
         // The state left with f is still f's to use.
         assert_eq!(api::set_fmu_state::<Mock>(f.c, a), Status::Ok);
     }

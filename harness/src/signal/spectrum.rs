@@ -214,7 +214,8 @@ impl EnergySpectrum {
     /// down to 0 Hz and up to the last line: a bin closes on the line that brings it to the
     /// target, and the two outermost bins take whatever is left and may hold less. (Walking
     /// up from 0 Hz instead, the bin that reaches the peak starts wherever the one before it
-    /// closed, and is up to twice `max_steps` wide.) The bins, in frequency order, hold `m0`
+    /// closed, and can be any width: weak lines before the peak, or the zeros below a
+    /// band-passed spectrum's band, all go into it.) The bins, in frequency order, hold `m0`
     /// between them. An all-zero spectrum gives a single bin.
     ///
     /// Errors: `max_steps = 0`.
