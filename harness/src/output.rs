@@ -53,8 +53,12 @@ impl Staged {
         std::fs::write(&path, text).with_context(|| format!("{}: writing", target.display()))
     }
 
-    /// Move every staged file into place, in the order staged.
+    /// Move every staged file into place, in the order staged. Each is flushed to disk
+    /// first, so that after a crash a file that has its final name also has its content.
     pub fn commit(self) -> Result<()> {
+        for (path, _) in &self.files {
+            std::fs::File::open(path).and_then(|f| f.sync_all()).with_context(|| format!("{}: flushing to disk", path.display()))?;
+        }
         for (path, target) in self.files {
             #[cfg(unix)]
             {

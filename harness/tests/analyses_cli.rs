@@ -132,8 +132,9 @@ fn bad_inputs_are_named() {
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:5000", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 5000: at most 1000 per axis");
     assert!(!Path::new(&csv).exists(), "no table is written");
     // 1e6 h at the check's 0.22 s step: 1.64e10 samples.
-    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "--check-hours 1000000: duration = 3600000000: at a step of");
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "--check-hours 1000000: duration [s] = 3600000000: at a step of");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "more than the 2e7 this tool holds in memory");
+    fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--threshold", "17000", "--duration", "1e4", "--monte-carlo", "2"], "--duration 10000 h, --monte-carlo 2: duration [s] = 36000000: a realisation at a step of");
     let synth_out = dir.path().join("synth.csv").display().to_string();
     fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--duration", "1e9", "-o", &synth_out], "--duration 1000000000 s: the forces are computed every 0.05 s, and that makes 2.0000e10 samples");
     assert!(!Path::new(&synth_out).exists());

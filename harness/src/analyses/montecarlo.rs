@@ -177,7 +177,7 @@ fn components(
     with_dofs: bool,
 ) -> Result<Components> {
     let samples = crate::signal::sample_count((duration_s / dt).floor() + 1.0)
-        .map_err(|why| AnalysisError::InvalidValue { name: "duration".into(), value: duration_s, reason: format!("a realisation at a step of {dt} s: {why}") })?;
+        .map_err(|why| AnalysisError::InvalidValue { name: "duration [s]".into(), value: duration_s, reason: format!("a realisation at a step of {dt} s: {why}") })?;
     let (lo, hi) = rao.omega_range();
     // The FFT must hold the record and resolve up to hi below its Nyquist frequency.
     if hi >= PI / dt {

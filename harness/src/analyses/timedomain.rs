@@ -84,7 +84,7 @@ impl MotionRecord {
         super::positive("dt", dt)?;
         super::positive("duration", duration_s)?;
         let n = crate::signal::sample_count((duration_s / dt).round() + 1.0)
-            .map_err(|why| AnalysisError::InvalidValue { name: "duration".into(), value: duration_s, reason: format!("at a step of {dt} s {why}") })?;
+            .map_err(|why| AnalysisError::InvalidValue { name: "duration [s]".into(), value: duration_s, reason: format!("at a step of {dt} s {why}") })?;
         Ok(MotionRecord {
             time: (0..n).map(|i| i as f64 * dt).collect(),
             inputs: synthesis.series(0.0, dt, n),

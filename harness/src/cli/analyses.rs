@@ -718,7 +718,7 @@ impl AnalysesCommand {
                         };
                         let options = McOptions { realisations: n, seed, dt, method, confidence: 0.95 };
                         let loaded = if method == McMethod::Fmu { Some(vessel_fmu(&setup, &reeving, set.as_deref(), fmu.as_deref())?) } else { None };
-                        Some(monte_carlo_with(&model, sel, &rao, &spectrum, thr, dur, &options, loaded.as_ref().map(|(f, _)| f))?)
+                        Some(monte_carlo_with(&model, sel, &rao, &spectrum, thr, dur, &options, loaded.as_ref().map(|(f, _)| f)).map_err(|e| anyhow::anyhow!("--duration {duration} h, --monte-carlo {n}: {e}"))?)
                     }
                     None => None,
                 };
