@@ -223,6 +223,41 @@ fn a_command_that_fails_on_one_output_leaves_none_of_them() {
     }
 }
 
+/// A result may not be one of the command's inputs (the reeving file, the RAO table, ...),
+/// nor the same file as another of its results: refused before anything is computed, and
+/// the input is left as it was. (`force-spectrum -o` onto the reeving file replaced it with
+/// the spectrum table.)
+#[test]
+fn a_result_is_never_written_over_an_input_or_another_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = |from: &str, name: &str| {
+        let p = dir.path().join(name);
+        std::fs::copy(from, &p).unwrap();
+        p.display().to_string()
+    };
+    let (a, r) = (copy(&audacia(), "a.toml"), copy(&rao(), "r.csv"));
+    let before = |p: &str| std::fs::read(p).unwrap();
+    let (a0, r0) = (before(&a), before(&r));
+    let s = dir.path().join("s.csv").display().to_string();
+    std::fs::write(&s, "omega [rad/s],S [m^2 s/rad]\n0.5,0\n0.6,1\n0.7,0\n").unwrap();
+    let s0 = before(&s);
+    let svg = dir.path().join("z.svg").display().to_string();
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "-o", &a], "a.toml: is also the reeving file; write the result to another file");
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--spectrum", &s, "-o", &s], "s.csv: is also the wave spectrum");
+    fails_with(&["frf", &a, "--rao", &r, "--hs", "2", "--tp", "8", "-o", &r], "r.csv: is also the RAO table");
+    fails_with(&["frf", &a, "-o", &svg, "--plot", &svg], "z.svg: is also the plot");
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:2:2", "--tp-range", "8:9:2", "--threshold", "17000", "--duration", "3", "-o", &r], "r.csv: is also the RAO table");
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:2:2", "--tp-range", "8:9:2", "--threshold", "17000", "--duration", "3", "-o", &svg, "--plot", &svg], "z.svg: is also the plot");
+    fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--duration", "10", "-o", &r], "r.csv: is also the RAO table");
+    fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--duration", "10", "-o", &svg, "--channel-map", &a], "a.toml: is also the reeving file");
+    fails_with(&["build-fmu", &a, "-o", &a], "a.toml: is also the reeving file");
+    // Another spelling of the same path is the same file.
+    let dotted = dir.path().join(".").join("a.toml").display().to_string();
+    fails_with(&["frf", &a, "-o", &dotted], "is also the reeving file");
+    assert_eq!((before(&a), before(&r), before(&s)), (a0, r0, s0), "the inputs are as they were");
+    assert!(!std::path::Path::new(&svg).exists());
+}
+
 #[test]
 fn missing_derivatives_are_taken_band_passed_by_default() {
     use hangoff::analyses::timedomain::{Derivatives, MotionRecord};

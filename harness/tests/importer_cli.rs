@@ -118,6 +118,19 @@ fn simulate_writes_the_result() {
 }
 
 #[test]
+fn simulate_never_writes_its_result_over_the_fmu_or_the_input() {
+    let s = setup();
+    let input = motions(&s);
+    let (fmu_bytes, input_text) = (std::fs::read(&s.fmu).unwrap(), std::fs::read_to_string(&input).unwrap());
+    for (target, what) in [(&s.fmu, "is also the FMU"), (&input, "is also the input table")] {
+        let (ok, _, stderr) = s.run(&[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("--input"), input.as_os_str(), OsStr::new("-o"), target.as_os_str()]);
+        assert!(!ok && stderr.contains(&format!("{}: {what}; write the result to another file", target.display())), "{stderr}");
+    }
+    assert_eq!(std::fs::read(&s.fmu).unwrap(), fmu_bytes);
+    assert_eq!(std::fs::read_to_string(&input).unwrap(), input_text);
+}
+
+#[test]
 fn inspect_shows_tables_and_json() {
     let s = setup();
     let (ok, stdout, stderr) = s.run(&[OsStr::new("inspect"), s.fmu.as_os_str()]);

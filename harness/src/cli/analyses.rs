@@ -33,7 +33,7 @@ use crate::pipeline::InputSource;
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use crate::report::WriteOptions;
 use crate::master::{InputTable, ResultTable};
-use crate::output::{write_atomic, Staged};
+use crate::output::{check_outputs, write_atomic, Staged};
 use crate::seastate::{MotionSynthesis, RaoTable, SynthesisOptions, TabulatedSpectrum, WaveSpectrum};
 use crate::signal::filter::{Band, FilterOptions};
 use crate::signal::spectrum::SpectrumOptions;
@@ -473,6 +473,7 @@ impl AnalysesCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
             AnalysesCommand::Frf { reeving, set, fmin, fmax, points, log, csv, plot, plot_output, amplitudes, sea, json } => {
+                check_outputs(&[("table (-o)", csv.as_deref()), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", sea.rao.as_deref()), ("wave spectrum", sea.spectrum.as_deref())])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let grid = FrfGrid { f_min_hz: fmin, f_max_hz: fmax, points, log };
@@ -600,6 +601,7 @@ impl AnalysesCommand {
                 }
             }
             AnalysesCommand::ForceSpectrum { reeving, set, sea, output, csv, check_hours, seed, check_method, fmu, json } => {
+                check_outputs(&[("table (-o)", csv.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", sea.rao.as_deref()), ("wave spectrum", sea.spectrum.as_deref()), ("FMU", fmu.as_deref())])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let sel = OutputSel::parse(&model, &output)?;
@@ -796,6 +798,7 @@ impl AnalysesCommand {
                 print_estimate(&r.estimate);
             }
             AnalysesCommand::Operability { reeving, set, rao, hs_range, tp_range, gamma, threshold, duration, output, acceptable, csv, plot } => {
+                check_outputs(&[("table (-o)", Some(&csv)), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", Some(&rao))])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let sel = OutputSel::parse(&model, &output)?;

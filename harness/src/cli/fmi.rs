@@ -60,6 +60,7 @@ impl FmiCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
             FmiCommand::Simulate { fmu, input, output, step, start, stop, tolerance, params, record, fmu_log } => {
+                crate::output::check_outputs(&[("result table (-o)", Some(&output))], &[("FMU", Some(&fmu)), ("input table", input.as_deref())])?;
                 let fmu_file = fmu;
                 let fmu = Fmu::open(&fmu_file)?;
                 let inputs = match &input {

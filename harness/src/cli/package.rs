@@ -40,6 +40,7 @@ impl PackageCommand {
                 workspace,
                 verbose,
             } => {
+                crate::output::check_outputs(&[("FMU (-o)", Some(&output))], &[("reeving file", Some(&reeving))])?;
                 if !verbose {
                     eprintln!("building the FMU of {} with cargo (a first build takes a few minutes; -v shows progress)", reeving.display());
                 }

@@ -39,7 +39,7 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
 use crate::logger::Timestamp;
-use crate::output::{distinct, write_atomic, Staged};
+use crate::output::{check_outputs, write_atomic, Staged};
 use crate::seastate::rao::RaoTable;
 use crate::seastate::rao_example::audacia_example_csv;
 use crate::seastate::spectrum::{TabulatedSpectrum, WaveSpectrum};
@@ -410,10 +410,14 @@ impl SynthCommand {
 
     pub fn run(self) -> anyhow::Result<()> {
         if let Some(plan) = self.plan()? {
-            distinct(&plan.output, &[("channel map", &plan.channel_map)])?;
-            if let Some(t) = &plan.truth {
-                distinct(t, &[("logger export", &plan.output), ("channel map", &plan.channel_map)])?;
-            }
+            let spectrum = match &plan.config.sea {
+                SeaState::Table(p) => Some(p.as_path()),
+                SeaState::Jonswap { .. } => None,
+            };
+            check_outputs(
+                &[("logger export", Some(&plan.output)), ("channel map", Some(&plan.channel_map)), ("truth", plan.truth.as_deref())],
+                &[("reeving file", Some(&plan.config.reeving)), ("RAO table", Some(&plan.config.rao)), ("wave spectrum", spectrum)],
+            )?;
             let result = synthesize(&plan.config)?;
             // All three or none: a logger export without its channel map (or truth) that
             // looks complete is worse than no output.
