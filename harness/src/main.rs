@@ -34,6 +34,18 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // println! panics when standard output cannot be written (a full disk, `> /dev/full`):
+    // that is an error of the run, said as one, not a panic with a backtrace hint.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info.payload().downcast_ref::<String>().map(String::as_str).or_else(|| info.payload().downcast_ref::<&str>().copied()).unwrap_or("");
+        if let Some(why) = message.strip_prefix("failed printing to stdout: ") {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {why}");
+            std::process::exit(1);
+        }
+        default_hook(info);
+    }));
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {

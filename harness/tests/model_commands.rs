@@ -133,3 +133,15 @@ fn a_bad_reeving_file_fails_with_its_name() {
     let (ok, _, err) = hangoff(&["modes", vessel("audacia.toml").to_str().unwrap(), "--set", "nonsense"]);
     assert!(!ok && err.contains("no parameter set named 'nonsense'"), "{err}");
 }
+
+/// Standard output that cannot be written (a full disk) is an error of the run, with exit
+/// code 1 and one line on stderr, not a panic (exit code 101 and a backtrace hint).
+#[test]
+fn an_unwritable_standard_output_is_an_error_not_a_panic() {
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
+    let path = vessel("audacia.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_hangoff")).args(["static", path.to_str().unwrap()]).stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim(), "error: cannot write to standard output: No space left on device (os error 28)");
+}
