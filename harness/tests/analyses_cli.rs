@@ -110,6 +110,15 @@ fn bad_inputs_are_named() {
         "omega [rad/s],surge_amp [m/m],surge_phase [deg],heave_amp [m/m],heave_phase [deg],pitch_amp [deg/m],pitch_phase [deg]\n0.5,0.1,90,1,0,0.5,-90\n0.4,0.1,90,1,0,0.5,-90\n",
     );
     fails_with(&["uplift", &a, "--rao", &bad_rao, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1"], "frequencies must be strictly increasing");
+    // An RAO amplitude whose square overflows: refused, naming the output and the table,
+    // instead of statistics of inf and NaN with exit code 0.
+    let huge = write(
+        dir.path(),
+        "huge.csv",
+        "omega [rad/s],surge_amp [m/m],surge_phase [deg],heave_amp [m/m],heave_phase [deg],pitch_amp [deg/m],pitch_phase [deg]\n0.05,0.1,90,1,0,0.5,-90\n0.6,0.1,90,1e200,0,0.5,-90\n3.0,0.1,90,1,0,0.5,-90\n",
+    );
+    fails_with(&["force-spectrum", &a, "--rao", &huge, "--hs", "2", "--tp", "9"], "the response spectrum of total_force is not finite (m0 = inf");
+    fails_with(&["frf", &a, "--rao", &huge, "--hs", "2", "--tp", "9"], "huge.csv) or the wave spectrum holds values so large that their squares overflow");
     // A spectrum with no energy on the RAO's range.
     let swell = write(dir.path(), "s.csv", "omega [rad/s],S [m^2 s/rad]\n3.5,0\n4,1\n4.5,0\n");
     fails_with(&["uplift", &a, "--rao", &r, "--spectrum", &swell, "--threshold", "17000", "--duration", "1"], "has no energy in the RAO table's range [0.0500, 3.0000] rad/s");

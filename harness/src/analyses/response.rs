@@ -319,9 +319,25 @@ impl WaveTransfer {
     }
 
     /// Statistics of every row for a sea state.
+    ///
+    /// Errors: moments that are not finite (an RAO amplitude or a spectral density so large
+    /// that the response's squares overflow), naming the output, rather than statistics of
+    /// inf and NaN.
     pub fn statistics(&self, spectrum: &WaveSpectrum) -> Result<Vec<ResponseStatistics>> {
         let (s, grid_m0, total) = self.wave_density(spectrum)?;
-        Ok((0..self.rows.len()).map(|j| self.statistics_with(j, &s, grid_m0, total)).collect())
+        let stats: Vec<ResponseStatistics> = (0..self.rows.len()).map(|j| self.statistics_with(j, &s, grid_m0, total)).collect();
+        for (row, st) in self.rows.iter().zip(&stats) {
+            if ![st.m0, st.m1, st.m2, st.m4].iter().chain(&st.alone).all(|v| v.is_finite()) {
+                return Err(AnalysisError::Invalid(format!(
+                    "the response spectrum of {} is not finite (m0 = {}, m2 = {}): the RAO table ({}) or the wave spectrum holds values so large that their squares overflow",
+                    row.name,
+                    st.m0,
+                    st.m2,
+                    self.rao_source
+                )));
+            }
+        }
+        Ok(stats)
     }
 
     /// The response spectrum of row j, `S_y(w_k) = |G(w_k)|^2 S_eta(w_k)` [unit^2 s/rad].
