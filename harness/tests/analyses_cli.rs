@@ -140,6 +140,9 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--points", "100000001"], "--points = 100000001: at most 100000");
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:5000", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 5000: at most 1000 per axis");
     assert!(!Path::new(&csv).exists(), "no table is written");
+    // A check record shorter than its start-up and five minutes: its statistics would come
+    // from a handful of samples.
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "0.05"], "--check-hours 0.05: the check leaves out 267 s of start-up (10 periods of the slowest wave component, 0.2356 rad/s) and needs 300 s after it: give at least 0.157 h");
     // 1e6 h at the check's 0.22 s step: 1.64e10 samples.
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "--check-hours 1000000: duration [s] = 3600000000: at a step of");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "1e6"], "more than the 2e7 this tool holds in memory");

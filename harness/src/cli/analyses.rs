@@ -625,6 +625,19 @@ impl AnalysesCommand {
                 let check = if check_hours > 0.0 {
                     let dt = if through_fmu { default_dt(&[st], &rao).min(fmu_dt(&model)?) } else { default_dt(&[st], &rao) };
                     let synth = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed, ..SynthesisOptions::default() })?;
+                    // The start-up left out: 10 periods of the slowest wave component. Five
+                    // minutes at least after it (some 40 wave periods), or the check's
+                    // statistics come from a handful of samples (0.05 h, shorter than the
+                    // start-up, gave a std of 26 kN for a spectral 613).
+                    const CHECK_AFTER_START_UP_S: f64 = 300.0;
+                    let skip_s = 10.0 * 2.0 * std::f64::consts::PI / synth.band.0;
+                    if check_hours * 3600.0 < skip_s + CHECK_AFTER_START_UP_S {
+                        bail!(
+                            "--check-hours {check_hours}: the check leaves out {skip_s:.0} s of start-up (10 periods of the slowest wave component, {:.4} rad/s) and needs {CHECK_AFTER_START_UP_S} s after it: give at least {:.3} h",
+                            synth.band.0,
+                            (skip_s + CHECK_AFTER_START_UP_S) / 3600.0
+                        );
+                    }
                     let record = MotionRecord::from_synthesis(&synth, dt, check_hours * 3600.0).map_err(|e| anyhow::anyhow!("--check-hours {check_hours}: {e}"))?;
                     let y = if through_fmu {
                         // The FMU starts at static equilibrium too; the inputs carry the
@@ -635,8 +648,8 @@ impl AnalysesCommand {
                         simulate(&model, &record, &sel.rows(&model), &Start::QuasiStatic, InputHold::BandLimited)?.remove(0)
                     };
                     // Skip the start-up: 10 periods of the slowest wave component.
-                    let skip = ((10.0 * 2.0 * std::f64::consts::PI / synth.band.0) / dt).ceil() as usize;
-                    let y = &y[skip.min(y.len() - 2)..];
+                    let skip = (skip_s / dt).ceil() as usize;
+                    let y = &y[skip..];
                     let mean = y.iter().sum::<f64>() / y.len() as f64;
                     let std = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len() as f64).sqrt();
                     let expected = synth.expected_variance();
