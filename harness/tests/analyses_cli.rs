@@ -99,7 +99,13 @@ fn bad_inputs_are_named() {
     let data = write(dir.path(), "m.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale,Kx"], "unknown parameter 'Kx' (--fit); the parameters of");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--max-evaluations", "0"], "--max-evaluations 0: the fit needs at least one evaluation");
-    fails_with(&["uncertainty", &a, &data, "--temperature", "NaN"], "--temperature NaN: must be a finite number of degrees C");
+    fails_with(&["uncertainty", &a, &data, "--temperature", "NaN"], "--temperature NaN: must be a number of degrees C between -50 and 100");
+    fails_with(&["uncertainty", &a, &data, "--temperature", "1e6"], "--temperature 1000000: must be a number of degrees C between -50 and 100");
+    fails_with(&["uncertainty", &a, &data, "--temperature=-300"], "--temperature -300: must be a number");
+    fails_with(&["uncertainty", &a, &data, "--skip=-3"], "--skip -3: must be a number of seconds, 0 or more");
+    fails_with(&["frf", &a, "--amplitudes", "surge=NaN"], "--amplitudes item 'surge=NaN': an amplitude must be a positive number");
+    fails_with(&["frf", &a, "--amplitudes", "surge=-1"], "an amplitude must be a positive number");
+    fails_with(&["frf", &a, "--amplitudes", "surge=1,surge=2"], "--amplitudes: 'surge' is given twice");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--output", "tension"], "unknown output 'tension'");
     fails_with(&["frf", &a, "--plot", "/tmp/x.svg", "--plot-output", "min_tension"], "only the linear outputs can be plotted");

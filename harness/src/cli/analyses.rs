@@ -418,6 +418,7 @@ fn parse_band(text: &str, option: &str) -> anyhow::Result<Band> {
 
 fn parse_amplitudes(text: &str) -> anyhow::Result<TypicalAmplitudes> {
     let mut a = TypicalAmplitudes::default();
+    let mut seen = std::collections::HashSet::new();
     for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (k, v) = item.split_once('=').with_context(|| format!("--amplitudes item '{item}': expected name=value"))?;
         let (v, deg) = match v.trim().strip_suffix("deg") {
@@ -425,6 +426,12 @@ fn parse_amplitudes(text: &str) -> anyhow::Result<TypicalAmplitudes> {
             None => (v.trim(), false),
         };
         let x: f64 = v.trim().parse().with_context(|| format!("--amplitudes item '{item}': '{v}' is not a number"))?;
+        if !(x.is_finite() && x > 0.0) {
+            bail!("--amplitudes item '{item}': an amplitude must be a positive number");
+        }
+        if !seen.insert(k.trim().to_string()) {
+            bail!("--amplitudes: '{}' is given twice", k.trim());
+        }
         match k.trim() {
             "surge" if !deg => a.surge_m = x,
             "heave" if !deg => a.heave_m = x,
@@ -985,8 +992,13 @@ impl AnalysesCommand {
             AnalysesCommand::Uncertainty { reeving, data, set, output, measured, temperature, band, skip, hold, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let table = InputTable::read_csv(&data)?;
-                if !temperature.is_finite() {
-                    bail!("--temperature {temperature}: must be a finite number of degrees C");
+                // Table 5.1's load-cell error grows 0.01 % a degree; outside a load cell's
+                // working range (and below absolute zero) that is no error model at all.
+                if !(temperature.is_finite() && (-50.0..=100.0).contains(&temperature)) {
+                    bail!("--temperature {temperature}: must be a number of degrees C between -50 and 100 (a load cell's working range)");
+                }
+                if !(skip.is_finite() && skip >= 0.0) {
+                    bail!("--skip {skip}: must be a number of seconds, 0 or more");
                 }
                 let errors = MeasurementErrors { temperature_c: temperature, ..MeasurementErrors::default() };
                 let r = uncertainty(&setup, &table, &output, measured.as_deref(), &errors, parse_band(&band, "--band")?, skip, InputHold::parse(&hold)?)?;
