@@ -563,6 +563,17 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
                 let zeta = b.value(&r.zeta, &format!("{field}.zeta"), ParameterKind::Fraction)?;
                 defs.push(ModalRangeDef { first, last, zeta });
             }
+            // Every mode exactly once: a gap would leave modes undamped without a word, an
+            // overlap let the later entry win.
+            let n_modes = 1 + sheaves.len();
+            for mode in 1..=n_modes {
+                let covering: Vec<usize> = defs.iter().enumerate().filter(|(_, d)| mode >= d.first && d.last.is_none_or(|l| mode <= l)).map(|(i, _)| i).collect();
+                match covering.as_slice() {
+                    [_] => {}
+                    [] => return Err(Invalid::new("damping.modal", format!("mode {mode} of the model's {n_modes} has no damping: every mode must be in one entry (a last entry like '6-' covers the rest)"))),
+                    [a, b, ..] => return Err(Invalid::new(format!("damping.modal[{b}].modes"), format!("mode {mode} is also in damping.modal[{a}]: every mode must be in one entry"))),
+                }
+            }
             damping.modal = Some(defs);
         }
         if let Some(r) = &d.rayleigh {

@@ -173,6 +173,22 @@ fn coordinates_are_exactly_two_numbers() {
     assert_mentions(&m, &["found 3 numbers"]);
 }
 
+/// Modal damping names every mode exactly once: a gap left modes undamped without a word
+/// (their damping ratio came out as 1e-19), and of two entries for a mode the later won.
+#[test]
+fn modal_damping_covers_every_mode_once() {
+    // The paper reeving has 4 DOFs: the stinger and three sheaves.
+    let with = |modal: &str| SMALL.replacen("[parameters]\n", "[parameters]\nzeta = 0.05\n", 1) + &format!("\n[damping]\nmodel = \"modal\"\nmodal = [{modal}]\n");
+    let load = |text: String| Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes());
+    if let Err(e) = load(with("{ modes = \"1\", zeta = \"zeta\" }, { modes = \"2-\", zeta = \"zeta\" }")) {
+        panic!("every mode once is valid: {e}");
+    }
+    let m = load(with("{ modes = \"1\", zeta = \"zeta\" }, { modes = \"3-\", zeta = \"zeta\" }")).unwrap_err().to_string();
+    assert_mentions(&m, &["damping.modal", "mode 2 of the model's 4 has no damping"]);
+    let m = load(with("{ modes = \"1-3\", zeta = \"zeta\" }, { modes = \"3-\", zeta = \"zeta\" }")).unwrap_err().to_string();
+    assert_mentions(&m, &["damping.modal[1].modes", "mode 3 is also in damping.modal[0]"]);
+}
+
 #[test]
 fn unused_parameter_is_reported() {
     let m = message("g = 9.81", "g = 9.81\nk4 = 1.0");
