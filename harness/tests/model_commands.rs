@@ -145,3 +145,29 @@ fn an_unwritable_standard_output_is_an_error_not_a_panic() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.trim(), "error: cannot write to standard output: No space left on device (os error 28)");
 }
+
+/// A reeving whose equilibrium has a rope pushing, or a rotation far from the reference
+/// geometry, is a wrong file: `static` says so instead of printing the numbers.
+#[test]
+fn static_refuses_an_equilibrium_the_linear_model_cannot_describe() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(vessel("examples/paper.toml")).unwrap();
+    // The top sheaves below the stinger: the cable pushes.
+    assert!(paper.contains("C = [-60.0, 15.0]"));
+    let below = dir.path().join("below.toml");
+    std::fs::write(&below, paper.replace("C = [-60.0, 15.0]", "C = [-60.0, -15.0]")).unwrap();
+    let (ok, out, err) = hangoff(&["static", below.to_str().unwrap()]);
+    assert!(!ok && out.is_empty(), "{out}");
+    assert!(err.contains("below.toml: at the static equilibrium a rope segment would push with") && err.contains("which a rope cannot"), "{err}");
+    // A stiffness so small that the stinger would turn by radians.
+    assert!(paper.contains("k1 = { value = 3.0e6"));
+    let soft = dir.path().join("soft.toml");
+    std::fs::write(&soft, paper.replace("k1 = { value = 3.0e6", "k1 = { value = 1e-3").replace("k2 = { value = 1.0e6", "k2 = { value = 1e-3").replace("k3 = { value = 2.0e6", "k3 = { value = 1e-3")).unwrap();
+    let (ok, _, err) = hangoff(&["static", soft.to_str().unwrap()]);
+    assert!(!ok && err.contains("soft.toml: the static rotation phi =") && err.contains("is far outside the few degrees"), "{err}");
+    // The bundled vessels are fine.
+    for v in ["audacia.toml", "coastal_lay.toml", "examples/paper.toml"] {
+        let (ok, _, err) = hangoff(&["static", vessel(v).to_str().unwrap()]);
+        assert!(ok, "{v}: {err}");
+    }
+}
