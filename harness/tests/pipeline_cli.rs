@@ -53,7 +53,7 @@ fn a_result_is_never_written_over_the_commands_own_input() {
     let reeving = root().join("vessels/audacia.toml");
     let rao = root().join("data/rao/audacia_example.csv");
     let (ok, _, err) = hangoff(&["synth", reeving.to_str().unwrap(), "--rao", rao.to_str().unwrap(), "--hs", "1.5", "--tp", "11", "--duration", "60", "-o", "l.csv", "--truth", "l.csv"], dir.path());
-    assert!(!ok && err.contains("l.csv: is also the logger export"), "{err}");
+    assert!(!ok && err.contains("l.csv: is also the truth; write the result to another file"), "{err}");
     assert!(!dir.path().join("l.csv").exists());
 }
 
