@@ -99,6 +99,18 @@ fn bad_inputs_are_named() {
     let data = write(dir.path(), "m.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale,Kx"], "unknown parameter 'Kx' (--fit); the parameters of");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--max-evaluations", "0"], "--max-evaluations 0: the fit needs at least one evaluation");
+    // The measured column: named like the output, or `measured_<output>` as `preprocess`
+    // writes it; with neither, both names are in the message.
+    let none = write(dir.path(), "none.csv", "time,surge,heave,pitch,force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
+    fails_with(&["calibrate", &a, &none, "--fit", "K2_scale", "--band", "none"], "no measured column 'total_force' or 'measured_total_force' (columns: surge, heave, pitch, force)");
+    let prefixed = write(dir.path(), "prefixed.csv", "time,surge,heave,pitch,measured_total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
+    let (_, _, err) = hangoff(&["calibrate", &a, &prefixed, "--fit", "K2_scale", "--band", "none"]);
+    assert!(!err.contains("no measured column"), "measured_total_force is taken: {err}");
+    // Options that mean nothing without the one they go with are refused, not ignored.
+    fails_with(&["frf", &a, "--plot-output", "phi"], "the following required arguments were not provided");
+    fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--dt", "0.1"], "--monte-carlo");
+    let sp = write(dir.path(), "sp.csv", "omega [rad/s],S [m^2 s/rad]\n0.5,0\n0.6,1\n0.7,0\n");
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--spectrum", &sp, "--gamma", "7"], "cannot be used with '--gamma <GAMMA>'");
     fails_with(&["uncertainty", &a, &data, "--temperature", "NaN"], "--temperature NaN: must be a number of degrees C between -50 and 100");
     fails_with(&["uncertainty", &a, &data, "--temperature", "1e6"], "--temperature 1000000: must be a number of degrees C between -50 and 100");
     fails_with(&["uncertainty", &a, &data, "--temperature=-300"], "--temperature -300: must be a number");

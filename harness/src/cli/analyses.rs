@@ -53,7 +53,7 @@ pub struct SeaStateArgs {
     #[arg(long)]
     pub tp: Option<f64>,
     /// JONSWAP peak enhancement factor (1: Pierson-Moskowitz).
-    #[arg(long, default_value_t = 3.3)]
+    #[arg(long, default_value_t = 3.3, conflicts_with = "spectrum")]
     pub gamma: f64,
     /// A tabulated wave spectrum instead of Hs/Tp (CSV, docs/rao-format.md).
     #[arg(long)]
@@ -108,7 +108,7 @@ pub enum AnalysesCommand {
         #[arg(long)]
         plot: Option<PathBuf>,
         /// The output to plot.
-        #[arg(long, default_value = "total_force")]
+        #[arg(long, default_value = "total_force", requires = "plot")]
         plot_output: String,
         /// Typical amplitudes for question 5, e.g. `surge=1,heave=1,pitch=1deg` (m, rad or deg).
         #[arg(long)]
@@ -179,7 +179,7 @@ pub enum AnalysesCommand {
         #[arg(long)]
         fmu: Option<PathBuf>,
         /// Sample interval of the realisations [s] (default Tz/40 of the force, within 0.02-0.5 s; for `fmu` at most a twentieth of the first mode's period).
-        #[arg(long)]
+        #[arg(long, requires = "monte_carlo")]
         dt: Option<f64>,
         #[arg(long)]
         json: bool,
@@ -252,7 +252,8 @@ pub enum AnalysesCommand {
         /// The model output fitted (total_force, load_cell_<name>).
         #[arg(long, default_value = "total_force")]
         output: String,
-        /// The measured column [N] (default: the column named like --output).
+        /// The measured column [N] (default: the column named like --output, or
+        /// `measured_<output>` as `hangoff preprocess` writes it).
         #[arg(long)]
         measured: Option<String>,
         /// Default bounds on each factor, low:high.
@@ -864,17 +865,22 @@ impl AnalysesCommand {
                 if max_evaluations == 0 {
                     bail!("--max-evaluations 0: the fit needs at least one evaluation");
                 }
-                let measured = measured.unwrap_or_else(|| output.clone());
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let (lo, hi) = bounds.split_once(':').with_context(|| format!("--bounds '{bounds}': expected low:high"))?;
                 let b = (lo.trim().parse::<f64>().context("--bounds low")?, hi.trim().parse::<f64>().context("--bounds high")?);
                 let items = parse_fit(&setup, &fit, b)?;
                 let table = InputTable::read_csv(&data)?;
                 let motions = MotionRecord::from_table(&table, derivatives_for(&table, band.as_deref())?)?;
-                let m = table
-                    .column(&measured)
-                    .with_context(|| format!("{}: no measured column '{measured}' (columns: {})", data.display(), table.names().join(", ")))?
-                    .to_vec();
+                // By default the column named like the output, or as `preprocess` names the
+                // measured channels (`measured_<output>`), as `review` reads them.
+                let candidates = match &measured {
+                    Some(name) => vec![name.clone()],
+                    None => vec![output.clone(), format!("measured_{output}")],
+                };
+                let (measured, m) = candidates
+                    .iter()
+                    .find_map(|name| table.column(name).map(|c| (name.clone(), c.to_vec())))
+                    .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?;
                 OutputSel::parse(&setup.model(), &output)?;
                 let record = MeasuredRecord { motions, output: output.clone(), measured: m };
                 let options = CalibrationOptions {
