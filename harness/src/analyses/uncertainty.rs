@@ -149,6 +149,10 @@ pub fn uncertainty(
     if sel == OutputSel::MinTension {
         return Err(AnalysisError::Invalid("uncertainty: min_tension is not a measured quantity; choose a load cell or total_force".into()));
     }
+    // The table's errors, the load cells' among them, and the results' kN are a force's.
+    if sel.unit() != "N" {
+        return Err(AnalysisError::Invalid(format!("uncertainty: {output} is not a force; the measurement errors of table 5.1 are propagated to a load cell or total_force")));
+    }
     let rows = sel.rows(&model);
     let base = MotionRecord::from_table(table, Derivatives::BandPassed(band))?;
     let dt = base.dt()?;
