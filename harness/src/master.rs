@@ -666,6 +666,14 @@ fn plan_time(md: &ModelDescription, inputs: &InputTable, options: &SimulationOpt
     let cs = &md.co_simulation;
     let samples = if driven { inputs.time() } else { &[] };
     let start = options.start.or(samples.first().copied()).or(de.start_time).unwrap_or(0.0);
+    // One row is held for as long as the simulation runs: said, not taken from the FMU's
+    // default experiment (Audacia's is three hours) without a word.
+    if samples.len() == 1 && options.stop.is_none() {
+        return Err(SimulationError::Timing(format!(
+            "{} has a single row (t = {} s), whose values are held: give the stop time (--stop), or at least two rows",
+            inputs.origin, samples[0]
+        )));
+    }
     let stop = options.stop.or(if samples.len() >= 2 { samples.last().copied() } else { None }).or(de.stop_time).ok_or_else(|| {
         SimulationError::Timing(format!(
             "no stop time: give one (--stop); FMU '{}' has no DefaultExperiment stopTime and there are no input samples to end at",

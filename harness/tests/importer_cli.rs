@@ -131,6 +131,18 @@ fn simulate_never_writes_its_result_over_the_fmu_or_the_input() {
 }
 
 #[test]
+fn a_single_input_row_needs_a_stop_time() {
+    let s = setup();
+    let one = s.write("one.csv", "time,force\n0.5,2\n");
+    let stderr = s.simulate_fails(&s.fmu.clone(), &["--input", one.to_str().unwrap()]);
+    assert!(stderr.contains("one.csv has a single row (t = 0.5 s), whose values are held: give the stop time (--stop), or at least two rows"), "{stderr}");
+    // With --stop the row is held to it.
+    let output = s.path("held.csv");
+    let (ok, stdout, stderr) = s.run(&[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("--input"), one.as_os_str(), OsStr::new("--stop"), OsStr::new("1.5"), OsStr::new("--step"), OsStr::new("0.5"), OsStr::new("-o"), output.as_os_str()]);
+    assert!(ok && stdout.contains("0.5 s to 1.5 s"), "{stdout}{stderr}");
+}
+
+#[test]
 fn inspect_shows_tables_and_json() {
     let s = setup();
     let (ok, stdout, stderr) = s.run(&[OsStr::new("inspect"), s.fmu.as_os_str()]);
