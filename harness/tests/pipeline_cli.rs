@@ -108,6 +108,26 @@ fn a_step_or_factor_that_would_not_fit_in_memory_is_refused_and_said_once() {
     assert!(!dir.path().join("m.csv").exists());
 }
 
+/// A channel that goes quiet for minutes (a stopped logger, a misdated line) is filled by
+/// the resampling with its last value: `preprocess` says so, naming the channel and when.
+#[test]
+fn a_long_gap_in_a_channel_is_pointed_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("data/logger/synthetic_audacia.csv")).unwrap();
+    // Heave's lines from 00:16:40 to 00:18:59 left out: 140 s without a sample.
+    let quiet = |l: &&str| l.contains(".Heave,") && (l.contains("\"2015-01-05 00:16:") && l[l.find("00:16:").unwrap() + 6..].as_bytes()[0] >= b'4' || l.contains("\"2015-01-05 00:17:") || l.contains("\"2015-01-05 00:18:"));
+    let kept: Vec<&str> = text.lines().filter(|l| !quiet(l)).collect();
+    assert!(text.lines().count() - kept.len() > 130, "the test removes heave's lines");
+    std::fs::write(dir.path().join("gap.csv"), kept.join("\n") + "\n").unwrap();
+    let map = root().join("data/logger/synthetic_audacia.channels.toml");
+    let (ok, _, err) = hangoff(&["preprocess", "gap.csv", "--channels", map.to_str().unwrap(), "-o", "m.csv"], dir.path());
+    assert!(ok, "{err}");
+    assert!(err.contains("gap.csv: channel `heave` has no sample for 14") && err.contains("from 2015-01-05 00:16:39") && err.contains("the resampling holds its last value"), "{err}");
+    // The bundled export has no such gap, and nothing is said.
+    let (ok, _, err) = hangoff(&["preprocess", root().join("data/logger/synthetic_audacia.csv").to_str().unwrap(), "--channels", map.to_str().unwrap(), "-o", "n.csv"], dir.path());
+    assert!(ok && err.is_empty(), "{err}");
+}
+
 #[test]
 fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // Two short, flat-ish traces: no peak rises 190 kN above the mean, so the peak methods

@@ -281,7 +281,7 @@ impl PipelineCommand {
                 crate::output::distinct(&output, &[("logger export it is made from", &logger), ("channel map", &channels)])?;
                 let map = ChannelMap::load(&channels)?;
                 let data = read_logger_file(&logger, &map, &ReadOptions { skip_malformed, header_lines: 0 })?;
-                if let Some(note) = data.stats.note() {
+                if let Some(note) = data.note() {
                     eprintln!("{}: {note}", logger.display());
                 }
                 let record = preprocess(&data, &filter.options()?).with_context(|| format!("preprocessing {}", logger.display()))?;

@@ -136,6 +136,12 @@ impl ReadStats {
     }
 }
 
+/// The longest time without a sample that a channel may have before it is pointed out
+/// [s]. The logger writes nothing while a value does not change (thesis 5.2), so gaps are
+/// normal; a minute of them in a channel logged every second is a logger that stopped, or a
+/// misdated line, which the resampling would fill with the last value without a word.
+pub const LONG_GAP_S: f64 = 60.0;
+
 /// The channels read from one or more logger files.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoggerData {
@@ -146,6 +152,25 @@ pub struct LoggerData {
     /// samples).
     pub channels: Vec<Channel>,
     pub stats: ReadStats,
+}
+
+impl LoggerData {
+    /// What a user should be told about the record read: [`ReadStats::note`], and each
+    /// channel's longest time without a sample when it is longer than [`LONG_GAP_S`].
+    /// `None` when there is nothing to say.
+    pub fn note(&self) -> Option<String> {
+        let mut parts: Vec<String> = self.stats.note().into_iter().collect();
+        for ch in &self.channels {
+            let longest = ch.samples.windows(2).map(|w| (w[1].time.seconds_since(w[0].time), w[0].time, w[1].time)).fold(None, |best: Option<(f64, Timestamp, Timestamp)>, g| match best {
+                Some(b) if b.0 >= g.0 => Some(b),
+                _ => Some(g),
+            });
+            if let Some((gap, from, to)) = longest.filter(|g| g.0 > LONG_GAP_S) {
+                parts.push(format!("channel `{}` has no sample for {gap:.0} s, from {from} to {to}: the resampling holds its last value over that time (a stopped logger or a misdated line?)", ch.spec.name));
+            }
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
 }
 
 /// Uniformly resampled channels on one common grid.

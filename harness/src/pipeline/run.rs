@@ -65,7 +65,7 @@ impl InputSource {
             InputSource::Logger { path, channels, skip_malformed } => {
                 let map = ChannelMap::load(channels)?;
                 let data = read_logger_file(path, &map, &ReadOptions { skip_malformed: *skip_malformed, header_lines: 0 })?;
-                let note = data.stats.note().map(|n| format!("{}: {n}", path.display()));
+                let note = data.note().map(|n| format!("{}: {n}", path.display()));
                 Ok((preprocess(&data, options).with_context(|| format!("preprocessing {}", path.display()))?, note))
             }
         }
