@@ -138,6 +138,8 @@ fn bad_inputs_are_named() {
     );
     fails_with(&["force-spectrum", &a, "--rao", &huge, "--hs", "2", "--tp", "9"], "the response spectrum of total_force is not finite (m0 = inf");
     fails_with(&["frf", &a, "--rao", &huge, "--hs", "2", "--tp", "9"], "huge.csv) or the wave spectrum holds values so large that their squares overflow");
+    let one_row = write(dir.path(), "one.csv", "omega [rad/s],surge_amp [m/m],surge_phase [deg],heave_amp [m/m],heave_phase [deg],pitch_amp [deg/m],pitch_phase [deg]\n0.5,0.1,90,1,0,0.5,-90\n");
+    fails_with(&["force-spectrum", &a, "--rao", &one_row, "--hs", "2", "--tp", "9"], "one.csv: the table has one row: RAOs are interpolated between frequencies, so at least two are needed");
     // A spectrum with no energy on the RAO's range.
     let swell = write(dir.path(), "s.csv", "omega [rad/s],S [m^2 s/rad]\n3.5,0\n4,1\n4.5,0\n");
     fails_with(&["uplift", &a, "--rao", &r, "--spectrum", &swell, "--threshold", "17000", "--duration", "1"], "has no energy in the RAO table's range [0.0500, 3.0000] rad/s");

@@ -137,6 +137,9 @@ impl RaoTable {
                 phase[k].push(table.number(row, p_col)?.to_radians());
             }
         }
+        if n == 1 {
+            return Err(SeastateError::File { path: path.to_path_buf(), message: "the table has one row: RAOs are interpolated between frequencies, so at least two are needed".into() });
+        }
         let phase = phase.map(unwrap);
         Ok(RaoTable { source: path.to_path_buf(), omega, amplitude, phase })
     }
