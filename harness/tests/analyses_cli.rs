@@ -99,6 +99,8 @@ fn bad_inputs_are_named() {
     let data = write(dir.path(), "m.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale,Kx"], "unknown parameter 'Kx' (--fit); the parameters of");
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--max-evaluations", "0"], "--max-evaluations 0: the fit needs at least one evaluation");
+    fails_with(&["calibrate", &a, &data, "--set", "base", "--fit", "zeta_1"], "--fit item 'zeta_1': zeta_1 does not enter the model of");
+    fails_with(&["calibrate", &a, &data, "--set", "base", "--fit", "zeta_1"], "(damping model viscous), so fitting it changes nothing");
     // The measured column: named like the output, or `measured_<output>` as `preprocess`
     // writes it; with neither, both names are in the message.
     let none = write(dir.path(), "none.csv", "time,surge,heave,pitch,force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");

@@ -75,6 +75,19 @@ pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> 
         } else {
             vec![setup.parameter_index(base, "--fit")?]
         };
+        // A parameter the set's model does not use (a modal damping ratio with viscous
+        // damping) would be "fitted" to any value: refused, as sensitivity lists it unused.
+        let base_model = setup.model();
+        let mut scaled = setup.values.clone();
+        indices.iter().for_each(|&i| scaled[i] *= 0.5);
+        if super::sensitivity::same_model(&setup.model_with(&scaled)?, &base_model) {
+            return Err(AnalysisError::Invalid(format!(
+                "--fit item '{item}': {} does not enter the model of {} (damping model {}), so fitting it changes nothing",
+                indices.iter().map(|&i| names[i].as_str()).collect::<Vec<_>>().join(", "),
+                setup.label(),
+                setup.damping.name()
+            )));
+        }
         items.push(FitItem { label: item.into(), names: indices.iter().map(|&i| names[i].clone()).collect(), indices, lower: bounds.0, upper: bounds.1 });
     }
     if items.is_empty() {

@@ -88,7 +88,9 @@ fn stds(model: &LinearModel, output: OutputSel, sheave: usize, excitation: &Exci
     }
 }
 
-fn same_model(a: &LinearModel, b: &LinearModel) -> bool {
+/// Whether two models are the same in everything a response depends on (a parameter that
+/// changes none of it is not used by the model).
+pub(crate) fn same_model(a: &LinearModel, b: &LinearModel) -> bool {
     let (da, db) = (a.damping_matrix().ok(), b.damping_matrix().ok());
     a.mass == b.mass
         && a.stiffness == b.stiffness
