@@ -206,12 +206,12 @@ pub fn run_with_progress(
         bail!("--fmu {}: with --slack or --friction the FL prediction comes from the switching model (docs/hybrid.md), not from an FMU", p.display());
     }
     stage("reading the reeving file");
-    let reeving = Reeving::load(reeving_path)?;
+    let setup = ModelSetup::from_reeving(Reeving::load(reeving_path)?, set)?;
+    let reeving = &setup.reeving;
     let set_ref = reeving.set(set)?;
     let given_fmu = match fmu {
         Some(p) => {
             stage("checking the FMU");
-            let setup = ModelSetup::from_reeving(reeving.clone(), set)?;
             Some(vessel_fmu(&setup, reeving_path, set, Some(p))?.0)
         }
         None => None,
@@ -245,18 +245,19 @@ pub fn run_with_progress(
         ));
     }
     let (fl, switching_run) = match &switching_model {
-        None => match &given_fmu {
-            Some(f) => {
-                stage("running the FL model (the FMU given)");
-                (predict_fl(f, &fine, record.dt)?, None)
-            }
-            None => {
-                stage("building the FMU and running the FL model");
-                let setup = ModelSetup::from_reeving(reeving.clone(), set)?;
-                let (built, _dir) = vessel_fmu(&setup, reeving_path, set, None)?;
-                (predict_fl(&built, &fine, record.dt)?, None)
-            }
-        },
+        None => {
+            let (fmu, _dir) = match given_fmu {
+                Some(f) => {
+                    stage("running the FL model (the FMU given)");
+                    (f, None)
+                }
+                None => {
+                    stage("building the FMU and running the FL model");
+                    vessel_fmu(&setup, reeving_path, set, None)?
+                }
+            };
+            (predict_fl(&fmu, &fine, record.dt)?, None)
+        }
         Some(m) => {
             let what = m.options().describe();
             stage(&format!("running the switching model ({what})"));
@@ -279,9 +280,9 @@ pub fn run_with_progress(
         bail!("the FMU returned a different number of samples than the record has ({})", record.len());
     }
     stage("rigid-links model and review");
-    let rl = RigidLinks::from_reeving(&reeving, set_ref)?;
+    let rl = RigidLinks::from_reeving(reeving, set_ref)?;
     let rl_total = rl.total_force_series(&record.input_rows());
-    let measured = measured_total(&record, &reeving);
+    let measured = measured_total(&record, reeving);
     if let Err(why) = &measured {
         notes.push(format!("no review: {why}"));
     }
