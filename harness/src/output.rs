@@ -105,11 +105,13 @@ pub fn distinct(target: &Path, others: &[(&str, &Path)]) -> Result<()> {
 /// the same file as another of its results (by any spelling of the path), and targets that
 /// are not regular files. `None` entries (options not given) are left out.
 pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&str, Option<&Path>)]) -> Result<()> {
-    let given = |list: &[(&str, Option<&Path>)]| -> Vec<(String, PathBuf)> { list.iter().filter_map(|(what, p)| p.map(|p| (what.to_string(), p.to_path_buf()))).collect() };
+    fn given<'a>(list: &[(&'a str, Option<&'a Path>)]) -> Vec<(&'a str, &'a Path)> {
+        list.iter().filter_map(|&(what, p)| p.map(|p| (what, p))).collect()
+    }
     let (outputs, inputs) = (given(outputs), given(inputs));
-    for (i, (_, target)) in outputs.iter().enumerate() {
+    for (i, &(_, target)) in outputs.iter().enumerate() {
         check_target(target)?;
-        let others: Vec<(&str, &Path)> = inputs.iter().chain(&outputs[i + 1..]).map(|(w, p)| (w.as_str(), p.as_path())).collect();
+        let others: Vec<(&str, &Path)> = inputs.iter().chain(&outputs[i + 1..]).copied().collect();
         distinct(target, &others)?;
     }
     Ok(())

@@ -44,6 +44,7 @@ pub struct FitItem {
 /// a parameter in two items.
 pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> Result<Vec<FitItem>> {
     let names = setup.parameter_names();
+    let base_model = setup.model();
     let mut items = Vec::new();
     for raw in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (item, bounds) = match raw.split_once('=') {
@@ -77,7 +78,6 @@ pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> 
         };
         // A parameter the set's model does not use (a modal damping ratio with viscous
         // damping) would be "fitted" to any value: refused, as sensitivity lists it unused.
-        let base_model = setup.model();
         let mut scaled = setup.values.clone();
         indices.iter().for_each(|&i| scaled[i] *= 0.5);
         if super::sensitivity::same_model(&setup.model_with(&scaled)?, &base_model) {

@@ -161,10 +161,8 @@ impl LoggerData {
     pub fn note(&self) -> Option<String> {
         let mut parts: Vec<String> = self.stats.note().into_iter().collect();
         for ch in &self.channels {
-            let longest = ch.samples.windows(2).map(|w| (w[1].time.seconds_since(w[0].time), w[0].time, w[1].time)).fold(None, |best: Option<(f64, Timestamp, Timestamp)>, g| match best {
-                Some(b) if b.0 >= g.0 => Some(b),
-                _ => Some(g),
-            });
+            // The first of the longest gaps.
+            let longest = ch.samples.windows(2).map(|w| (w[1].time.seconds_since(w[0].time), w[0].time, w[1].time)).reduce(|a, b| if b.0 > a.0 { b } else { a });
             if let Some((gap, from, to)) = longest.filter(|g| g.0 > LONG_GAP_S) {
                 parts.push(format!("channel `{}` has no sample for {gap:.0} s, from {from} to {to}: the resampling holds its last value over that time (a stopped logger or a misdated line?)", ch.spec.name));
             }
