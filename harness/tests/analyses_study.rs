@@ -197,11 +197,19 @@ fn study_of_a_motion_record_and_bad_input() {
     let models = s["q1"]["models"].as_array().unwrap();
     assert!(f(&models[1]["std_relative_difference"]).abs() < 0.05, "{models:?}");
     let run_dir = dir.path().join("run");
-    ok(&["run", &reeving, record.to_str().unwrap(), "--set", "adjusted", "--report", run_dir.to_str().unwrap()]);
+    ok(&["run", &reeving, record.to_str().unwrap(), "--set", "adjusted", "--report", run_dir.to_str().unwrap(), "--peak-threshold", "100"]);
     let run = json(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap());
     let fmu = f(&run["review_fl"]["standard_deviation"]["value"]["predicted"]);
-    let (_, fmu_std) = mean_std(&column(&run_dir.join("predictions.csv"), "fl_total_force")[30..]);
+    let fl_total = column(&run_dir.join("predictions.csv"), "fl_total_force");
+    let (fl_mean, _) = mean_std(&fl_total);
+    let (_, fmu_std) = mean_std(&fl_total[30..]);
     assert!(rel(f(&models[0]["std"]), fmu_std) < 1e-9 && fmu > 0.0, "{} against {fmu_std}", models[0]["std"]);
+    // `--peak-threshold` reaches the review: the FL peaks it counts are the samples above
+    // both neighbours that rise more than 100 kN above the trace's mean (thesis 6.2.1).
+    let rises = fl_total.windows(3).filter(|w| w[1] > w[0] && w[1] > w[2] && w[1] > fl_mean + 100e3).count();
+    assert!(rises > 0);
+    assert_eq!(run["review_fl"]["options"]["peak_threshold_above_mean"], 100e3);
+    assert_eq!(run["review_fl"]["peaks"]["predicted"].as_u64(), Some(rises as u64), "{}", run["review_fl"]["peaks"]);
 
     // Bad input: a clear error naming the file or field, a non-zero exit and no report.
     let bad = |args: &[&str], says: &[&str]| {
@@ -233,6 +241,7 @@ fn study_of_a_motion_record_and_bad_input() {
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--modal-set", "nothere"], &["--modal-set", "'nothere'"]);
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--hs", "2", "--tp", "9", "--threshold", "17500"], &["--rao"]);
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--fraction", "1.5"], &["--fraction"]);
+    bad(&[record.to_str().unwrap(), "--set", "adjusted", "--peak-threshold=-1"], &["--peak-threshold -1: must be a number of kN, 0 or more"]);
     // An existing report is kept unless --overwrite.
     let before = std::fs::read_to_string(report.join("index.html")).unwrap();
     let out = hangoff(&["study", &reeving, record.to_str().unwrap(), "--set", "adjusted", "--report", report.to_str().unwrap()]);

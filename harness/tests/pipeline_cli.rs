@@ -58,6 +58,16 @@ fn a_result_is_never_written_over_the_commands_own_input() {
 }
 
 #[test]
+fn run_refuses_a_peak_threshold_that_is_not_a_force() {
+    // Checked with the other options, before the record is read or a model built.
+    let dir = tempfile::tempdir().unwrap();
+    let reeving = root().join("vessels/audacia.toml");
+    let (ok, _, err) = hangoff(&["run", reeving.to_str().unwrap(), "m.csv", "--report", "rep", "--peak-threshold", "nan"], dir.path());
+    assert!(!ok && err.contains("--peak-threshold NaN: must be a number of kN, 0 or more"), "{err}");
+    assert!(!dir.path().join("rep").exists());
+}
+
+#[test]
 fn logger_options_with_a_motion_record_are_refused_not_ignored() {
     let dir = tempfile::tempdir().unwrap();
     let mut text = String::from("time,surge,heave,pitch\n");

@@ -146,7 +146,11 @@ fn review_report_collects_every_figure() {
     let (pred, meas) = hand_example();
     let r = review(&pred, &meas, &ReviewOptions::default()).unwrap();
     assert_eq!((r.samples, r.dt_s), (20, 1.0));
-    close(r.mean_measured, 75.0 * KN, 1e-9);
+    // Tables 6.1/6.2's properties: (400 + 300 + 500 + 300) / 20 = 75 and the extremes.
+    close(r.measured.mean, 75.0 * KN, 1e-9);
+    close(r.predicted.mean, (350.0 + 280.0 + 330.0 + 420.0) / 20.0 * KN, 1e-9);
+    assert_eq!((r.measured.max, r.measured.min), (500.0 * KN, 0.0));
+    assert_eq!((r.predicted.max, r.predicted.min), (420.0 * KN, 0.0));
     let sd = r.standard_deviation.value().unwrap();
     close(sd.relative_difference.unwrap(), 143.449_972_941_238_66 / 158.529_426_124_516_14 - 1.0, 1e-12);
     assert!(r.cross_covariance.value().is_some());

@@ -29,7 +29,7 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
     let static_force = model.output("total_force").unwrap().eval(&q, &DVector::zeros(q.len()), &DVector::zeros(9));
     for model in ["review_fl", "review_rl"] {
         let r = &summary[model];
-        let mean = r["mean_predicted"].as_f64().unwrap();
+        let mean = r["predicted"]["mean"].as_f64().unwrap();
         let std = &r["standard_deviation"]["value"];
         let (p, m) = (std["predicted"].as_f64().unwrap(), std["measured"].as_f64().unwrap());
         assert!(p.is_finite() && m.is_finite());
@@ -64,7 +64,7 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
 fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     use hangoff::models::switching::SwitchingOptions;
     use hangoff::package::{build_fmu, PackageOptions};
-    use hangoff::pipeline::run_with_progress;
+    use hangoff::pipeline::{run_with_progress, RunOptions};
     let root = workspace_root();
     let dir = tempfile::tempdir().unwrap();
     let reeving = root.join("vessels/audacia.toml");
@@ -83,8 +83,13 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
         output
     };
     let (adjusted, base) = (fmu("adjusted"), fmu("base"));
+    let options = |fmu: Option<&std::path::Path>, switching: &SwitchingOptions| RunOptions {
+        switching: switching.clone(),
+        fmu: fmu.map(|p| p.to_path_buf()),
+        ..RunOptions::default()
+    };
     let run_with = |fmu: Option<&std::path::Path>, switching: &SwitchingOptions| {
-        run_with_progress(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, switching, fmu, &|_| {})
+        run_with_progress(&reeving, Some("adjusted"), &source, &options(fmu, switching), &|_| {})
     };
     let built = run_with(None, &SwitchingOptions::default()).unwrap();
     let given = run_with(Some(&adjusted), &SwitchingOptions::default()).unwrap();
@@ -102,7 +107,7 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     let text = std::fs::read_to_string(&reeving).unwrap();
     assert!(text.contains("A = [-110.0, 6.0]"));
     std::fs::write(&moved, text.replace("A = [-110.0, 6.0]", "A = [-100.0, 9.0]")).unwrap();
-    let e = format!("{:#}", run_with_progress(&moved, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default(), Some(&adjusted), &|_| {}).unwrap_err());
+    let e = format!("{:#}", run_with_progress(&moved, Some("adjusted"), &source, &options(Some(&adjusted), &SwitchingOptions::default()), &|_| {}).unwrap_err());
     assert!(e.contains(&format!("{}: built from another reeving file, or another version of {}", adjusted.display(), moved.display())) && e.contains("rebuild it"), "{e}");
     let slack = SwitchingOptions { slack: true, ..SwitchingOptions::default() };
     let e = format!("{:#}", run_with(Some(&adjusted), &slack).unwrap_err());

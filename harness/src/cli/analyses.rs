@@ -28,8 +28,8 @@ use crate::analyses::timedomain::{simulate, Derivatives, InputHold, MotionRecord
 use crate::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use crate::analyses::uplift::{min_tension_bounds, rice_poisson, trace_uplift, UpliftEstimate};
 use crate::analyses::study::{study, SeaStudy, StudyInputs};
-use crate::cli::pipeline::{with_spinner, FilterArgs, SwitchingArgs};
-use crate::pipeline::InputSource;
+use crate::cli::pipeline::{with_spinner, FilterArgs, ReviewArgs, SwitchingArgs};
+use crate::pipeline::{InputSource, RunOptions};
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use crate::report::WriteOptions;
 use crate::master::{InputTable, ResultTable};
@@ -341,6 +341,8 @@ pub enum AnalysesCommand {
         filter: FilterArgs,
         #[command(flatten)]
         switching: SwitchingArgs,
+        #[command(flatten)]
+        review: ReviewArgs,
         /// Fraction by which the sensitivity reduces each parameter and motion.
         #[arg(long, default_value_t = 0.02)]
         fraction: f64,
@@ -909,7 +911,7 @@ impl AnalysesCommand {
                 let f = |r: &crate::review::ReviewReport| {
                     let s = r.standard_deviation.value().map_or("-".into(), |s| format!("{:.3} kN (measured {:.3} kN)", kn(s.predicted), kn(s.measured)));
                     let c = r.cross_covariance.value().map_or("-".into(), |c| format!("{:.4} at lag {:.2} s", c.best_value, c.best_lag_s));
-                    format!("mean {:.3} kN (measured {:.3} kN), std {s}, cross-covariance {c}", kn(r.mean_predicted), kn(r.mean_measured))
+                    format!("mean {:.3} kN (measured {:.3} kN), std {s}, cross-covariance {c}", kn(r.predicted.mean), kn(r.measured.mean))
                 };
                 println!("  review before: {}", f(&r.review_before));
                 println!("  review after:  {}", f(&r.review_after));
@@ -950,7 +952,7 @@ impl AnalysesCommand {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
+            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, review, fraction, skip, sea, threshold, duration, overwrite, png } => {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
@@ -977,10 +979,7 @@ impl AnalysesCommand {
                         filter.check_for(&source, channels.as_deref(), skip_malformed)?;
                         source
                     },
-                    preprocess: filter.options()?,
-                    upsample: filter.upsample,
-                    switching,
-                    fmu,
+                    run: RunOptions { preprocess: filter.options()?, upsample: filter.upsample, switching, fmu, review: review.options()? },
                     fraction,
                     skip_s: skip,
                     sea,

@@ -10,7 +10,7 @@ use crate::master::TimeTable;
 use crate::models::switching::SwitchingOptions;
 use crate::pipeline::report::{write_review_report, write_run_report};
 use crate::report::check_target;
-use crate::pipeline::{preprocess, run_with_progress, InputSource, PreprocessOptions, RunResult};
+use crate::pipeline::{preprocess, run_with_progress, InputSource, PreprocessOptions, RunOptions, RunResult};
 use crate::review::{review, ReviewOptions};
 use crate::signal::filter::Band;
 use crate::signal::resample::Interpolation;
@@ -104,6 +104,28 @@ impl FilterArgs {
     }
 }
 
+/// The reviewing-method options shared by `review`, `run` and `study`.
+#[derive(Args, Debug, Clone)]
+pub struct ReviewArgs {
+    /// The peak methods (3-6) count the peaks that rise more than this above their
+    /// trace's mean [kN]. The thesis's 190 kN (6.2.1) is for Audacia's total force: a
+    /// single load cell carries a fortieth of it, and about 1 % of the mean keeps the
+    /// thesis's proportion.
+    #[arg(long, value_name = "KN", default_value_t = 190.0)]
+    pub peak_threshold: f64,
+}
+
+impl ReviewArgs {
+    /// The options, checked.
+    pub fn options(&self) -> Result<ReviewOptions> {
+        let t = self.peak_threshold;
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--peak-threshold {t}: must be a number of kN, 0 or more");
+        }
+        Ok(ReviewOptions { peak_threshold_above_mean: t * 1e3, ..ReviewOptions::default() })
+    }
+}
+
 /// The switching-model options shared by `run` and `study` (docs/hybrid.md).
 #[derive(Args, Debug, Clone)]
 pub struct SwitchingArgs {
@@ -191,6 +213,8 @@ pub enum PipelineCommand {
         filter: FilterArgs,
         #[command(flatten)]
         switching: SwitchingArgs,
+        #[command(flatten)]
+        review: ReviewArgs,
     },
     /// Review a predicted force trace against a measured one with the thesis's seven methods.
     Review {
@@ -201,12 +225,8 @@ pub enum PipelineCommand {
         /// Column to compare (the measured file may hold it as `measured_<column>`).
         #[arg(long, default_value = "total_force")]
         column: String,
-        /// The peak methods (3-6) count the peaks that rise more than this above their
-        /// trace's mean [kN]. The thesis's 190 kN (6.2.1) is for the total force: a single
-        /// load cell carries a fortieth of it, and about 1 % of the mean keeps the thesis's
-        /// proportion.
-        #[arg(long, value_name = "KN", default_value_t = 190.0)]
-        peak_threshold: f64,
+        #[command(flatten)]
+        review: ReviewArgs,
         /// Write an HTML + JSON report here (a new directory, or an earlier hangoff report,
         /// which is replaced); otherwise print the figures as JSON.
         #[arg(long)]
@@ -242,16 +262,8 @@ pub(crate) fn with_spinner<T>(f: impl FnOnce(&dyn Fn(&str)) -> T) -> T {
 }
 
 /// `run` with a spinner naming the stage.
-fn run_shown(
-    reeving: &Path,
-    set: Option<&str>,
-    source: &InputSource,
-    options: &PreprocessOptions,
-    upsample: Option<usize>,
-    switching: &SwitchingOptions,
-    fmu: Option<&Path>,
-) -> Result<RunResult> {
-    with_spinner(|stage| run_with_progress(reeving, set, source, options, upsample, switching, fmu, stage))
+fn run_shown(reeving: &Path, set: Option<&str>, source: &InputSource, options: &RunOptions) -> Result<RunResult> {
+    with_spinner(|stage| run_with_progress(reeving, set, source, options, stage))
 }
 
 fn workspace_file(rel: &str) -> PathBuf {
@@ -288,21 +300,24 @@ impl PipelineCommand {
                 record.write_csv(&output)?;
                 println!("wrote {} ({} samples at {} s)", output.display(), record.len(), record.dt);
             }
-            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, fmu, report, filter, switching } => {
-                let switching = switching.options()?;
-                let options = filter.options()?;
+            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, fmu, report, filter, switching, review } => {
+                let options = RunOptions {
+                    preprocess: filter.options()?,
+                    upsample: filter.upsample,
+                    switching: switching.options()?,
+                    fmu,
+                    review: review.options()?,
+                };
                 // An earlier report there is replaced, anything else refused, before the run.
                 check_target(&report, true)?;
                 let source = InputSource::detect(&input, channels.as_deref(), skip_malformed)?;
                 filter.check_for(&source, channels.as_deref(), skip_malformed)?;
-                let result = run_shown(&reeving, set.as_deref(), &source, &options, filter.upsample, &switching, fmu.as_deref())?;
+                let result = run_shown(&reeving, set.as_deref(), &source, &options)?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }
-            PipelineCommand::Review { predicted, measured, column, peak_threshold, report } => {
-                if !(peak_threshold.is_finite() && peak_threshold >= 0.0) {
-                    bail!("--peak-threshold {peak_threshold}: must be a number of kN, 0 or more");
-                }
+            PipelineCommand::Review { predicted, measured, column, review: review_args, report } => {
+                let options = review_args.options()?;
                 if let Some(dir) = &report {
                     check_target(dir, true)?;
                 }
@@ -310,7 +325,6 @@ impl PipelineCommand {
                 let m = TimeTable::read_csv(&measured)?;
                 let pt = trace_of(&p, &[column.clone()], &predicted)?;
                 let mt = trace_of(&m, &[format!("measured_{column}"), column.clone()], &measured)?;
-                let options = ReviewOptions { peak_threshold_above_mean: peak_threshold * 1e3, ..ReviewOptions::default() };
                 let figures = review(&pt, &mt, &options)?;
                 match report {
                     Some(dir) => {
@@ -326,7 +340,7 @@ impl PipelineCommand {
                 let logger = workspace_file("data/logger/synthetic_audacia.csv");
                 let source = InputSource::detect(&logger, None, false)?;
                 eprintln!("demo: {} with {} (synthetic, see data/README.md)", logger.display(), reeving.display());
-                let result = run_shown(&reeving, Some("adjusted"), &source, &PreprocessOptions::default(), None, &SwitchingOptions::default(), None)?;
+                let result = run_shown(&reeving, Some("adjusted"), &source, &RunOptions::default())?;
                 let index = write_run_report(&result, &report)?;
                 println!("report: {}", index.display());
             }

@@ -9,4 +9,4 @@ pub mod run;
 
 pub use preprocess::{preprocess, PreprocessOptions};
 pub use record::MotionRecord;
-pub use run::{run, run_with_progress, InputSource, RunResult};
+pub use run::{run, run_with_progress, InputSource, RunOptions, RunResult};

@@ -41,7 +41,9 @@ pub fn figure_rows(reviews: &[(&str, &ReviewReport)]) -> Vec<Vec<String>> {
         r.extend(reviews.iter().map(|(_, rep)| f(rep)));
         rows.push(r);
     };
-    row("mean predicted / measured [kN]", &|r| format!("{:.1} / {:.1}", r.mean_predicted * KN, r.mean_measured * KN));
+    row("mean predicted / measured [kN]", &|r| format!("{:.1} / {:.1}", r.predicted.mean * KN, r.measured.mean * KN));
+    row("maximum predicted / measured [kN]", &|r| format!("{:.1} / {:.1}", r.predicted.max * KN, r.measured.max * KN));
+    row("minimum predicted / measured [kN]", &|r| format!("{:.1} / {:.1}", r.predicted.min * KN, r.measured.min * KN));
     row("1. normalised cross-covariance (lag [s], value)", &|r| {
         fmt(&r.cross_covariance, |c| format!("({:.1}, {:.3})", c.best_lag_s, c.best_value))
     });
@@ -301,11 +303,11 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     for n in &result.notes {
         report.note(n.clone());
     }
-    let options = ReviewOptions::default();
+    let options = &result.review_options;
     match (&result.measured_total, &result.review_fl, &result.review_rl) {
         (Some(m), Ok(fl), Ok(rl)) => {
             add_table(&mut report, figure_rows(&[("FL model", fl), ("RL model", rl)]));
-            for f in comparison_figures(&trace(m), &[("FL model", &fl_total), ("RL model", &rl_total)], &options) {
+            for f in comparison_figures(&trace(m), &[("FL model", &fl_total), ("RL model", &rl_total)], options) {
                 report.figure(f);
             }
         }

@@ -100,7 +100,9 @@ pub struct RunResult {
     pub rl_total: Vec<f64>,
     /// Measured total force, when the record has it or its load cells.
     pub measured_total: Option<Vec<f64>>,
-    /// Review of the FL and RL total force against the measured one (or why not).
+    /// Review of the FL and RL total force against the measured one (or why not), with
+    /// these settings.
+    pub review_options: ReviewOptions,
     pub review_fl: std::result::Result<ReviewReport, String>,
     pub review_rl: std::result::Result<ReviewReport, String>,
 }
@@ -171,9 +173,28 @@ pub fn predict_fl(fmu: &Fmu, record: &MotionRecord, output_dt: f64) -> Result<Ve
         .collect())
 }
 
-/// Run the whole path. `upsample = None` chooses the factor from the model's first natural
-/// frequency ([`automatic_upsampling`]); the FL model runs on the upsampled inputs, and
-/// everything is reviewed and reported on the record's own grid.
+/// What `hangoff run` does besides reading its inputs: the preprocessing, the FL model and
+/// the review.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub preprocess: PreprocessOptions,
+    /// Upsampling of a logger export for the FL model (`None`: [`automatic_upsampling`]).
+    pub upsample: Option<usize>,
+    /// Slack ropes and bearing friction (`--slack`, `--friction`): the FL prediction then
+    /// comes from the switching model, [`crate::models::switching`], on the same inputs and
+    /// from the same static equilibrium; with both off the FMU gives it.
+    pub switching: SwitchingOptions,
+    /// An FMU of the reeving file and set to use instead of building one (its parameters
+    /// and GUID are checked against the set's before anything else is done).
+    pub fmu: Option<PathBuf>,
+    /// The reviewing methods' settings (the peak threshold is for the total force).
+    pub review: ReviewOptions,
+}
+
+/// Run the whole path with the default options but for the preprocessing and the
+/// upsampling (`None` chooses the factor from the model's first natural frequency,
+/// [`automatic_upsampling`]); the FL model runs on the upsampled inputs, and everything is
+/// reviewed and reported on the record's own grid.
 pub fn run(
     reeving_path: &Path,
     set: Option<&str>,
@@ -181,26 +202,20 @@ pub fn run(
     options: &PreprocessOptions,
     upsample: Option<usize>,
 ) -> Result<RunResult> {
-    run_with_progress(reeving_path, set, source, options, upsample, &SwitchingOptions::default(), None, &|_| {})
+    let options = RunOptions { preprocess: options.clone(), upsample, ..RunOptions::default() };
+    run_with_progress(reeving_path, set, source, &options, &|_| {})
 }
 
-/// [`run`] with the switching options (`--slack`, `--friction`: the FL prediction then
-/// comes from the switching model, [`crate::models::switching`], on the same inputs and
-/// from the same static equilibrium; with both off the FMU gives it as in [`run`]),
-/// telling `stage` what it is doing (for a progress display). `fmu` is an FMU of the
-/// reeving file and set to use instead of building one (its parameters are checked against
-/// the set's before anything else is done).
-#[allow(clippy::too_many_arguments)]
+/// [`run`] with every option, telling `stage` what it is doing (for a progress display).
 pub fn run_with_progress(
     reeving_path: &Path,
     set: Option<&str>,
     source: &InputSource,
-    options: &PreprocessOptions,
-    upsample: Option<usize>,
-    switching: &SwitchingOptions,
-    fmu: Option<&Path>,
+    run_options: &RunOptions,
     stage: &dyn Fn(&str),
 ) -> Result<RunResult> {
+    let RunOptions { preprocess: options, upsample, switching, fmu, review: review_options } = run_options;
+    let fmu = fmu.as_deref();
     switching.check()?;
     if let (Some(p), true) = (fmu, switching.on()) {
         bail!("--fmu {}: with --slack or --friction the FL prediction comes from the switching model (docs/hybrid.md), not from an FMU", p.display());
@@ -221,7 +236,7 @@ pub fn run_with_progress(
         .on()
         .then(|| SwitchingModel::for_cables(&model, &reeving.model.cables, switching).with_context(|| reeving_path.display().to_string()))
         .transpose()?;
-    let factor = match (upsample, source) {
+    let factor = match (*upsample, source) {
         // A motion record is used as it is: it was resampled when it was written.
         (None, InputSource::Motions(_)) => 1,
         (Some(_), InputSource::Motions(p)) => {
@@ -289,7 +304,7 @@ pub fn run_with_progress(
     let trace = |v: &[f64]| Trace::new(record.t0, record.dt, v.to_vec());
     let review_of = |pred: &[f64]| -> std::result::Result<ReviewReport, String> {
         let m = measured.as_ref().map_err(Clone::clone)?;
-        review(&trace(pred), &trace(m), &ReviewOptions::default()).map_err(|e| e.to_string())
+        review(&trace(pred), &trace(m), review_options).map_err(|e| e.to_string())
     };
     let fl_total = fl.iter().find(|s| s.name == "total_force").context("the FMU has no total_force output")?;
     let review_fl = review_of(&fl_total.values);
@@ -305,6 +320,7 @@ pub fn run_with_progress(
         switching: switching_run,
         rl_total,
         measured_total: measured.ok(),
+        review_options: review_options.clone(),
         review_fl,
         review_rl,
     })

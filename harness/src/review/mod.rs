@@ -177,6 +177,27 @@ pub struct StdFigure {
     pub relative_difference: Option<f64>,
 }
 
+/// Properties of one trace (thesis tables 6.1 and 6.2: mean, maximum, minimum; the
+/// standard deviation is method 2) [trace unit].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TraceProperties {
+    pub mean: f64,
+    pub max: f64,
+    pub min: f64,
+}
+
+impl TraceProperties {
+    /// The properties of `trace`'s samples (NaN for an empty trace; [`review`] refuses one).
+    pub fn of(trace: &Trace) -> Self {
+        let v = &trace.values;
+        Self {
+            mean: trace.mean(),
+            max: v.iter().copied().reduce(f64::max).unwrap_or(f64::NAN),
+            min: v.iter().copied().reduce(f64::min).unwrap_or(f64::NAN),
+        }
+    }
+}
+
 /// Peak counts behind the peak-based figures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PeakCounts {
@@ -196,9 +217,10 @@ pub struct ReviewReport {
     pub dt_s: f64,
     /// The settings used.
     pub options: ReviewOptions,
-    /// Mean of each trace [trace unit] (Table 6.2 "mean").
-    pub mean_predicted: f64,
-    pub mean_measured: f64,
+    /// Mean, maximum and minimum of each trace (Tables 6.1 and 6.2); the measured one is
+    /// the target.
+    pub predicted: TraceProperties,
+    pub measured: TraceProperties,
     /// Method 1: normalised cross-covariance (eq. 6.4-6.5).
     pub cross_covariance: Figure<LagFigure>,
     /// Method 2: standard deviation (eq. 6.6).
@@ -266,8 +288,8 @@ pub fn review(predicted: &Trace, measured: &Trace, options: &ReviewOptions) -> R
         samples: measured.len(),
         dt_s: measured.dt,
         options: options.clone(),
-        mean_predicted: predicted.mean(),
-        mean_measured: measured.mean(),
+        predicted: TraceProperties::of(predicted),
+        measured: TraceProperties::of(measured),
         cross_covariance,
         standard_deviation,
         peaks,

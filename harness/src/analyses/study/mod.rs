@@ -50,8 +50,8 @@ use serde::Serialize;
 use super::sensitivity::SensitivityResult;
 use super::uncertainty::UncertaintyResult;
 use super::ModelSetup;
-use crate::models::switching::{SwitchingOptions, SwitchingSummary};
-use crate::pipeline::{run_with_progress, InputSource, PreprocessOptions};
+use crate::models::switching::SwitchingSummary;
+use crate::pipeline::{run_with_progress, InputSource, RunOptions};
 use crate::report::Report;
 
 pub use sea::{SeaAnswer, SeaStudy};
@@ -67,14 +67,9 @@ pub struct StudyInputs {
     pub modal_set: Option<String>,
     /// The record, as `hangoff run` takes it.
     pub source: InputSource,
-    pub preprocess: PreprocessOptions,
-    /// Upsampling of a logger export for the FMU (`None`: automatic, as `hangoff run`).
-    pub upsample: Option<usize>,
-    /// Slack ropes and bearing friction for the FL prediction (`--slack`, `--friction`;
-    /// both off: the linear FMU).
-    pub switching: SwitchingOptions,
-    /// An FMU of the reeving file and set for the FL prediction (`None`: one is built).
-    pub fmu: Option<PathBuf>,
+    /// The preprocessing, the FL prediction (the linear FMU, or the switching model with
+    /// `--slack`/`--friction`) and the review of question 1, as `hangoff run` has them.
+    pub run: RunOptions,
     /// Fraction by which the sensitivity reduces each parameter and motion [-].
     pub fraction: f64,
     /// Start-up left out of every statistic [s].
@@ -183,7 +178,7 @@ fn source_name(source: &InputSource) -> String {
 /// Run the study (module documentation); `stage` is told what is being done.
 pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study> {
     super::positive("--fraction", inputs.fraction)?;
-    inputs.switching.check()?;
+    inputs.run.switching.check()?;
     if !(inputs.fraction < 1.0) {
         anyhow::bail!("--fraction {}: must lie strictly between 0 and 1", inputs.fraction);
     }
@@ -196,7 +191,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
         Some(s) => Some(s.transfer(&setup.model())?),
         None => None,
     };
-    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.preprocess, inputs.upsample, &inputs.switching, inputs.fmu.as_deref(), stage)?;
+    let run = run_with_progress(&inputs.reeving, inputs.set.as_deref(), &inputs.source, &inputs.run, stage)?;
     let mut report = Report::new(format!("Research questions: {}", setup.label()));
     report.meta("reeving file", setup.label());
     report.meta("record", source_name(&inputs.source));

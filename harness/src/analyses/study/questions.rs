@@ -16,7 +16,7 @@ use crate::pipeline::report::comparison_figures;
 use crate::pipeline::run::automatic_upsampling;
 use crate::pipeline::RunResult;
 use crate::report::{BodeSeries, Figure, Marker, Plot, Report, Series};
-use crate::review::{review, standard_deviation, ReviewOptions};
+use crate::review::{review, standard_deviation};
 use crate::signal::spectrum::energy_spectrum;
 use crate::signal::Trace;
 
@@ -99,17 +99,17 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
     let measured = run.measured_total.as_deref();
 
     // --- Question 1.
-    let ro = ReviewOptions::default();
+    let ro = &inputs.run.review;
     let mut models = Vec::new();
     for (name, p) in predictions {
         models.push(match measured {
             Some(m) => {
-                let r = review(&cut(p), &cut(m), &ro).with_context(|| format!("reviewing the {name} prediction"))?;
+                let r = review(&cut(p), &cut(m), ro).with_context(|| format!("reviewing the {name} prediction"))?;
                 let s = r.standard_deviation.value();
                 let c = r.cross_covariance.value();
                 ModelScore {
                     name: name.into(),
-                    mean: r.mean_predicted,
+                    mean: r.predicted.mean,
                     std: s.map_or(f64::NAN, |s| s.predicted),
                     std_relative_difference: s.and_then(|s| s.relative_difference),
                     cross_covariance: c.map(|c| c.best_value),
@@ -166,7 +166,7 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
     let frf = compute_frf(&model, &grid)?;
     let amp = amplification(&model, &frf)?;
     let daf = amp.iter().find(|a| a.output == "total_force" && a.channel == "heave").context("no total_force/heave amplification")?;
-    let band = inputs.preprocess.band;
+    let band = inputs.run.preprocess.band;
     let spectrum = |v: &[f64]| energy_spectrum(&cut(v), &ro.spectrum);
     let motion: Vec<Vec<f64>> = (0..3).map(|c| rec.inputs.iter().map(|u| u[c]).collect()).collect();
     let mut motion_peak_hz = [f64::NAN; 3];
