@@ -181,6 +181,10 @@ fn bad_inputs_are_named() {
     fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "0", "--mc-method", "spectral"], "--monte-carlo = 0");
     fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--mc-method", "exact"], "unknown Monte Carlo method 'exact'");
     fails_with(&["sensitivity", &a], "sensitivity needs a motion record (CSV) or a sea state");
+    // Options that would mean nothing for the excitation given are refused, not ignored.
+    fails_with(&["sensitivity", &a, "m.csv", "--gamma", "2"], "give either a motion record or a sea state (--rao, --hs, --tp, --gamma, --spectrum), not both");
+    fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--skip", "100"], "--skip applies to a motion record only, not to a sea state");
+    fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--band", "none", "--hold", "linear"], "--band, --hold apply to a motion record only");
     // A trace that is not uniformly sampled, and a missing column.
     let trace = write(dir.path(), "f.csv", "time,total_force\n0,1\n1,2\n2.5,1\n3,0\n");
     fails_with(&["uplift-trace", &trace, "--threshold", "0.001"], "samples are not uniformly spaced: time[2] - time[1] = 1.5 s");

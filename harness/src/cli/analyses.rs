@@ -52,18 +52,21 @@ pub struct SeaStateArgs {
     /// Peak period Tp [s].
     #[arg(long)]
     pub tp: Option<f64>,
-    /// JONSWAP peak enhancement factor (1: Pierson-Moskowitz).
-    #[arg(long, default_value_t = 3.3, conflicts_with = "spectrum")]
-    pub gamma: f64,
+    /// JONSWAP peak enhancement factor (1: Pierson-Moskowitz) [default: 3.3].
+    #[arg(long, conflicts_with = "spectrum")]
+    pub gamma: Option<f64>,
     /// A tabulated wave spectrum instead of Hs/Tp (CSV, docs/rao-format.md).
     #[arg(long)]
     pub spectrum: Option<PathBuf>,
 }
 
 impl SeaStateArgs {
+    /// The JONSWAP peak enhancement factor when `--gamma` is not given (DNV-RP-C205).
+    const DEFAULT_GAMMA: f64 = 3.3;
+
     /// Whether any sea-state option was given.
     fn given(&self) -> bool {
-        self.rao.is_some() || self.hs.is_some() || self.tp.is_some() || self.spectrum.is_some()
+        self.rao.is_some() || self.hs.is_some() || self.tp.is_some() || self.gamma.is_some() || self.spectrum.is_some()
     }
 
     /// The RAO table and spectrum; errors name the missing option.
@@ -73,13 +76,16 @@ impl SeaStateArgs {
         let spectrum = match (&self.spectrum, self.hs, self.tp) {
             (Some(p), None, None) => WaveSpectrum::Tabulated(TabulatedSpectrum::load(p)?),
             (Some(_), _, _) => bail!("give either --spectrum FILE or --hs and --tp, not both"),
-            (None, Some(hs), Some(tp)) => WaveSpectrum::jonswap(hs, tp, self.gamma)?,
+            (None, Some(hs), Some(tp)) => WaveSpectrum::jonswap(hs, tp, self.gamma.unwrap_or(Self::DEFAULT_GAMMA))?,
             (None, None, _) => bail!("a sea state needs --hs [m] (and --tp [s]), or --spectrum FILE"),
             (None, _, None) => bail!("a sea state needs --tp [s] (and --hs [m]), or --spectrum FILE"),
         };
         Ok((rao, spectrum))
     }
 }
+
+/// `--hold` when not given.
+const DEFAULT_HOLD: &str = "band-limited";
 
 #[derive(Subcommand)]
 pub enum AnalysesCommand {
@@ -272,7 +278,7 @@ pub enum AnalysesCommand {
         #[arg(long)]
         band: Option<String>,
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
-        #[arg(long, default_value = "band-limited")]
+        #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[arg(long)]
         json: bool,
@@ -302,7 +308,7 @@ pub enum AnalysesCommand {
         #[arg(long)]
         band: Option<String>,
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
-        #[arg(long, default_value = "band-limited")]
+        #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[arg(long)]
         json: bool,
@@ -387,7 +393,7 @@ pub enum AnalysesCommand {
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
-        #[arg(long, default_value = "band-limited")]
+        #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[arg(long)]
         json: bool,
@@ -925,7 +931,7 @@ impl AnalysesCommand {
                 let record;
                 let sea_state;
                 let excitation = match (&motions, sea.given()) {
-                    (Some(_), true) => bail!("give either a motion record or a sea state (--rao, --hs, --tp), not both"),
+                    (Some(_), true) => bail!("give either a motion record or a sea state (--rao, --hs, --tp, --gamma, --spectrum), not both"),
                     (None, false) => bail!("sensitivity needs a motion record (CSV) or a sea state (--rao, --hs, --tp)"),
                     (Some(p), false) => {
                         let table = InputTable::read_csv(p)?;
@@ -933,6 +939,14 @@ impl AnalysesCommand {
                         Excitation::Record { motions: &record, skip_s: skip, hold: InputHold::parse(&hold)? }
                     }
                     (None, true) => {
+                        // These shape a motion record; a sea state's spectrum has no start-up,
+                        // derivatives or hold between samples.
+                        let record_only = [("--skip", skip != 0.0), ("--band", band.is_some()), ("--hold", hold != DEFAULT_HOLD)];
+                        let given: Vec<&str> = record_only.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect();
+                        if !given.is_empty() {
+                            let verb = if given.len() == 1 { "applies" } else { "apply" };
+                            bail!("{} {verb} to a motion record only, not to a sea state", given.join(", "));
+                        }
                         sea_state = sea.resolve()?;
                         Excitation::SeaState { rao: &sea_state.0, spectrum: &sea_state.1, grid: GridOptions { points: 1200, ..GridOptions::default() } }
                     }
