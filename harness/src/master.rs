@@ -59,6 +59,8 @@ type Result<T, E = SimulationError> = std::result::Result<T, E>;
 pub struct TimeTable {
     /// Names the table in messages (its file, or "input table").
     origin: String,
+    /// Where each row came from, for messages.
+    rows: Rows,
     names: Vec<String>,
     time: Vec<f64>,
     columns: Vec<Vec<f64>>,
@@ -77,6 +79,7 @@ impl PartialEq for TimeTable {
 }
 
 /// Where a row is, for messages: CSV line numbers (header is line 1) or 0-based row indices.
+#[derive(Debug, Clone)]
 enum Rows {
     Lines(Vec<u64>),
     Indices,
@@ -92,6 +95,50 @@ impl Rows {
             Some(column) => format!("{row}, column '{column}'"),
             None => row,
         }
+    }
+
+    /// Rows `first..=last`, for messages: "lines 2-3" or "rows 1-2".
+    fn span(&self, first: usize, last: usize) -> String {
+        let (what, a, b) = match self {
+            Rows::Lines(lines) => ("line", lines.get(first).copied().unwrap_or(0), lines.get(last).copied().unwrap_or(0)),
+            Rows::Indices => ("row", first as u64, last as u64),
+        };
+        if a == b {
+            format!("{what} {a}")
+        } else {
+            format!("{what}s {a}-{b}")
+        }
+    }
+}
+
+/// The line (1-based) of a record at a byte offset of a text, for offsets that only grow:
+/// each byte is looked at once however many records there are.
+struct LineCounter<'a> {
+    text: &'a [u8],
+    byte: usize,
+    line: u64,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(text: &'a [u8]) -> Self {
+        Self { text, byte: 0, line: 1 }
+    }
+
+    /// The line of the record at `byte`. The csv reader puts a record's start before the
+    /// line ends it skipped on the way (the `\n` of a CRLF, blank lines), so those are
+    /// skipped here first.
+    fn line_at(&mut self, byte: u64) -> u64 {
+        let mut byte = (byte as usize).min(self.text.len());
+        while byte < self.text.len() && matches!(self.text[byte], b'\r' | b'\n') {
+            byte += 1;
+        }
+        if byte < self.byte {
+            // Not expected (records come in order); counted afresh rather than wrong.
+            (self.byte, self.line) = (0, 1);
+        }
+        self.line += self.text[self.byte..byte].iter().filter(|&&b| b == b'\n').count() as u64;
+        self.byte = byte;
+        self.line
     }
 }
 
@@ -145,7 +192,7 @@ fn read_file(path: &Path) -> Result<std::fs::File> {
 impl TimeTable {
     /// A table with no inputs: the FMU's inputs keep their start values.
     pub fn empty() -> TimeTable {
-        TimeTable { origin: "empty input table".to_string(), names: Vec::new(), time: Vec::new(), columns: Vec::new() }
+        TimeTable { origin: "empty input table".to_string(), rows: Rows::Indices, names: Vec::new(), time: Vec::new(), columns: Vec::new() }
     }
 
     /// An in-memory table: `time` in seconds, strictly increasing; each column one input
@@ -157,7 +204,7 @@ impl TimeTable {
             return Err(SimulationError::Table { origin, place: String::new(), message: "the table has no rows".to_string() });
         }
         check_table(&origin, &names, &time, &columns, &Rows::Indices)?;
-        Ok(TimeTable { origin, names, time, columns })
+        Ok(TimeTable { origin, rows: Rows::Indices, names, time, columns })
     }
 
     /// Reads a CSV file with header `time,<names...>` (as [`TimeTable::write_csv`] writes):
@@ -168,17 +215,24 @@ impl TimeTable {
     }
 
     /// As [`TimeTable::read_csv`], from any reader; `origin` names it in messages.
-    pub fn from_csv_reader<R: Read>(reader: R, origin: &str) -> Result<TimeTable> {
+    pub fn from_csv_reader<R: Read>(mut reader: R, origin: &str) -> Result<TimeTable> {
         let table_error = |place: String, message: String| SimulationError::Table { origin: origin.to_string(), place, message };
+        // Line numbers are counted here from the records' byte offsets: the csv crate's own
+        // count is wrong for CRLF files (rust-csv issue 395), which spreadsheets on Windows
+        // write.
+        let mut text = Vec::new();
+        reader.read_to_end(&mut text).map_err(|e| table_error(String::new(), format!("cannot read: {e}")))?;
+        let lines_before = std::cell::RefCell::new(LineCounter::new(&text));
+        let line_of = |p: &csv::Position| lines_before.borrow_mut().line_at(p.byte());
         let csv_error = |e: csv::Error| {
-            let place = e.position().map(|p| format!(", line {}", p.line())).unwrap_or_default();
+            let place = e.position().map(|p| format!(", line {}", line_of(p))).unwrap_or_default();
             let message = match e.kind() {
                 csv::ErrorKind::UnequalLengths { expected_len, len, .. } => format!("{len} fields where the header has {expected_len}"),
                 _ => e.to_string(),
             };
             table_error(place, message)
         };
-        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(reader);
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_slice());
         let header = reader.headers().map_err(csv_error)?.clone();
         let mut fields = header.iter();
         match fields.next() {
@@ -192,7 +246,7 @@ impl TimeTable {
         let mut lines = Vec::new();
         for record in reader.records() {
             let record = record.map_err(csv_error)?;
-            let line = record.position().map_or(0, |p| p.line());
+            let line = record.position().map_or(0, line_of);
             for (i, field) in record.iter().enumerate() {
                 let column = if i == 0 { "time" } else { &names[i - 1] };
                 let value: f64 = field.parse().map_err(|_| {
@@ -209,8 +263,9 @@ impl TimeTable {
         if time.is_empty() {
             return Err(table_error(String::new(), "the file has a header but no data rows".to_string()));
         }
-        check_table(origin, &names, &time, &columns, &Rows::Lines(lines))?;
-        Ok(TimeTable { origin: origin.to_string(), names, time, columns })
+        let rows = Rows::Lines(lines);
+        check_table(origin, &names, &time, &columns, &rows)?;
+        Ok(TimeTable { origin: origin.to_string(), rows, names, time, columns })
     }
 
     /// The file or table name used in messages.
@@ -221,6 +276,18 @@ impl TimeTable {
     /// Column names (without `time`), in column order.
     pub fn names(&self) -> &[String] {
         &self.names
+    }
+
+    /// The samples an FMU step from `t0` to `t1` [s] is driven by, for messages:
+    /// " (inputs from in.csv, lines 2-3)"; empty for a table without inputs.
+    fn driving(&self, t0: f64, t1: f64) -> String {
+        if self.names.is_empty() || self.time.is_empty() {
+            return String::new();
+        }
+        let last = self.time.len() - 1;
+        let first = self.time.partition_point(|&t| t <= t0).saturating_sub(1).min(last);
+        let end = self.time.partition_point(|&t| t < t1).clamp(first, last);
+        format!(" (inputs from {}, {})", self.origin, self.rows.span(first, end))
     }
 
     /// Sample times (inputs) or communication points (results), s.
@@ -475,6 +542,7 @@ pub fn simulate(fmu: &Fmu, inputs: &InputTable, options: &SimulationOptions) -> 
     let recorded_points = plan.record.iter().filter(|&&r| r).count();
     let mut result = TimeTable {
         origin: format!("result of {}", md.model_name),
+        rows: Rows::Indices,
         names: recorder.names.clone(),
         time: Vec::with_capacity(recorded_points),
         columns: vec![Vec::with_capacity(recorded_points); recorder.names.len()],
@@ -493,7 +561,7 @@ pub fn simulate(fmu: &Fmu, inputs: &InputTable, options: &SimulationOptions) -> 
             log::warn!("FMU '{}' cannot take a variable step, so inputs whose slope changes within a step are passed as the chord over the step", md.model_name);
             warned = true;
         }
-        instance.do_step(t0, t1 - t0, true).map_err(|e| fail(format!("step from t = {t0} s to {t1} s"), e))?;
+        instance.do_step(t0, t1 - t0, true).map_err(|e| fail(format!("step from t = {t0} s to {t1} s{}", inputs.driving(t0, t1)), e))?;
         if plan.record[k + 1] {
             record(&mut instance, &recorder, &mut row).map_err(|e| fail(format!("reading the outputs at t = {t1} s"), e))?;
             push_row(&mut result, t1, &row);
@@ -782,6 +850,33 @@ mod tests {
         assert_eq!(table.value_at(0, 5.0), 0.0);
         assert_eq!(table.sample_at(0, 2.9), 2.0);
         assert_eq!(table.segment(3.0), 1);
+    }
+
+    #[test]
+    fn line_numbers_are_right_for_crlf_files_and_blank_lines() {
+        let error = |text: &str| InputTable::from_csv_reader(text.as_bytes(), "m.csv").unwrap_err().to_string();
+        // The bad value is on line 4, and on line 5 after a blank line, either way.
+        assert_eq!(error("time,u\r\n0,1\r\n1,2\r\n3,abc\r\n"), "m.csv, line 4, column 'u': 'abc' is not a number");
+        assert_eq!(error("time,u\n0,1\n1,2\n\n3,abc\n"), "m.csv, line 5, column 'u': 'abc' is not a number");
+        assert_eq!(error("time,u\r\n0,1\r\n\r\n1,2\r\n3,abc\r\n"), "m.csv, line 5, column 'u': 'abc' is not a number");
+        // The reader's own errors, and the checks after reading.
+        assert_eq!(error("time,u\r\n0,1\r\n1,2\r\n3,0,5\r\n"), "m.csv, line 4: 3 fields where the header has 2");
+        assert!(error("time,u\r\n0,1\r\n1,2\r\n1,3\r\n").starts_with("m.csv, line 4, column 'time'"));
+    }
+
+    #[test]
+    fn a_step_names_the_samples_it_is_driven_by() {
+        // Lines 2, 3 and 5 (a blank line 4 is skipped by the reader).
+        let t = InputTable::from_csv_reader("time,u\n0,1\n1,2\n\n3,0\n".as_bytes(), "m.csv").unwrap();
+        assert_eq!(t.driving(0.0, 0.5), " (inputs from m.csv, lines 2-3)");
+        assert_eq!(t.driving(1.0, 3.0), " (inputs from m.csv, lines 3-5)");
+        assert_eq!(t.driving(1.5, 2.0), " (inputs from m.csv, lines 3-5)");
+        // Before the first and after the last sample the end value is held.
+        assert_eq!(t.driving(-1.0, -0.5), " (inputs from m.csv, line 2)");
+        assert_eq!(t.driving(3.0, 4.0), " (inputs from m.csv, line 5)");
+        let t = InputTable::from_columns(vec![0.0, 1.0], vec![("u", vec![0.0, 1.0])]).unwrap();
+        assert_eq!(t.driving(0.2, 0.4), " (inputs from input table, rows 0-1)");
+        assert_eq!(InputTable::empty().driving(0.0, 1.0), "");
     }
 
     #[test]

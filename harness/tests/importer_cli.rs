@@ -271,7 +271,9 @@ fn an_fmu_error_fails_the_run_with_its_message() {
         "{stderr}"
     );
     let stderr = s.simulate_fails(&s.fmu, &["-i", input.to_str().unwrap(), "--param", "fail_mode=error", "--param", "fail_time=1.5"]);
-    assert!(stderr.contains("step from t = 1.5 s to 1.51 s: instance 'msd': fmi2DoStep returned fmi2Error"), "{stderr}");
+    // The step lies between the samples at 1 s and 2 s, lines 3 and 4 of the file.
+    let step = format!("step from t = 1.5 s to 1.51 s (inputs from {}, lines 3-4): instance 'msd': fmi2DoStep returned fmi2Error", input.display());
+    assert!(stderr.contains(&step), "{stderr}");
     assert!(stderr.contains("requested failure at t = 1.5"), "{stderr}");
     let stderr = s.simulate_fails(&s.fmu, &["-i", input.to_str().unwrap(), "--param", "fail_mode=fatal"]);
     assert!(stderr.contains("fmi2DoStep returned fmi2Fatal"), "{stderr}");
