@@ -200,6 +200,17 @@ fn bad_arguments_are_named() {
     cfg.sea = SeaState::Jonswap { hs: 1.5, tp: 200.0, gamma: 3.3 };
     let e = refused(&cfg).to_string();
     assert!(e.contains("audacia_example.csv") && e.contains("wave variance"), "{e}");
+    // --gamma shapes a JONSWAP spectrum, not a tabulated one.
+    let e = Cli::try_parse_from(["hangoff", "synth", "v.toml", "--rao", "r.csv", "-o", "x.csv", "--spectrum", "s.csv", "--gamma", "2"]).err().unwrap().to_string();
+    assert!(e.contains("'--spectrum <CSV>' cannot be used with '--gamma <G>'"), "{e}");
+    // A sea the linear model answers with a load cell that pushes is refused, naming it: a
+    // logger never reads that (the rope goes slack). At Tp 11 s the example RAO keeps the
+    // load cells above 16 t up to Hs 20 m in these 15 minutes; Hs 50 m is well past that.
+    let mut cfg = short_config(true);
+    cfg.sea = SeaState::Jonswap { hs: 50.0, tp: 11.0, gamma: 3.3 };
+    let e = refused(&cfg).to_string();
+    let kn: f64 = e.split("falls to ").nth(1).and_then(|r| r.split(' ').next()).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{e}"));
+    assert!(e.contains("audacia.toml: the linear model's load_cell_") && e.contains("a rope that pushes") && kn < 0.0, "{e}");
 }
 
 /// The error of a configuration that must be refused (without printing a whole record).

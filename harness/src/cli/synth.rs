@@ -81,7 +81,7 @@ pub enum SynthCommand {
         #[arg(long, value_name = "G", default_value_t = 3.3)]
         gamma: f64,
         /// A tabulated wave spectrum (CSV) instead of --hs/--tp/--gamma.
-        #[arg(long, value_name = "CSV", conflicts_with_all = ["hs", "tp"])]
+        #[arg(long, value_name = "CSV", conflicts_with_all = ["hs", "tp", "gamma"])]
         spectrum: Option<PathBuf>,
         /// Length of the record [s].
         #[arg(long, value_name = "S", default_value_t = 3600.0)]
@@ -237,6 +237,22 @@ pub fn synthesize(cfg: &SynthConfig) -> anyhow::Result<SynthOutput> {
         u_prev = u;
     }
     let grid_t0 = time(first_recorded);
+    // A load cell cannot read a pull below zero: there the rope would go slack, which the
+    // linear model does not know. Such a record would look like a logger's and not be one.
+    for &k in &load_cells {
+        if let Some((i, &f)) = forces[k].iter().enumerate().filter(|(i, _)| grid_t0 + h * *i as f64 >= 0.0).min_by(|a, b| a.1.total_cmp(b.1)) {
+            if f < 0.0 {
+                bail!(
+                    "{}: the linear model's {} falls to {:.1} kN at t = {:.2} s, a rope that pushes: in this sea state the \
+                     ropes go slack, which a record from the linear model cannot show; give a smaller sea state",
+                    cfg.reeving.display(),
+                    names[k],
+                    f / 1e3,
+                    grid_t0 + h * i as f64
+                );
+            }
+        }
+    }
     let force_at = |k: usize, t: f64| -> f64 {
         let x = (t - grid_t0) / h;
         let i = (x.floor() as usize).min(forces[k].len() - 2);
