@@ -30,13 +30,17 @@ pub const DRY_WATER_MARGIN: f64 = 10.0;
 struct Builder {
     parameters: Vec<model::Parameter>,
     used: Vec<bool>,
+    /// Per parameter, its first use: the field and the SI unit that use takes.
+    first_use: Vec<Option<(String, &'static str)>>,
     ship_points: BTreeMap<String, [f64; 2]>,
     stinger_points: BTreeMap<String, [f64; 2]>,
 }
 
 impl Builder {
-    /// A number or parameter name for `field`, checked for `kind`.
-    fn value(&mut self, spec: &ValueSpec, field: &str, kind: ParameterKind) -> Result<Poly, Invalid> {
+    /// A number or parameter name for `field`, checked for `kind`; `unit` is the SI unit
+    /// the field takes. A parameter's declared unit must be that unit (the model does not
+    /// convert), and one parameter cannot serve two quantities.
+    fn value(&mut self, spec: &ValueSpec, field: &str, kind: ParameterKind, unit: &'static str) -> Result<Poly, Invalid> {
         match spec {
             ValueSpec::Number(x) => match kind.violation(*x) {
                 Some(why) => Err(Invalid::new(field, format!("{x} {why}"))),
@@ -46,6 +50,17 @@ impl Builder {
                 let i = self.parameters.iter().position(|p| &p.name == name).ok_or_else(|| {
                     Invalid::new(field, format!("unknown parameter '{name}' (declare it in [parameters])"))
                 })?;
+                check_unit(&self.parameters[i], field, unit)?;
+                match &self.first_use[i] {
+                    Some((first, first_unit)) if !same_unit(first_unit, unit) => {
+                        return Err(Invalid::new(
+                            field,
+                            format!("'{name}' is in {unit} here but in {first_unit} as {first}: one parameter cannot be two quantities"),
+                        ))
+                    }
+                    Some(_) => {}
+                    None => self.first_use[i] = Some((field.to_string(), unit)),
+                }
                 self.used[i] = true;
                 let p = &mut self.parameters[i];
                 p.kind = p.kind.merge(kind);
@@ -77,17 +92,84 @@ impl Builder {
     }
 }
 
-fn finite_point(c: [f64; 2], field: &str) -> Result<[f64; 2], Invalid> {
-    if c.iter().all(|x| x.is_finite()) {
-        Ok(c)
-    } else {
-        Err(Invalid::new(field, "coordinates must be finite numbers"))
-    }
+/// The SI units of the fields that take a value or a parameter. Numbers are in these
+/// units; a parameter declared with a unit must give it in these.
+mod si {
+    pub const MASS: &str = "kg";
+    pub const INERTIA: &str = "kg.m2";
+    pub const STIFFNESS: &str = "N/m";
+    pub const MODULUS: &str = "N/m2";
+    pub const ROTATIONAL_DAMPING: &str = "N.m.s/rad";
+    pub const FRACTION: &str = "1";
+    pub const PER_SECOND: &str = "1/s";
+    pub const SECOND: &str = "s";
+    pub const ACCELERATION: &str = "m/s2";
 }
 
-/// Expand `"1-6, 13-18"` (ranges may run downwards: `"12-7"`) or a list.
+/// Units compared as spelled without separators: `N.m.s/rad`, `N m s/rad` and `N*m*s/rad`
+/// are one unit, as are `m/s2` and `m/s^2`; `-` and `1` (or nothing) mean dimensionless,
+/// and `Pa` is `N/m2`.
+fn same_unit(a: &str, b: &str) -> bool {
+    fn norm(u: &str) -> String {
+        let s: String = u.chars().filter(|c| !matches!(c, ' ' | '.' | '*' | '^' | '\u{b7}')).collect();
+        match s.as_str() {
+            "" | "-" => "1".to_string(),
+            "Pa" => "N/m2".to_string(),
+            _ => s.replace('\u{b2}', "2"),
+        }
+    }
+    norm(a) == norm(b)
+}
+
+/// A parameter given with a unit must be in the SI unit of the field using it.
+fn check_unit(p: &model::Parameter, field: &str, unit: &str) -> Result<(), Invalid> {
+    if p.unit.trim().is_empty() || same_unit(&p.unit, unit) {
+        return Ok(());
+    }
+    Err(Invalid::new(
+        format!("parameters.{}", p.name),
+        format!("its unit is '{}', but {field} takes {unit}: give the value in {unit} (the model uses SI units and converts nothing)", p.unit),
+    ))
+}
+
+/// How far from the ship's CoG a point may lie [m]: a vessel and its stinger span some
+/// hundreds of metres, and coordinates beyond this are a typo (or millimetres).
+pub const MAX_COORDINATE: f64 = 10_000.0;
+
+fn finite_point(c: [f64; 2], field: &str) -> Result<[f64; 2], Invalid> {
+    if !c.iter().all(|x| x.is_finite()) {
+        return Err(Invalid::new(field, "coordinates must be finite numbers"));
+    }
+    if c.iter().any(|x| x.abs() > MAX_COORDINATE) {
+        return Err(Invalid::new(
+            field,
+            format!("[{}, {}] lies more than {MAX_COORDINATE} m from the ship's CoG: coordinates are in metres", c[0], c[1]),
+        ));
+    }
+    Ok(c)
+}
+
+/// The most sheaves a model may have: far above any vessel's (Audacia has 44), low enough
+/// that a typo like `"25-440000"` is refused at once instead of building a huge model.
+pub const MAX_SHEAVES: usize = 10_000;
+
+/// Expand `"1-6, 13-18"` (ranges may run downwards: `"12-7"`) or a list. Ids are positive
+/// and at most [`MAX_SHEAVES`] are given.
 pub fn expand_ids(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
+    let ids = expand_id_list(spec, field)?;
+    if ids.is_empty() {
+        return Err(Invalid::new(field, "no sheave ids given"));
+    }
+    if ids.contains(&0) {
+        return Err(Invalid::new(field, "sheave ids start at 1"));
+    }
+    Ok(ids)
+}
+
+fn expand_id_list(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
+    let too_many = |n: usize| Invalid::new(field, format!("{n} sheave ids: a model has at most {MAX_SHEAVES} (a typo in a range?)"));
     match spec {
+        IdListSpec::List(v) if v.len() > MAX_SHEAVES => Err(too_many(v.len())),
         IdListSpec::List(v) => Ok(v.clone()),
         IdListSpec::Ranges(s) => {
             let mut out = Vec::new();
@@ -100,6 +182,10 @@ pub fn expand_ids(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
                 match piece.split_once('-') {
                     Some((a, b)) => {
                         let (a, b) = (parse(a)?, parse(b)?);
+                        let n = out.len() + (a.abs_diff(b) as usize) + 1;
+                        if n > MAX_SHEAVES {
+                            return Err(too_many(n));
+                        }
                         if a <= b {
                             out.extend(a..=b);
                         } else {
@@ -108,9 +194,9 @@ pub fn expand_ids(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
                     }
                     None => out.push(parse(piece)?),
                 }
-            }
-            if out.is_empty() {
-                return Err(Invalid::new(field, "no sheave ids given"));
+                if out.len() > MAX_SHEAVES {
+                    return Err(too_many(out.len()));
+                }
             }
             Ok(out)
         }
@@ -215,10 +301,13 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     let mut b = Builder {
         parameters,
         used: vec![false; n_params],
+        first_use: vec![None; n_params],
         ship_points: BTreeMap::new(),
         stinger_points: BTreeMap::new(),
     };
     let g_index = b.parameters.iter().position(|p| p.name == GRAVITY).expect("gravity was inserted");
+    check_unit(&b.parameters[g_index], "gravity", si::ACCELERATION)?;
+    b.first_use[g_index] = Some(("gravity".to_string(), si::ACCELERATION));
     b.used[g_index] = true;
     b.parameters[g_index].kind = ParameterKind::Positive;
 
@@ -256,7 +345,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     let mut parts = Vec::new();
     for (i, p) in file.stinger.parts.iter().enumerate() {
         let field = format!("stinger.parts[{i}]");
-        let mass = b.value(&p.mass, &format!("{field}.mass"), ParameterKind::Positive)?;
+        let mass = b.value(&p.mass, &format!("{field}.mass"), ParameterKind::Positive, si::MASS)?;
         let given = [p.rod.is_some(), p.cog.is_some(), p.at.is_some()].iter().filter(|x| **x).count();
         if given != 1 {
             return Err(Invalid::new(&field, "give exactly one of `rod`, `cog` or `at`"));
@@ -274,7 +363,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         } else if let Some(c) = &p.cog {
             let cog = b.stinger_point(c, &format!("{field}.cog"), &hinge_name)?;
             let inertia = match &p.inertia {
-                Some(v) => b.value(v, &format!("{field}.inertia"), ParameterKind::Positive)?,
+                Some(v) => b.value(v, &format!("{field}.inertia"), ParameterKind::Positive, si::INERTIA)?,
                 None => Poly::zero(),
             };
             (cog, inertia)
@@ -295,6 +384,9 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         }
         if p.name.trim().is_empty() {
             return Err(Invalid::new(format!("{field}.name"), "must not be empty"));
+        }
+        if let Some(j) = file.stinger.parts[..i].iter().position(|q| q.name == p.name) {
+            return Err(Invalid::new(format!("{field}.name"), format!("'{}' is also the name of stinger.parts[{j}]", p.name)));
         }
         // Static buoyancy: the displacing geometry is the rod's centre line, or the point
         // (`at`, or the CoG of a `cog` part); a `cog_offset` moves the mass, not the water.
@@ -332,6 +424,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
 
     // Sheaves.
     let mut sheaves: Vec<Sheave> = Vec::new();
+    let mut block_of: BTreeMap<u32, &str> = BTreeMap::new();
     for (bi, blk) in file.sheave_blocks.iter().enumerate() {
         let field = format!("sheave_blocks[{bi}]");
         if !(blk.radius.is_finite() && blk.radius > 0.0) {
@@ -341,35 +434,41 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             Carrier::Ship => b.ship_point(&blk.point, &format!("{field}.point"))?,
             Carrier::Stinger => b.stinger_point(&blk.point, &format!("{field}.point"), &hinge_name)?,
         };
+        if let Some(j) = file.sheave_blocks[..bi].iter().position(|o| o.name == blk.name) {
+            return Err(Invalid::new(format!("{field}.name"), format!("'{}' is also the name of sheave_blocks[{j}]", blk.name)));
+        }
         let ids = expand_ids(&blk.sheaves, &format!("{field}.sheaves"))?;
         let mass = match &blk.mass {
-            Some(m) => Some(b.value(m, &format!("{field}.mass"), ParameterKind::Positive)?),
+            Some(m) => Some(b.value(m, &format!("{field}.mass"), ParameterKind::Positive, si::MASS)?),
             None => None,
         };
         let inertia = match (&blk.inertia, &mass) {
-            (Some(j), _) => b.value(j, &format!("{field}.inertia"), ParameterKind::Positive)?,
+            (Some(j), _) => b.value(j, &format!("{field}.inertia"), ParameterKind::Positive, si::INERTIA)?,
             (None, Some(m)) => m.scaled(0.5 * blk.radius * blk.radius),
             (None, None) => {
                 return Err(Invalid::new(&field, "give the sheaves' `mass` (inertia 1/2 m R^2) or their `inertia`"))
             }
         };
-        for key in blk.positions.keys() {
-            let id: Option<u32> = key.parse().ok();
-            if !id.is_some_and(|id| ids.contains(&id)) {
-                return Err(Invalid::new(format!("{field}.positions.{key}"), "not a sheave of this block"));
+        // Keys are sheave ids as written ("3"); "03" or "+3" would name no sheave, so they
+        // are refused rather than read as 3 here and missed below.
+        let mut positions = BTreeMap::new();
+        for (key, p) in &blk.positions {
+            let key_field = format!("{field}.positions.{key}");
+            match key.parse::<u32>() {
+                Ok(id) if id.to_string() == *key && ids.contains(&id) => {
+                    positions.insert(id, finite_point(*p, &key_field)?);
+                }
+                Ok(id) if ids.contains(&id) => return Err(Invalid::new(key_field, format!("write the sheave id as {id}"))),
+                _ => return Err(Invalid::new(key_field, "not a sheave of this block")),
             }
         }
         for id in ids {
-            if let Some(other) = sheaves.iter().find(|s| s.id == id) {
-                return Err(Invalid::new(
-                    format!("{field}.sheaves"),
-                    format!("sheave {id} is already in block '{}'", other.block),
-                ));
+            if let Some(&other) = block_of.get(&id) {
+                let other: &str = other;
+                return Err(Invalid::new(format!("{field}.sheaves"), format!("sheave {id} is already in block '{other}'")));
             }
-            let position = match blk.positions.get(&id.to_string()) {
-                Some(p) => finite_point(*p, &format!("{field}.positions.{id}"))?,
-                None => point,
-            };
+            block_of.insert(id, blk.name.as_str());
+            let position = positions.get(&id).copied().unwrap_or(point);
             sheaves.push(Sheave {
                 id,
                 block: blk.name.clone(),
@@ -478,13 +577,13 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
                 return Err(Invalid::new(sfield, "the two ends of this segment coincide, so its direction is undefined"));
             }
             let stiffness = match &stiffness_specs[j] {
-                SegmentStiffnessSpec::Value(v) => b.value(v, &format!("{field}.stiffness[{j}]"), ParameterKind::Positive)?,
+                SegmentStiffnessSpec::Value(v) => b.value(v, &format!("{field}.stiffness[{j}]"), ParameterKind::Positive, si::STIFFNESS)?,
                 SegmentStiffnessSpec::Rope(r) => {
                     let rope = file.ropes.get(&r.rope).ok_or_else(|| {
                         Invalid::new(format!("{field}.stiffness[{j}]"), format!("unknown rope '{}' (declare it in [ropes])", r.rope))
                     })?;
                     let rf = format!("ropes.{}", r.rope);
-                    let e = b.value(&rope.youngs_modulus, &format!("{rf}.youngs_modulus"), ParameterKind::Positive)?;
+                    let e = b.value(&rope.youngs_modulus, &format!("{rf}.youngs_modulus"), ParameterKind::Positive, si::MODULUS)?;
                     for (name, v) in [("metallic_area", rope.metallic_area), ("mass_per_metre", rope.mass_per_metre)] {
                         if !(v.is_finite() && v > 0.0) {
                             return Err(Invalid::new(format!("{rf}.{name}"), format!("{v} must be positive")));
@@ -541,6 +640,47 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     if !cables.iter().any(|c| c.load_cell.is_some()) {
         return Err(Invalid::new("cables", "no cable has a load cell, so there is no force to predict"));
     }
+    for (ci, c) in cables.iter().enumerate() {
+        if c.load_cell.is_none() {
+            return Err(Invalid::new(
+                format!("cables[{ci}].load_cell"),
+                format!(
+                    "cable '{}' has none: total_force sums the load cells (parts x tension, thesis eq. 7.68), so it would \
+                     leave out this cable's share; give every cable a load cell (`load_cell = \"to\"` or \"from\")",
+                    c.name
+                ),
+            ));
+        }
+        // A cable holds the stinger when the stinger's rotation stretches one of its
+        // segments: one end on the stinger, off the line through the hinge.
+        let arm = |e: Element, dir: [f64; 2]| match e {
+            Element::Sheave(i) if sheaves[i].carrier == Carrier::Stinger => {
+                let r = [sheaves[i].position[0] - hinge[0], sheaves[i].position[1] - hinge[1]];
+                dir[0] * r[1] - dir[1] * r[0]
+            }
+            _ => 0.0,
+        };
+        let holds = c.segments.iter().any(|seg| (arm(seg.b, seg.direction) - arm(seg.a, seg.direction)).abs() > 1e-6);
+        if !holds {
+            return Err(Invalid::new(
+                format!("cables[{ci}]"),
+                format!(
+                    "cable '{}' does not hold the stinger: no segment of it stretches when the stinger rotates (each runs \
+                     between ship-fixed ends, or its line passes through the hinge); check the blocks' carriers and points",
+                    c.name
+                ),
+            ));
+        }
+    }
+    for name in file.ropes.keys() {
+        let used = file.cables.iter().any(|c| match &c.stiffness {
+            StiffnessSpec::PerSegment(v) => v.iter().any(|k| matches!(k, SegmentStiffnessSpec::Rope(r) if &r.rope == name)),
+            StiffnessSpec::Grouped(g) => [&g.first, &g.others, &g.last].iter().any(|k| matches!(k, SegmentStiffnessSpec::Rope(r) if &r.rope == name)),
+        });
+        if !used {
+            return Err(Invalid::new(format!("ropes.{name}"), "no cable segment uses this rope (a typo in a reference to it?)"));
+        }
+    }
 
     // Damping.
     let mut damping = Damping::default();
@@ -548,8 +688,8 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     if let Some(d) = &file.damping {
         if let Some(v) = &d.viscous {
             damping.viscous = Some((
-                b.value(&v.phi, "damping.viscous.phi", ParameterKind::NonNegative)?,
-                b.value(&v.sheaves, "damping.viscous.sheaves", ParameterKind::NonNegative)?,
+                b.value(&v.phi, "damping.viscous.phi", ParameterKind::NonNegative, si::ROTATIONAL_DAMPING)?,
+                b.value(&v.sheaves, "damping.viscous.sheaves", ParameterKind::NonNegative, si::ROTATIONAL_DAMPING)?,
             ));
         }
         if let Some(ranges) = &d.modal {
@@ -557,10 +697,10 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             for (i, r) in ranges.iter().enumerate() {
                 let field = format!("damping.modal[{i}]");
                 let (first, last) = parse_mode_range(&r.modes, &format!("{field}.modes"))?;
-                if first > 1 + sheaves.len() {
+                if first > 1 + sheaves.len() || last.is_some_and(|l| l > 1 + sheaves.len()) {
                     return Err(Invalid::new(format!("{field}.modes"), format!("the model has only {} modes", 1 + sheaves.len())));
                 }
-                let zeta = b.value(&r.zeta, &format!("{field}.zeta"), ParameterKind::Fraction)?;
+                let zeta = b.value(&r.zeta, &format!("{field}.zeta"), ParameterKind::Fraction, si::FRACTION)?;
                 defs.push(ModalRangeDef { first, last, zeta });
             }
             // Every mode exactly once: a gap would leave modes undamped without a word, an
@@ -578,12 +718,12 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         }
         if let Some(r) = &d.rayleigh {
             damping.rayleigh = Some((
-                b.value(&r.a, "damping.rayleigh.a", ParameterKind::NonNegative)?,
-                b.value(&r.b, "damping.rayleigh.b", ParameterKind::NonNegative)?,
+                b.value(&r.a, "damping.rayleigh.a", ParameterKind::NonNegative, si::PER_SECOND)?,
+                b.value(&r.b, "damping.rayleigh.b", ParameterKind::NonNegative, si::SECOND)?,
             ));
         }
         if let Some(r) = &d.rope {
-            damping.rope = Some(b.value(&r.beta, "damping.rope.beta", ParameterKind::NonNegative)?);
+            damping.rope = Some(b.value(&r.beta, "damping.rope.beta", ParameterKind::NonNegative, si::SECOND)?);
         }
         default_damping = damping_kind(&d.model, &damping, "damping.model")?;
     }

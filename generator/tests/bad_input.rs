@@ -112,15 +112,103 @@ fn set_with_an_invalid_value() {
 }
 
 #[test]
+fn a_cable_that_does_not_hold_the_stinger_is_refused() {
+    // The bottom sheave moved to the ship: no segment has an end on the stinger.
+    let text = SMALL.replace("carrier = \"stinger\"\npoint = \"B\"", "carrier = \"ship\"\npoint = [-60.0, 10.0]");
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["cables[0]", "cable 'main' does not hold the stinger: no segment of it stretches when the stinger rotates"]);
+    // The bottom sheave at the hinge: its segments turn with the stinger about their own end
+    // and stretch by nothing.
+    let m = message("point = \"B\"", "point = \"A\"");
+    assert_mentions(&m, &["cables[0]", "does not hold the stinger"]);
+}
+
+#[test]
 fn unrestrained_stinger_gives_a_singular_stiffness_matrix() {
-    // Move the bottom sheave to the ship: no rope reaches the stinger, whose CoG is level
-    // with the hinge for the rod (the tip mass below gives a pendulum term, so lift it to
-    // hinge height too): nothing restrains phi.
+    // A rope that holds the stinger whose stiffness vanishes to rounding leaves phi
+    // restrained by nothing but a CoG level with the hinge for the rod (the tip mass below
+    // gives a pendulum term, so lift it to hinge height too).
     let text = SMALL
-        .replace("carrier = \"stinger\"\npoint = \"B\"", "carrier = \"ship\"\npoint = [-60.0, 10.0]")
+        .replace("k1 = { value = 3.0e6", "k1 = { value = 1e-300")
+        .replace("k2 = { value = 1.0e6", "k2 = { value = 1e-300")
         .replace("P2 = [-70.0, 3.0]", "P2 = [-70.0, 5.0]");
     let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
     assert_mentions(&m, &["[parameters]", "stiffness matrix is singular or not positive definite", "not restrained"]);
+}
+
+#[test]
+fn sheave_ids_are_positive_few_enough_and_written_plainly() {
+    // A typo in a range is refused at once (it used to build a model of 440 000 sheaves).
+    let m = message("sheaves = [1, 3]", "sheaves = \"1-440000\"");
+    assert_mentions(&m, &["sheave_blocks[0].sheaves", "440000 sheave ids: a model has at most 10000"]);
+    let m = message("sheaves = [2]", "sheaves = [0]");
+    assert_mentions(&m, &["sheave_blocks[1].sheaves", "sheave ids start at 1"]);
+    let m = message("sheaves = [2]", "sheaves = []");
+    assert_mentions(&m, &["sheave_blocks[1].sheaves", "no sheave ids given"]);
+    // A position keyed "02" was checked as sheave 2 and then never applied.
+    let m = message("sheaves = [2]", "sheaves = [2]\npositions = { \"02\" = [-60.0, 4.0] }");
+    assert_mentions(&m, &["sheave_blocks[1].positions.02", "write the sheave id as 2"]);
+    assert!(load_with("sheaves = [2]", "sheaves = [2]\npositions = { \"2\" = [-60.0, 4.0] }").is_ok());
+}
+
+#[test]
+fn names_of_blocks_and_parts_are_unique() {
+    let m = message("name = \"bottom\"", "name = \"top\"");
+    assert_mentions(&m, &["sheave_blocks[1].name", "'top' is also the name of sheave_blocks[0]"]);
+    let m = message("name = \"tip\"", "name = \"rod\"");
+    assert_mentions(&m, &["stinger.parts[1].name", "'rod' is also the name of stinger.parts[0]"]);
+}
+
+#[test]
+fn coordinates_are_metres_near_the_ship() {
+    let m = message("C = [-60.0, 15.0]", "C = [-1e300, 15.0]");
+    assert_mentions(&m, &["points.C", "lies more than 10000 m from the ship's CoG"]);
+}
+
+#[test]
+fn a_parameter_is_in_the_si_unit_of_its_use_and_is_one_quantity() {
+    // The model converts nothing: a mass in tonnes was taken as kilograms.
+    let m = message("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = { value = 2.0, unit = \"t\" }");
+    assert_mentions(&m, &["parameters.m1", "its unit is 't', but stinger.parts[0].mass takes kg"]);
+    let m = message("g = 9.81", "g = { value = 9.81, unit = \"kg\" }");
+    assert_mentions(&m, &["parameters.g", "its unit is 'kg', but gravity takes m/s2"]);
+    // Spellings of one unit are one unit.
+    assert!(load_with("g = 9.81", "g = { value = 9.81, unit = \"m/s^2\" }").is_ok());
+    assert!(load_with("k1 = { value = 3.0e6, unit = \"N/m\" }", "k1 = { value = 3.0e6, unit = \" N / m \" }").is_ok());
+    // A parameter without a unit serving as a mass and as a stiffness (its value passed
+    // both checks: positive) is refused.
+    let text = SMALL.replace("m2 = { value = 500.0, unit = \"kg\" }", "m2 = 500.0").replace("\"k2\", \"k1\"]", "\"k2\", \"m2\"]");
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["cables[0].stiffness[3]", "'m2' is in N/m here but in kg as stinger.parts[1].mass"]);
+}
+
+#[test]
+fn every_cable_has_a_load_cell_and_every_rope_is_used() {
+    // A second cable without a load cell would be left out of total_force.
+    let text = SMALL.to_string()
+        + r#"
+[[cables]]
+name = "second"
+from = "W2"
+to = "D2"
+sheaves = [4]
+stiffness = ["k2", "k2"]
+"#;
+    let text = text
+        .replace(
+            "D = { kind = \"dead_end\", point = [-55.0, 15.0] }",
+            "D = { kind = \"dead_end\", point = [-55.0, 15.0] }\nW2 = { kind = \"winch\", point = [-40.0, 15.0] }\nD2 = { kind = \"dead_end\", point = [-45.0, 15.0] }",
+        )
+        .replace("sheaves = [2]", "sheaves = [2, 4]");
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["cables[1].load_cell", "cable 'second' has none: total_force sums the load cells"]);
+    let with_cell = text.replace("stiffness = [\"k2\", \"k2\"]\n", "stiffness = [\"k2\", \"k2\"]\nload_cell = \"to\"\n");
+    if let Err(e) = Reeving::from_str(&with_cell, Path::new("bad.toml"), with_cell.as_bytes()) {
+        panic!("two cables with load cells are valid: {e}");
+    }
+    let text = SMALL.to_string() + "\n[ropes.spare]\nyoungs_modulus = 1.0e11\nmetallic_area = 0.002\nmass_per_metre = 20.0\n";
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["ropes.spare", "no cable segment uses this rope"]);
 }
 
 #[test]
@@ -187,6 +275,8 @@ fn modal_damping_covers_every_mode_once() {
     assert_mentions(&m, &["damping.modal", "mode 2 of the model's 4 has no damping"]);
     let m = load(with("{ modes = \"1-3\", zeta = \"zeta\" }, { modes = \"3-\", zeta = \"zeta\" }")).unwrap_err().to_string();
     assert_mentions(&m, &["damping.modal[1].modes", "mode 3 is also in damping.modal[0]"]);
+    let m = load(with("{ modes = \"1\", zeta = \"zeta\" }, { modes = \"2-4500\", zeta = \"zeta\" }")).unwrap_err().to_string();
+    assert_mentions(&m, &["damping.modal[1].modes", "the model has only 4 modes"]);
 }
 
 #[test]

@@ -182,10 +182,10 @@ fn fl_frequency_response_tends_to_rigid_links_as_ropes_stiffen_audacia() {
 fn a_reeving_whose_parts_pass_through_the_hinge_is_refused() {
     // Move B and C so that the rope line through them passes through the hinge A (zero lever).
     let text = SMALL.replace("C = [-60.0, 15.0]", "C = [-70.0, 15.0]").replace("B = [-60.0, 5.0]", "B = [-60.0, 10.0]");
-    // Line from B (-60, 10) to C (-70, 15) extended passes through (-50, 5) = A.
-    // The generator takes the file (the elastic model is still restrained); it is the
-    // rigid-links model that has no lever to balance the moment with.
-    let r = Reeving::from_str(&text, Path::new("through_hinge.toml"), text.as_bytes()).expect("the generator takes the file");
-    let e = RigidLinks::from_reeving(&r, None).unwrap_err().to_string();
-    assert!(e.contains("through_hinge.toml") && e.contains("zero lever"), "{e}");
+    // Line from B (-60, 10) to C (-70, 15) extended passes through (-50, 5) = A. Such a
+    // cable does not hold the stinger (rotating it stretches no part), which the generator
+    // refuses before either model is built; the rigid-links model, which would have no
+    // lever to balance the moment with, keeps its own check behind it.
+    let e = Reeving::from_str(&text, Path::new("through_hinge.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("through_hinge.toml") && e.contains("cable 'main' does not hold the stinger"), "{e}");
 }
