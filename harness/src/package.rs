@@ -127,6 +127,9 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         .with_context(|| format!("reeving file {}", opts.reeving.display()))?;
     let reeving_text =
         std::fs::read(&reeving).with_context(|| format!("reading {}", reeving.display()))?;
+    // Before the (long) build: a geometry whose static equilibrium the linear model cannot
+    // describe is refused, as every other command refuses it.
+    crate::analyses::ModelSetup::load(&opts.reeving, opts.set.as_deref())?;
 
     // 1. What the build will compile in.
     let staging = tempfile::tempdir().context("creating a staging directory")?;

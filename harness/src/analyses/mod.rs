@@ -181,6 +181,35 @@ pub fn static_values(model: &LinearModel, rows: &[OutputRow]) -> Result<(DVector
     Ok((q, values))
 }
 
+/// The largest static stinger rotation from the reference geometry at which the
+/// linearised model is trusted (20 degrees; Audacia's is 2.6 degrees).
+pub const MAX_STATIC_ROTATION_RAD: f64 = 0.35;
+
+/// Refuse a model whose static equilibrium its linearisation cannot describe: a rope
+/// segment that pushes, or a rotation far from the reference geometry. Such a file is wrong
+/// (its points, stiffnesses or units), and every result from it would be meaningless;
+/// `what` names it ("file (set s)").
+pub fn check_static_equilibrium(model: &LinearModel, what: &str) -> Result<()> {
+    let (q, tensions) = static_values(model, &model.segments)?;
+    let min_tension = tensions.iter().copied().fold(f64::INFINITY, f64::min);
+    if min_tension < 0.0 {
+        return Err(AnalysisError::Invalid(format!(
+            "{what}: at the static equilibrium a rope segment would push with {:.2} kN (min_tension < 0), which a rope cannot: \
+             check the points (the cables must hold the stinger up)",
+            min_tension / 1e3
+        )));
+    }
+    if !(q[0].abs() <= MAX_STATIC_ROTATION_RAD) {
+        return Err(AnalysisError::Invalid(format!(
+            "{what}: the static rotation phi = {:.4} rad ({:.1} deg) is far outside the few degrees about the reference geometry \
+             in which the linearised model holds: check the stiffnesses and the points",
+            q[0],
+            q[0].to_degrees()
+        )));
+    }
+    Ok(())
+}
+
 /// A reeving file, one of its parameter sets, and the parameter values and damping model
 /// that set gives: the starting point of every analysis that varies parameters.
 #[derive(Debug, Clone)]
@@ -202,12 +231,15 @@ impl ModelSetup {
         Self::from_reeving(reeving, set)
     }
 
-    /// As [`ModelSetup::load`] for a reeving already read.
+    /// As [`ModelSetup::load`] for a reeving already read. The set's static equilibrium
+    /// must be one the linear model describes ([`check_static_equilibrium`]).
     pub fn from_reeving(reeving: Reeving, set: Option<&str>) -> Result<Self> {
         let s = reeving.set(set)?;
         let values = reeving.model.parameter_values(s);
         let damping = reeving.model.damping_for(s);
-        Ok(ModelSetup { reeving, set: set.map(str::to_string), values, damping })
+        let setup = ModelSetup { reeving, set: set.map(str::to_string), values, damping };
+        check_static_equilibrium(&setup.model(), &setup.label())?;
+        Ok(setup)
     }
 
     /// The numeric model of the set.

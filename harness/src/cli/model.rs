@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use clap::Subcommand;
 use hangoff_generator::Reeving;
 use hangoff_linear::{LinearModel, INPUT_NAMES};
@@ -51,6 +51,11 @@ pub fn load_model(path: &Path, set: Option<&str>) -> anyhow::Result<(Reeving, Li
     let reeving = Reeving::load(path)?;
     let s = reeving.set(set)?;
     let model = reeving.linear_model(s);
+    let what = match set {
+        Some(name) => format!("{} (set {name})", path.display()),
+        None => path.display().to_string(),
+    };
+    crate::analyses::check_static_equilibrium(&model, &what)?;
     Ok((reeving, model))
 }
 
@@ -98,10 +103,6 @@ pub fn static_state(model: &LinearModel) -> anyhow::Result<StaticState> {
     Ok(StaticState { q, outputs, min_tension })
 }
 
-/// The largest static stinger rotation from the reference geometry `static` reports (20
-/// degrees): the model is linearised about that geometry (Audacia's is 2.6 degrees).
-const MAX_STATIC_ROTATION_RAD: f64 = 0.35;
-
 impl ModelCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
@@ -142,24 +143,8 @@ impl ModelCommand {
             }
             ModelCommand::Static { reeving, set, json } => {
                 let (_, model) = load_model(&reeving, set.as_deref())?;
+                // load_model refused an equilibrium the linear model cannot describe.
                 let st = static_state(&model)?;
-                // The linearised model holds near the reference geometry, with every rope in
-                // tension; an equilibrium outside that is a wrong file, not a result.
-                if st.min_tension < 0.0 {
-                    bail!(
-                        "{}: at the static equilibrium a rope segment would push with {:.2} kN (min_tension < 0), which a rope cannot: check the points (the cables must hold the stinger up)",
-                        reeving.display(),
-                        st.min_tension / 1e3
-                    );
-                }
-                if st.q[0].abs() > MAX_STATIC_ROTATION_RAD {
-                    bail!(
-                        "{}: the static rotation phi = {:.4} rad ({:.1} deg) is far outside the few degrees about the reference geometry in which the linearised model holds: check the stiffnesses and the points",
-                        reeving.display(),
-                        st.q[0],
-                        st.q[0].to_degrees()
-                    );
-                }
                 if json {
                     let mut m = Map::new();
                     m.insert("phi".into(), json!(st.q[0]));
