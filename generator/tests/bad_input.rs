@@ -54,21 +54,20 @@ fn sheave_used_twice_in_one_cable() {
     assert_mentions(&m, &["cables[0].sheaves", "sheave 1 appears twice"]);
 }
 
-#[test]
-fn sheave_used_by_two_cables() {
+/// SMALL with a second cable from a new winch W2 over `sheave` to a new dead end D2, with
+/// `extra` lines in its table.
+fn with_second_cable(sheave: u32, extra: &str) -> String {
     let text = SMALL.to_string()
-        + r#"
-[[cables]]
-name = "second"
-from = "W2"
-to = "D2"
-sheaves = [2]
-stiffness = ["k2", "k2"]
-"#;
-    let text = text.replace(
+        + &format!("\n[[cables]]\nname = \"second\"\nfrom = \"W2\"\nto = \"D2\"\nsheaves = [{sheave}]\nstiffness = [\"k2\", \"k2\"]\n{extra}");
+    text.replace(
         "D = { kind = \"dead_end\", point = [-55.0, 15.0] }",
         "D = { kind = \"dead_end\", point = [-55.0, 15.0] }\nW2 = { kind = \"winch\", point = [-40.0, 15.0] }\nD2 = { kind = \"dead_end\", point = [-45.0, 15.0] }",
-    );
+    )
+}
+
+#[test]
+fn sheave_used_by_two_cables() {
+    let text = with_second_cable(2, "");
     let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
     assert_mentions(&m, &["cables[1].sheaves", "sheave 2 is already used by cable 'main'"]);
 }
@@ -184,25 +183,12 @@ fn a_parameter_is_in_the_si_unit_of_its_use_and_is_one_quantity() {
 
 #[test]
 fn every_cable_has_a_load_cell_and_every_rope_is_used() {
-    // A second cable without a load cell would be left out of total_force.
-    let text = SMALL.to_string()
-        + r#"
-[[cables]]
-name = "second"
-from = "W2"
-to = "D2"
-sheaves = [4]
-stiffness = ["k2", "k2"]
-"#;
-    let text = text
-        .replace(
-            "D = { kind = \"dead_end\", point = [-55.0, 15.0] }",
-            "D = { kind = \"dead_end\", point = [-55.0, 15.0] }\nW2 = { kind = \"winch\", point = [-40.0, 15.0] }\nD2 = { kind = \"dead_end\", point = [-45.0, 15.0] }",
-        )
-        .replace("sheaves = [2]", "sheaves = [2, 4]");
+    // A second cable, over a new sheave 4 of the bottom block, without a load cell would
+    // be left out of total_force.
+    let text = with_second_cable(4, "").replace("sheaves = [2]", "sheaves = [2, 4]");
     let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
     assert_mentions(&m, &["cables[1].load_cell", "cable 'second' has none: total_force sums the load cells"]);
-    let with_cell = text.replace("stiffness = [\"k2\", \"k2\"]\n", "stiffness = [\"k2\", \"k2\"]\nload_cell = \"to\"\n");
+    let with_cell = with_second_cable(4, "load_cell = \"to\"\n").replace("sheaves = [2]", "sheaves = [2, 4]");
     if let Err(e) = Reeving::from_str(&with_cell, Path::new("bad.toml"), with_cell.as_bytes()) {
         panic!("two cables with load cells are valid: {e}");
     }
