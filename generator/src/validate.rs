@@ -109,7 +109,7 @@ mod si {
 /// Units compared as spelled without separators: `N.m.s/rad`, `N m s/rad` and `N*m*s/rad`
 /// are one unit, as are `m/s2` and `m/s^2`; `-` and `1` (or nothing) mean dimensionless,
 /// and `Pa` is `N/m2`.
-fn same_unit(a: &str, b: &str) -> bool {
+pub fn same_unit(a: &str, b: &str) -> bool {
     fn norm(u: &str) -> String {
         let s: String = u.chars().filter(|c| !matches!(c, ' ' | '.' | '*' | '^' | '\u{b7}')).collect();
         match s.as_str() {

@@ -62,6 +62,9 @@ pub struct TimeTable {
     /// Where each row came from, for messages.
     rows: Rows,
     names: Vec<String>,
+    /// Each column's unit where its header gave one (`heave [m]`); nothing is converted,
+    /// but a unit other than the one a use needs is refused ([`TimeTable::column_in`]).
+    units: Vec<Option<String>>,
     time: Vec<f64>,
     columns: Vec<Vec<f64>>,
 }
@@ -109,6 +112,18 @@ impl Rows {
             format!("{what}s {a}-{b}")
         }
     }
+}
+
+/// A header field `name [unit]` split into its name and unit; `name` alone has none.
+fn split_unit(field: &str) -> (String, Option<String>) {
+    if let Some(open) = field.strip_suffix(']').and_then(|f| f.rfind('[').map(|i| (f, i))) {
+        let (f, i) = open;
+        let name = f[..i].trim();
+        if !name.is_empty() {
+            return (name.to_string(), Some(f[i + 1..].trim().to_string()));
+        }
+    }
+    (field.to_string(), None)
 }
 
 /// The line (1-based) of a record at a byte offset of a text, for offsets that only grow:
@@ -192,7 +207,7 @@ fn read_file(path: &Path) -> Result<std::fs::File> {
 impl TimeTable {
     /// A table with no inputs: the FMU's inputs keep their start values.
     pub fn empty() -> TimeTable {
-        TimeTable { origin: "empty input table".to_string(), rows: Rows::Indices, names: Vec::new(), time: Vec::new(), columns: Vec::new() }
+        TimeTable { origin: "empty input table".to_string(), rows: Rows::Indices, names: Vec::new(), units: Vec::new(), time: Vec::new(), columns: Vec::new() }
     }
 
     /// An in-memory table: `time` in seconds, strictly increasing; each column one input
@@ -204,7 +219,8 @@ impl TimeTable {
             return Err(SimulationError::Table { origin, place: String::new(), message: "the table has no rows".to_string() });
         }
         check_table(&origin, &names, &time, &columns, &Rows::Indices)?;
-        Ok(TimeTable { origin, rows: Rows::Indices, names, time, columns })
+        let units = vec![None; names.len()];
+        Ok(TimeTable { origin, rows: Rows::Indices, names, units, time, columns })
     }
 
     /// Reads a CSV file with header `time,<names...>` (as [`TimeTable::write_csv`] writes):
@@ -234,13 +250,20 @@ impl TimeTable {
         };
         let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_slice());
         let header = reader.headers().map_err(csv_error)?.clone();
-        let mut fields = header.iter();
+        let mut fields = header.iter().map(split_unit);
         match fields.next() {
-            Some("time") => {}
-            Some(first) => return Err(table_error(", line 1".to_string(), format!("the first column is '{first}'; it must be 'time'"))),
+            Some((name, None)) if name == "time" => {}
+            Some((name, Some(unit))) if name == "time" && unit == "s" => {}
+            Some((name, Some(unit))) if name == "time" => {
+                return Err(table_error(", line 1, column 'time'".to_string(), format!("time is in '{unit}'; it must be in seconds ('time' or 'time [s]')")))
+            }
+            Some(_) => {
+                let first = header.get(0).unwrap_or_default();
+                return Err(table_error(", line 1".to_string(), format!("the first column is '{first}'; it must be 'time'")));
+            }
             None => return Err(table_error(String::new(), "the file is empty (it needs a header 'time,<input names...>')".to_string())),
         }
-        let names: Vec<String> = fields.map(str::to_string).collect();
+        let (names, units): (Vec<String>, Vec<Option<String>>) = fields.unzip();
         let mut time = Vec::new();
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         let mut lines = Vec::new();
@@ -265,7 +288,7 @@ impl TimeTable {
         }
         let rows = Rows::Lines(lines);
         check_table(origin, &names, &time, &columns, &rows)?;
-        Ok(TimeTable { origin: origin.to_string(), rows, names, time, columns })
+        Ok(TimeTable { origin: origin.to_string(), rows, names, units, time, columns })
     }
 
     /// The file or table name used in messages.
@@ -298,6 +321,27 @@ impl TimeTable {
     /// The values of column `name` (one per time), or None if there is no such column.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice())
+    }
+
+    /// The unit column `name`'s header gave (`heave [m]`), if any.
+    pub fn unit(&self, name: &str) -> Option<&str> {
+        self.names.iter().position(|n| n == name).and_then(|i| self.units[i].as_deref())
+    }
+
+    /// Column `name` for a use in `unit` (SI, as the model takes it): `None` if there is no
+    /// such column, an error naming the column if its header gives another unit (a force
+    /// in kN, a pitch in degrees: nothing is converted).
+    pub fn column_in(&self, name: &str, unit: &str) -> Result<Option<&[f64]>> {
+        if let Some(given) = self.unit(name) {
+            if !hangoff_generator::validate::same_unit(given, unit) {
+                return Err(SimulationError::Table {
+                    origin: self.origin.clone(),
+                    place: format!(", line 1, column '{name}'"),
+                    message: format!("is in '{given}'; it must be in {unit} (nothing is converted)"),
+                });
+            }
+        }
+        Ok(self.column(name))
     }
 
     /// Number of rows.
@@ -543,6 +587,7 @@ pub fn simulate(fmu: &Fmu, inputs: &InputTable, options: &SimulationOptions) -> 
     let mut result = TimeTable {
         origin: format!("result of {}", md.model_name),
         rows: Rows::Indices,
+        units: vec![None; recorder.names.len()],
         names: recorder.names.clone(),
         time: Vec::with_capacity(recorded_points),
         columns: vec![Vec::with_capacity(recorded_points); recorder.names.len()],
@@ -593,6 +638,11 @@ fn bind_inputs(md: &ModelDescription, inputs: &InputTable) -> Result<Vec<Drive>>
         if variable.causality != Causality::Input {
             let hint = if variable.causality == Causality::Parameter { "; set parameters with --param" } else { "" };
             return Err(table_error(name, format!("it is a variable of causality {}, not an input{hint}", variable.causality.as_str())));
+        }
+        if let (Some(given), crate::fmi::VariableKind::Real { unit: Some(declared), .. }) = (inputs.units[column].as_deref(), &variable.kind) {
+            if !hangoff_generator::validate::same_unit(given, declared) {
+                return Err(table_error(name, format!("is in '{given}', but the FMU's input is in {declared} (nothing is converted)")));
+            }
         }
         let base = variable.base_type();
         let values = &inputs.columns[column];
@@ -850,6 +900,25 @@ mod tests {
         assert_eq!(table.value_at(0, 5.0), 0.0);
         assert_eq!(table.sample_at(0, 2.9), 2.0);
         assert_eq!(table.segment(3.0), 1);
+    }
+
+    #[test]
+    fn headers_may_carry_units_which_must_be_the_ones_used() {
+        // As `hangoff synth --truth` writes them.
+        let t = InputTable::from_csv_reader("time [s],heave [m],pitch [deg],force\n0,1,2,3\n1,1,2,3\n".as_bytes(), "m.csv").unwrap();
+        assert_eq!(t.names(), ["heave", "pitch", "force"]);
+        assert_eq!((t.unit("heave"), t.unit("pitch"), t.unit("force")), (Some("m"), Some("deg"), None));
+        assert_eq!(t.column_in("heave", "m").unwrap(), Some(&[1.0, 1.0][..]));
+        assert_eq!(t.column_in("force", "N").unwrap(), Some(&[3.0, 3.0][..]), "a column without a unit is taken as given");
+        assert_eq!(t.column_in("surge", "m").unwrap(), None);
+        let e = t.column_in("pitch", "rad").unwrap_err().to_string();
+        assert_eq!(e, "m.csv, line 1, column 'pitch': is in 'deg'; it must be in rad (nothing is converted)");
+        let e = InputTable::from_csv_reader("time [ms],u\n0,1\n".as_bytes(), "m.csv").unwrap_err().to_string();
+        assert_eq!(e, "m.csv, line 1, column 'time': time is in 'ms'; it must be in seconds ('time' or 'time [s]')");
+        // Brackets that are not a trailing unit stay in the name.
+        assert_eq!(split_unit("a[1]b"), ("a[1]b".to_string(), None));
+        assert_eq!(split_unit("[N]"), ("[N]".to_string(), None));
+        assert_eq!(split_unit("load_cell_1 [ N ]"), ("load_cell_1".to_string(), Some("N".to_string())));
     }
 
     #[test]

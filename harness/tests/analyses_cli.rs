@@ -234,6 +234,36 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     assert!(out.contains("standard deviation") && out.contains("check: 0.5 h synthesised"), "{out}");
 }
 
+/// Headers may carry units, as `synth --truth` writes them (`heave [m]`): a file with the SI
+/// units gives the same results as without, and one in other units is refused, naming the
+/// column (nothing is converted: a pitch in degrees was read as radians).
+#[test]
+fn headers_with_units_are_read_and_other_units_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: String = (0..1200)
+        .map(|i| {
+            let (t, w) = (i as f64 * 0.5, 2.0 * std::f64::consts::PI / 9.0);
+            format!("{t},{},{},{}\n", 0.3 * (w * t).sin(), 0.8 * (w * t + 0.4).sin(), 0.01 * (w * t + 1.1).sin())
+        })
+        .collect();
+    let plain = write(dir.path(), "plain.csv", &format!("time,surge,heave,pitch\n{rows}"));
+    let si = write(dir.path(), "si.csv", &format!("time [s],surge [m],heave [m],pitch [rad]\n{rows}"));
+    let deg = write(dir.path(), "deg.csv", &format!("time [s],surge [m],heave [m],pitch [deg]\n{rows}"));
+    let run = |file: &str| hangoff(&["uncertainty", &audacia(), file, "--set", "base", "--skip", "100", "--json"]);
+    let (ok, a, err) = run(&plain);
+    assert!(ok, "{err}");
+    let (ok, b, err) = run(&si);
+    assert!(ok && a == b, "{err}");
+    fails_with(&["uncertainty", &audacia(), &deg, "--set", "base"], "deg.csv, line 1, column 'pitch': is in 'deg'; it must be in rad (nothing is converted)");
+    // A force trace in kN is not taken for one in N.
+    let trace: String = (0..400).map(|i| format!("{},{}\n", i as f64 * 0.25, 1.0e6 + 1.0e5 * (0.2 * std::f64::consts::PI * i as f64 * 0.25).sin())).collect();
+    let newton = write(dir.path(), "n.csv", &format!("time [s],total_force [N]\n{trace}"));
+    let (ok, out, err) = hangoff(&["uplift-trace", &newton, "--threshold", "950", "--segments", "2", "--band", "none"]);
+    assert!(ok && out.contains("below 950 kN: 10"), "{out} {err}");
+    let kilo = write(dir.path(), "kn.csv", &format!("time [s],total_force [kN]\n{trace}"));
+    fails_with(&["uplift-trace", &kilo, "--threshold", "950"], "kn.csv, line 1, column 'total_force': is in 'kN'; it must be in N");
+}
+
 #[test]
 fn a_command_that_fails_on_one_output_leaves_none_of_them() {
     let dir = tempfile::tempdir().unwrap();

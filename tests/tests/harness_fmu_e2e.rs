@@ -207,4 +207,24 @@ fn a_record_through_the_harness_equals_the_exact_propagator() {
     let range = y.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)) - y.iter().fold(f64::INFINITY, |m, v| m.min(*v));
     assert!(range > 1e5, "the record moves the force ({range} N)");
     assert!(worst < 1e-9 * range, "largest difference {worst} N over a range of {range} N");
+
+    // The same record as a CSV whose header gives each input's unit: the FMU's units are
+    // accepted and drive it identically; another unit is refused, naming the column.
+    let csv = |units: [&str; 9]| {
+        let header: Vec<String> = INPUT_NAMES.iter().zip(units).map(|(n, u)| format!("{n} [{u}]")).collect();
+        let mut text = format!("time [s],{}\n", header.join(","));
+        for (i, ti) in t.iter().enumerate() {
+            let row: Vec<String> = cols.iter().map(|(_, v)| format!("{:e}", v[i])).collect();
+            text.push_str(&format!("{ti},{}\n", row.join(",")));
+        }
+        let path = dir.path().join("record.csv");
+        std::fs::write(&path, text).unwrap();
+        TimeTable::read_csv(&path).unwrap()
+    };
+    let with_units = simulate(&fmu, &csv(hangoff_linear::INPUT_UNITS), &SimulationOptions { step: Some(1.0), ..Default::default() }).unwrap();
+    assert_eq!(with_units.column("total_force").unwrap(), y);
+    let mut mm = hangoff_linear::INPUT_UNITS;
+    mm[1] = "mm";
+    let e = simulate(&fmu, &csv(mm), &SimulationOptions::default()).unwrap_err().to_string();
+    assert!(e.ends_with("record.csv, column 'heave': is in 'mm', but the FMU's input is in m (nothing is converted)"), "{e}");
 }

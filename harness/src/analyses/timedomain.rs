@@ -101,8 +101,10 @@ impl MotionRecord {
     pub fn from_table(table: &InputTable, derivatives: Derivatives) -> Result<MotionRecord> {
         let origin = table.origin().to_string();
         let time = table.time().to_vec();
-        let col = |name: &str| table.column(name).map(<[f64]>::to_vec);
-        let mut cols: Vec<Option<Vec<f64>>> = hangoff_linear::INPUT_NAMES.iter().map(|n| col(n)).collect();
+        let mut cols: Vec<Option<Vec<f64>>> = Vec::with_capacity(9);
+        for (name, unit) in hangoff_linear::INPUT_NAMES.iter().zip(hangoff_linear::INPUT_UNITS) {
+            cols.push(table.column_in(name, unit)?.map(<[f64]>::to_vec));
+        }
         for c in 0..3 {
             if cols[c].is_none() {
                 return Err(AnalysisError::File {

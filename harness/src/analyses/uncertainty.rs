@@ -200,7 +200,7 @@ pub fn uncertainty(
     let measured_cases = match measured {
         None => None,
         Some(col) => {
-            let m = table.column(col).ok_or_else(|| AnalysisError::File {
+            let m = table.column_in(col, "N")?.ok_or_else(|| AnalysisError::File {
                 path: table.origin().into(),
                 message: format!("no measured column '{col}' (columns: {})", table.names().join(", ")),
             })?;

@@ -799,7 +799,7 @@ impl AnalysesCommand {
                     text => Some(FilterOptions { band: parse_band(text, "--band")?, ..FilterOptions::default() }),
                 };
                 let table = ResultTable::read_csv(&trace)?;
-                let values = table.column(&column).with_context(|| format!("{}: no column '{column}' (columns: {})", trace.display(), table.names().join(", ")))?.to_vec();
+                let values = table.column_in(&column, "N")?.with_context(|| format!("{}: no column '{column}' (columns: {})", trace.display(), table.names().join(", ")))?.to_vec();
                 let dt = crate::analyses::timedomain::uniform_interval(table.time(), &trace.display().to_string())?;
                 let tr = Trace::new(table.time()[0], dt, values);
                 if let Some(d) = duration {
@@ -885,11 +885,14 @@ impl AnalysesCommand {
                     Some(name) => vec![name.clone()],
                     None => vec![output.clone(), format!("measured_{output}")],
                 };
+                let unit = OutputSel::parse(&setup.model(), &output)?.unit();
+                for name in &candidates {
+                    table.column_in(name, unit)?;
+                }
                 let (measured, m) = candidates
                     .iter()
                     .find_map(|name| table.column(name).map(|c| (name.clone(), c.to_vec())))
                     .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?;
-                OutputSel::parse(&setup.model(), &output)?;
                 let record = MeasuredRecord { motions, output: output.clone(), measured: m };
                 let options = CalibrationOptions {
                     objective: Objective::parse(&objective)?,

@@ -272,6 +272,10 @@ fn workspace_file(rel: &str) -> PathBuf {
 
 /// One column of a CSV time table as a uniformly sampled trace.
 fn trace_of(table: &TimeTable, names: &[String], file: &Path) -> Result<Trace> {
+    // The reviewing methods compare forces in N (the peak threshold is given in kN).
+    for n in names {
+        table.column_in(n, "N")?;
+    }
     let name = names.iter().find(|n| table.column(n).is_some()).with_context(|| {
         format!("{}: no column {} (it has: {})", file.display(), names.join(" or "), table.names().join(", "))
     })?;

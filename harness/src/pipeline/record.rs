@@ -106,9 +106,9 @@ impl MotionRecord {
             }
         }
         let mut inputs = Vec::with_capacity(9);
-        for name in INPUT_NAMES {
+        for (name, unit) in INPUT_NAMES.iter().zip(hangoff_linear::INPUT_UNITS) {
             let col = table
-                .column(name)
+                .column_in(name, unit)?
                 .with_context(|| format!("{}: no column '{name}' (a motion record has all nine inputs of model.md)", path.display()))?;
             inputs.push(col.to_vec());
         }
