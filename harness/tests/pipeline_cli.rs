@@ -26,6 +26,30 @@ fn a_logger_export_without_a_channel_map_is_refused() {
 }
 
 #[test]
+fn preprocess_finds_the_channel_map_beside_the_export_as_run_does() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(root().join("data/logger/synthetic_audacia.csv"), dir.path().join("log.csv")).unwrap();
+    let map = root().join("data/logger/synthetic_audacia.channels.toml");
+    let (ok, _, err) = hangoff(&["preprocess", "log.csv", "--channels", map.to_str().unwrap(), "-o", "given.csv"], dir.path());
+    assert!(ok, "{err}");
+    let (ok, _, err) = hangoff(&["preprocess", "log.csv", "-o", "beside.csv"], dir.path());
+    assert!(!ok && err.contains("log.csv: a logger export needs a channel map: give --channels <map.toml> (looked for log.channels.toml)"), "{err}");
+    std::fs::copy(&map, dir.path().join("log.channels.toml")).unwrap();
+    let (ok, _, err) = hangoff(&["preprocess", "log.csv", "-o", "beside.csv"], dir.path());
+    assert!(ok, "{err}");
+    assert_eq!(std::fs::read(dir.path().join("given.csv")).unwrap(), std::fs::read(dir.path().join("beside.csv")).unwrap());
+    // A motion record is told from a logger export by its time column, also with its unit.
+    use hangoff::pipeline::InputSource;
+    let text = std::fs::read_to_string(dir.path().join("given.csv")).unwrap().replacen("time,", "time [s],", 1);
+    std::fs::write(dir.path().join("units.csv"), text).unwrap();
+    for name in ["given.csv", "units.csv"] {
+        let source = InputSource::detect(&dir.path().join(name), None, false).unwrap();
+        assert!(matches!(source, InputSource::Motions(_)), "{name}: {source:?}");
+        source.load(&Default::default()).unwrap();
+    }
+}
+
+#[test]
 fn preprocess_of_an_empty_export_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("empty.csv");

@@ -175,9 +175,10 @@ pub enum PipelineCommand {
     Preprocess {
         /// The logger export (thesis appendix A format).
         logger: PathBuf,
-        /// Channel map (TOML) naming surge, heave, pitch and the load cells.
+        /// Channel map (TOML) naming surge, heave, pitch and the load cells (default:
+        /// <stem>.channels.toml beside the export, as for `run`).
         #[arg(long)]
-        channels: PathBuf,
+        channels: Option<PathBuf>,
         #[arg(short, long)]
         output: PathBuf,
         /// Skip malformed lines (and say how many) instead of failing.
@@ -294,6 +295,7 @@ impl PipelineCommand {
     pub fn run(self) -> Result<()> {
         match self {
             PipelineCommand::Preprocess { logger, channels, output, skip_malformed, filter } => {
+                let channels = crate::pipeline::run::channel_map_for(&logger, channels.as_deref())?;
                 crate::output::distinct(&output, &[("logger export it is made from", &logger), ("channel map", &channels)])?;
                 let map = ChannelMap::load(&channels)?;
                 let data = read_logger_file(&logger, &map, &ReadOptions { skip_malformed, header_lines: 0 })?;

@@ -19,6 +19,20 @@ use crate::analyses::ModelSetup;
 use crate::review::{review, ReviewOptions, ReviewReport};
 use crate::signal::Trace;
 
+/// The channel map of logger export `path`: `channels` if given, else `<stem>.channels.toml`
+/// beside the export (as `hangoff synth` writes it), which must exist.
+pub fn channel_map_for(path: &Path, channels: Option<&Path>) -> Result<PathBuf> {
+    if let Some(c) = channels {
+        return Ok(c.to_path_buf());
+    }
+    let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let guess = path.with_file_name(format!("{stem}.channels.toml"));
+    if !guess.exists() {
+        bail!("{}: a logger export needs a channel map: give --channels <map.toml> (looked for {})", path.display(), guess.display());
+    }
+    Ok(guess)
+}
+
 /// Where the measurements come from.
 #[derive(Debug, Clone)]
 pub enum InputSource {
@@ -36,24 +50,12 @@ impl InputSource {
         let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
         let mut first = String::new();
         std::io::BufReader::new(file).read_line(&mut first).with_context(|| format!("{}: cannot read", path.display()))?;
-        if first.trim_start().starts_with("time,") {
+        // A motion record's header starts with its time column, with or without the unit.
+        let head = first.trim_start();
+        if head.starts_with("time,") || head.starts_with("time [") {
             return Ok(InputSource::Motions(path.to_path_buf()));
         }
-        let channels = match channels {
-            Some(c) => c.to_path_buf(),
-            None => {
-                let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-                let guess = path.with_file_name(format!("{stem}.channels.toml"));
-                if !guess.exists() {
-                    bail!(
-                        "{}: a logger export needs a channel map: give --channels <map.toml> (looked for {})",
-                        path.display(),
-                        guess.display()
-                    );
-                }
-                guess
-            }
-        };
+        let channels = channel_map_for(path, channels)?;
         Ok(InputSource::Logger { path: path.to_path_buf(), channels, skip_malformed })
     }
 
