@@ -234,6 +234,37 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     assert!(out.contains("standard deviation") && out.contains("check: 0.5 h synthesised"), "{out}");
 }
 
+/// A reeving file every analysis must refuse, naming it: a geometry whose static
+/// equilibrium has a rope pushing (the top block put below the lower one), and a sheave
+/// mass far out of scale (1e-6 kg) whose modes cannot be resolved. `static` used to be the
+/// only command to look, and the rest printed numbers (a "mean" of -18 252 kN) or an error
+/// without the file that blamed the stiffness.
+#[test]
+fn every_analysis_refuses_a_model_it_cannot_describe_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(audacia()).unwrap();
+    assert!(text.contains("C = [-133.208, 17.093]") && text.contains("m_sheave = { value = 1157.0"));
+    let pushing = write(dir.path(), "pushing.toml", &text.replace("C = [-133.208, 17.093]", "C = [-133.208, -10.0]"));
+    let light = write(dir.path(), "light.toml", &text.replace("m_sheave = { value = 1157.0", "m_sheave = { value = 1e-6"));
+    let r = rao();
+    for args in [
+        vec!["frf", "FILE", "--json"],
+        vec!["force-spectrum", "FILE", "--rao", &r, "--hs", "2", "--tp", "9"],
+        vec!["uplift", "FILE", "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1"],
+        vec!["sensitivity", "FILE", "--rao", &r, "--hs", "2", "--tp", "9"],
+    ] {
+        for (file, says) in [
+            (&pushing, "pushing.toml: at the static equilibrium a rope segment would push with -469.55 kN"),
+            (&light, "light.toml: numerical failure: the natural frequencies span too wide a range to resolve"),
+        ] {
+            let with: Vec<&str> = args.iter().map(|a| if *a == "FILE" { file.as_str() } else { a }).collect();
+            fails_with(&with, says);
+        }
+    }
+    fails_with(&["modes", &pushing], "pushing.toml: at the static equilibrium a rope segment would push");
+    fails_with(&["matrices", &pushing], "pushing.toml: at the static equilibrium a rope segment would push");
+}
+
 /// Headers may carry units, as `synth --truth` writes them (`heave [m]`): a file with the SI
 /// units gives the same results as without, and one in other units is refused, naming the
 /// column (nothing is converted: a pitch in degrees was read as radians).

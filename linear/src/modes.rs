@@ -53,7 +53,9 @@ impl Modes {
 ///
 /// Errors: [`LinearError::MassNotPositiveDefinite`] when the Cholesky factorisation of M
 /// fails, [`LinearError::StiffnessNotPositiveDefinite`] when some `w^2` is at or below
-/// [`SINGULAR_EIGENVALUE_RATIO`] times the largest (indefinite or singular K),
+/// [`SINGULAR_EIGENVALUE_RATIO`] times the largest (indefinite or singular K), or
+/// [`LinearError::Numerical`] when K's own eigenvalues are within that ratio but the
+/// frequencies are not (a mass far too small, or far too large),
 /// [`LinearError::NotSymmetric`], [`LinearError::Dimension`] or
 /// [`LinearError::InvalidValue`] for malformed input.
 pub fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes, LinearError> {
@@ -79,7 +81,7 @@ pub fn modes(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes, Lin
     let shapes = l
         .tr_solve_lower_triangular(&eig.eigenvectors)
         .ok_or_else(not_triangular)?;
-    finish(eig.eigenvalues.as_slice(), shapes)
+    finish(eig.eigenvalues.as_slice(), shapes, &k)
 }
 
 /// The same modes as [`modes`], computed with faer 0.24: faer has no generalised
@@ -114,7 +116,7 @@ pub fn modes_faer(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes
     let s = evd.S().column_vector();
     let eigenvalues: Vec<f64> = (0..n).map(|i| s[i]).collect();
     let shapes = DMatrix::from_fn(n, n, |i, j| x[(i, j)]);
-    finish(&eigenvalues, shapes)
+    finish(&eigenvalues, shapes, stiffness)
 }
 
 /// The DOF that holds the largest share of mode `mode`'s (0-based) kinetic energy, taking
@@ -295,7 +297,7 @@ pub(crate) fn symmetric_part(a: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// Sort by eigenvalue, reject a singular/indefinite K, take square roots, fix signs.
-fn finish(eigenvalues: &[f64], shapes: DMatrix<f64>) -> Result<Modes, LinearError> {
+fn finish(eigenvalues: &[f64], shapes: DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes, LinearError> {
     let n = eigenvalues.len();
     if eigenvalues.iter().any(|l| !l.is_finite()) || shapes.iter().any(|v| !v.is_finite()) {
         return Err(LinearError::Numerical(
@@ -305,7 +307,22 @@ fn finish(eigenvalues: &[f64], shapes: DMatrix<f64>) -> Result<Modes, LinearErro
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eigenvalues[a].total_cmp(&eigenvalues[b]));
     let largest = eigenvalues[order[n - 1]];
-    if largest <= 0.0 || eigenvalues[order[0]] <= SINGULAR_EIGENVALUE_RATIO * largest {
+    let smallest = eigenvalues[order[0]];
+    if largest <= 0.0 || smallest <= SINGULAR_EIGENVALUE_RATIO * largest {
+        // K itself may be well conditioned: then it is the masses that spread the pencil
+        // too far to resolve its lowest modes, a value out of scale rather than a missing
+        // restraint.
+        let k = nalgebra::SymmetricEigen::new(symmetric_part(stiffness)).eigenvalues;
+        let (k_min, k_max) = k.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        if largest > 0.0 && k_max > 0.0 && k_min > SINGULAR_EIGENVALUE_RATIO * k_max {
+            let hz = |l: f64| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI);
+            return Err(LinearError::Numerical(format!(
+                "the natural frequencies span too wide a range to resolve (the highest is {:.3e} Hz, the lowest {:.3e} Hz or less): \
+                 a mass or inertia far too small, or a stiffness far too large (check the values and their units)",
+                hz(largest),
+                hz(smallest.max(SINGULAR_EIGENVALUE_RATIO * largest))
+            )));
+        }
         return Err(LinearError::StiffnessNotPositiveDefinite);
     }
     let omega = DVector::from_iterator(n, order.iter().map(|&i| eigenvalues[i].sqrt()));

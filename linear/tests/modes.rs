@@ -171,6 +171,13 @@ fn bad_matrices_are_reported() {
         modes(&m, &nearly),
         Err(LinearError::StiffnessNotPositiveDefinite)
     ));
+    // A well-conditioned K with a mass 1e-14 of the other: the frequencies span 1e7, too
+    // wide to resolve the lower, and the message blames the scale, not the restraints.
+    let tiny_mass = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1e-14]);
+    match modes(&tiny_mass, &DMatrix::identity(2, 2)) {
+        Err(LinearError::Numerical(why)) => assert!(why.contains("span too wide a range") && why.contains("a mass or inertia far too small"), "{why}"),
+        other => panic!("expected the frequency range to be named, got {other:?}"),
+    }
     let bad_m = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -2.0]);
     assert!(matches!(
         modes(&bad_m, &m),

@@ -232,13 +232,16 @@ impl ModelSetup {
     }
 
     /// As [`ModelSetup::load`] for a reeving already read. The set's static equilibrium
-    /// must be one the linear model describes ([`check_static_equilibrium`]).
+    /// must be one the linear model describes ([`check_static_equilibrium`]), and its
+    /// natural modes must be resolvable (every dynamic analysis needs them).
     pub fn from_reeving(reeving: Reeving, set: Option<&str>) -> Result<Self> {
         let s = reeving.set(set)?;
         let values = reeving.model.parameter_values(s);
         let damping = reeving.model.damping_for(s);
         let setup = ModelSetup { reeving, set: set.map(str::to_string), values, damping };
-        check_static_equilibrium(&setup.model(), &setup.label())?;
+        let model = setup.model();
+        check_static_equilibrium(&model, &setup.label())?;
+        hangoff_linear::modes(&model.mass, &model.stiffness).map_err(|e| AnalysisError::Invalid(format!("{}: {e}", setup.label())))?;
         Ok(setup)
     }
 
