@@ -211,8 +211,82 @@ fn samples_out_of_order_are_sorted_and_reported_and_two_values_for_one_stamp_ref
     // ... and where they are apart, once sorted.
     let apart = text + &line("PHOCT.Pitch", "05.000", "0.6") + &line("PHOCT.Heave", "02.000", "0.15");
     let e = read_logger(Cursor::new(apart), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap_err().to_string();
-    assert!(e.contains("channel `heave` has two samples at") && e.contains("0.1 and 0.15"), "{e}");
+    assert!(e.starts_with("x.csv:1 and x.csv:7: channel `heave` has two samples at") && e.contains("0.1 and 0.15"), "{e}");
     // A clean read has nothing to report.
     let clean: String = base.iter().map(|(a, b, c)| line(a, b, c)).collect();
     assert_eq!(read_logger(Cursor::new(clean), Path::new("x.csv"), &map(), &ReadOptions::default()).unwrap().stats.note(), None);
+}
+
+/// A line of the fixture map's channels: `tag` after the common prefix, seconds after
+/// 2015-01-05 00:00:00 (whole seconds and milliseconds), value.
+fn logged(tag: &str, seconds: f64, value: f64) -> String {
+    let (s, ms) = (seconds.floor() as i64, ((seconds - seconds.floor()) * 1000.0).round() as i64);
+    format!("AU-413L6-SER-001.ROOT.{tag},\"2015-01-05 {:02}:{:02}:{:02}.{ms:03}\",{value},1\n", s / 3600, (s / 60) % 60, s % 60)
+}
+
+/// Every second from `from` to `to` [s] for heave, pitch, load cell 1 and surge.
+fn steady(from: usize, to: usize) -> String {
+    (from..to)
+        .map(|i| {
+            let t = i as f64;
+            logged("PHOCT.Heave", t, 0.01 * (i % 7) as f64) + &logged("PHOCT.Pitch", t + 0.001, 0.5) + &logged("SHS.LoadCell1", t + 0.002, 45.0) + &logged("PHOCT.Surge", t + 0.003, 0.02)
+        })
+        .collect()
+}
+
+fn read(text: &str) -> Result<hangoff::logger::LoggerData, LoggerError> {
+    read_logger(Cursor::new(text.to_string()), Path::new("x.csv"), &map(), &ReadOptions::default())
+}
+
+#[test]
+fn a_clock_that_steps_back_a_year_out_of_range_and_an_overflowing_value_are_refused_at_their_line() {
+    // A clock stepping back half an hour (a time-zone change): the two passes would be
+    // merged into one and half of the record lost; lines a second out of order are sorted.
+    let text = steady(0, 1800) + &logged("PHOCT.Heave", 0.5, 0.02);
+    let e = read(&text).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:7201: malformed line: channel `heave` at 2015-01-05 00:00:00.500 is 1798.5 s before its previous sample (line 7197, 2015-01-05 00:29:59.000): the logger's clock stepped back"), "{e}");
+    // Years the stamp cannot hold (they used to wrap around to 1816).
+    let e = read(&(steady(0, 2) + "AU-413L6-SER-001.ROOT.PHOCT.Heave,\"9999-12-31 23:59:59.999\",0.031,1\n")).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:9: malformed line: time stamp `9999-12-31 23:59:59.999`: the year 9999 is outside 1900-2200"), "{e}");
+    // A value that the unit conversion takes beyond any number (1e306 t in N).
+    let e = read(&(steady(0, 2) + &logged("SHS.LoadCell1", 3.0, 1e306))).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:9: malformed line: value `") && e.ends_with("` of channel `load_cell_1` is beyond any number in N (its unit, scale and offset)"), "{e}");
+    // A byte-order mark at the start of a later line (exports concatenated) is not part of
+    // the tag: the sample is read, not dropped as an unmapped channel.
+    let d = read(&(steady(0, 2) + "\u{feff}" + &logged("PHOCT.Heave", 3.0, 0.5))).unwrap();
+    assert_eq!(d.channel("heave").unwrap().samples.len(), 3);
+}
+
+#[test]
+fn channels_that_start_late_stop_early_or_read_what_no_hang_off_can_are_pointed_out() {
+    // Heave stops at 600 s of an hour: held for the last 50 minutes.
+    let text: String = steady(0, 3600).lines().filter(|l| {
+        let minute: usize = l.split('"').nth(1).map(|t| t[14..16].parse().unwrap()).unwrap();
+        !(l.contains("Heave") && minute >= 10)
+    }).map(|l| format!("{l}\n")).collect();
+    let note = read(&text).unwrap().note().unwrap();
+    assert!(note.contains("channel `heave` has no sample in the record's last 3000 s, after 2015-01-05 00:09:59.000: the resampling holds its last value to the end"), "{note}");
+    // Pitch starts at 300 s: the others' first 300 s are left out.
+    let text: String = steady(0, 900).lines().filter(|l| {
+        let t = l.split('"').nth(1).unwrap();
+        !(l.contains("Pitch") && &t[11..19] < "00:05:00")
+    }).map(|l| format!("{l}\n")).collect();
+    let note = read(&text).unwrap().note().unwrap();
+    assert!(note.contains("channel `pitch` starts 300 s after the first sample, at 2015-01-05 00:05:00.001: the record starts there"), "{note}");
+    // A load cell that pushes, a pitch mapped in degrees but logged in another unit, and
+    // samples left out for their status.
+    let text = steady(0, 30).replace(",45,1\n", ",-46.1,1\n").replace(",0.5,1\n", ",25,1\n") + &logged("PHOCT.Heave", 31.0, 0.1).replace(",1\n", ",0\n");
+    let note = read(&text).unwrap().note().unwrap();
+    assert!(note.contains("load cell `load_cell_1` reads below zero in 30 of 30 samples (down to -452.1 kN): a rope cannot push"), "{note}");
+    assert!(note.contains("pitch channel `pitch` reaches 25.0 degrees, beyond any pipelay operation"), "{note}");
+    assert!(note.contains("1 samples of channel `heave` were left out for their status flag"), "{note}");
+    assert_eq!(read(&steady(0, 30)).unwrap().note(), None, "a clean record has nothing to say");
+}
+
+#[test]
+fn when_every_line_was_skipped_the_missing_channels_say_so() {
+    let text = steady(0, 3).replace("\"2015", "\"2O15");
+    let e = read_logger(Cursor::new(text), Path::new("x.csv"), &map(), &ReadOptions { skip_malformed: true, ..ReadOptions::default() }).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv (skipped 12 malformed lines (first x.csv:1: time stamp `2O15-01-05 00:00:00.000`"), "{e}");
+    assert!(e.contains("mapped channel `heave` (tag `AU-413L6-SER-001.ROOT.PHOCT.Heave`) never appears"), "{e}");
 }

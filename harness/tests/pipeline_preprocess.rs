@@ -160,3 +160,15 @@ fn a_record_shorter_than_one_filter_period_is_refused() {
     let err = format!("{:#}", preprocess(&data, &PreprocessOptions::default()).unwrap_err());
     assert!(err.contains("filtering surge") && err.to_lowercase().contains("short"), "{err}");
 }
+
+#[test]
+fn an_optional_load_cell_the_export_lacks_is_left_out_and_said() {
+    // A map for a vessel whose fifth load cell is only sometimes logged (`required = false`).
+    let map = MAP.to_string() + "\n[[channel]]\nname = \"load_cell_5\"\nrole = \"load_cell\"\ntag = \"SHIP.LC5\"\nunit = \"t\"\nrequired = false\n";
+    let map = ChannelMap::from_toml_str(&map, std::path::Path::new("map.toml")).unwrap();
+    let data = read_logger(logger_text().as_bytes(), std::path::Path::new("log.csv"), &map, &ReadOptions::default()).unwrap();
+    let note = data.note().unwrap_or_default();
+    assert!(note.contains("optional channel `load_cell_5` (tag `SHIP.LC5`) never appears and is left out"), "{note}");
+    let record = preprocess(&data, &PreprocessOptions::default()).unwrap();
+    assert_eq!(record.measured.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["load_cell_1"]);
+}

@@ -56,6 +56,9 @@ pub struct Sample {
     pub value: f64,
     /// The logger's status flag as logged.
     pub status: i64,
+    /// Where it was read: the index into [`ReadStats::files`] and the 1-based line.
+    #[serde(skip)]
+    pub at: (usize, usize),
 }
 
 /// A channel read from the logger.
@@ -142,6 +145,11 @@ impl ReadStats {
 /// misdated line, which the resampling would fill with the last value without a word.
 pub const LONG_GAP_S: f64 = 60.0;
 
+/// The largest pitch a pipelay vessel's record can plausibly hold [deg]; beyond it the
+/// channel's unit or scale is wrong (a pitch logged in degrees and mapped as radians reads
+/// 57 times too large).
+pub const PLAUSIBLE_PITCH_DEG: f64 = 15.0;
+
 /// The channels read from one or more logger files.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoggerData {
@@ -155,17 +163,52 @@ pub struct LoggerData {
 }
 
 impl LoggerData {
-    /// What a user should be told about the record read: [`ReadStats::note`], and each
-    /// channel's longest time without a sample when it is longer than [`LONG_GAP_S`].
-    /// `None` when there is nothing to say.
+    /// What a user should be told about the record read: [`ReadStats::note`]; each
+    /// channel's longest time without a sample when it is longer than [`LONG_GAP_S`], also
+    /// at the record's start and end (a channel that starts late cuts every channel's start,
+    /// one that stops early is held to the end); samples left out for their status; and
+    /// values no hang-off can have (a load cell below zero, a pitch beyond
+    /// [`PLAUSIBLE_PITCH_DEG`]), which point at a channel's unit, scale or offset. `None`
+    /// when there is nothing to say.
     pub fn note(&self) -> Option<String> {
         let mut parts: Vec<String> = self.stats.note().into_iter().collect();
-        for ch in &self.channels {
+        for ch in self.channels.iter().filter(|c| c.samples.is_empty()) {
+            parts.push(format!("optional channel `{}` (tag `{}`) never appears and is left out", ch.spec.name, ch.spec.tag));
+        }
+        let with_samples = || self.channels.iter().filter(|c| !c.samples.is_empty());
+        let start = with_samples().filter_map(|c| c.samples.first().map(|s| s.time)).max();
+        let end = with_samples().filter_map(|c| c.samples.last().map(|s| s.time)).max();
+        for ch in with_samples() {
+            let (first, last) = (ch.samples[0], ch.samples[ch.samples.len() - 1]);
+            let late = first.time.seconds_since(self.origin);
+            if late > LONG_GAP_S && Some(first.time) == start {
+                parts.push(format!("channel `{}` starts {late:.0} s after the first sample, at {}: the record starts there, and the other channels' first {late:.0} s are left out", ch.spec.name, first.time));
+            }
             // The first of the longest gaps.
             let longest = ch.samples.windows(2).map(|w| (w[1].time.seconds_since(w[0].time), w[0].time, w[1].time)).reduce(|a, b| if b.0 > a.0 { b } else { a });
             if let Some((gap, from, to)) = longest.filter(|g| g.0 > LONG_GAP_S) {
                 parts.push(format!("channel `{}` has no sample for {gap:.0} s, from {from} to {to}: the resampling holds its last value over that time (a stopped logger or a misdated line?)", ch.spec.name));
             }
+            if let Some(end) = end {
+                let early = end.seconds_since(last.time);
+                if early > LONG_GAP_S {
+                    parts.push(format!("channel `{}` has no sample in the record's last {early:.0} s, after {}: the resampling holds its last value to the end (a stopped logger or a misdated line?)", ch.spec.name, last.time));
+                }
+            }
+            if ch.rejected_status > 0 {
+                parts.push(format!("{} samples of channel `{}` were left out for their status flag", ch.rejected_status, ch.spec.name));
+            }
+            let implausible = match ch.spec.role {
+                Role::LoadCell => ch.samples.iter().filter(|s| s.value < 0.0).map(|s| s.value).reduce(f64::min).map(|v| {
+                    let n = ch.samples.iter().filter(|s| s.value < 0.0).count();
+                    format!("load cell `{}` reads below zero in {n} of {} samples (down to {:.1} kN): a rope cannot push; check the channel's unit, scale and offset", ch.spec.name, ch.samples.len(), v / 1e3)
+                }),
+                Role::Pitch => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| v.to_degrees() > PLAUSIBLE_PITCH_DEG).map(|v| {
+                    format!("pitch channel `{}` reaches {:.1} degrees, beyond any pipelay operation: check the channel's unit (degrees or radians) and scale", ch.spec.name, v.to_degrees())
+                }),
+                _ => None,
+            };
+            parts.extend(implausible);
         }
         (!parts.is_empty()).then(|| parts.join("; "))
     }
@@ -352,8 +395,9 @@ impl<'m> Reader<'m> {
             }
             let outcome = match std::str::from_utf8(&buf) {
                 Ok(text) => {
-                    // A byte-order mark may precede the first line of an export.
-                    let text = if line_no == 1 { text.trim_start_matches('\u{feff}') } else { text };
+                    // A byte-order mark may precede the first line of an export, and of each
+                    // export concatenated after it.
+                    let text = text.trim_start_matches('\u{feff}');
                     let text = text.trim_end_matches(['\n', '\r']);
                     if text.trim().is_empty() {
                         self.stats.blank_lines += 1;
@@ -415,10 +459,23 @@ impl<'m> Reader<'m> {
             }
         }
         let value = channel.spec.to_si(raw);
+        if !value.is_finite() {
+            return Err(format!("value `{raw_value}` of channel `{}` is beyond any number in {} (its unit, scale and offset)", channel.spec.name, channel.si_unit));
+        }
         if let Some(last) = channel.samples.last() {
             // The same stamp logged twice with two values: which one holds is unknown.
             if last.time == time && last.value != value {
                 return Err(format!("channel `{}` already has a sample at {time} with another value (line {}): two values for one instant", channel.spec.name, channel.last_line));
+            }
+            // Lines a little out of order are put in order; a stamp far before its
+            // channel's previous one is a clock that stepped back (a time-zone or daylight-
+            // saving change, a resynchronisation), whose two passes cannot be merged.
+            let back = last.time.seconds_since(time);
+            if back > LONG_GAP_S {
+                return Err(format!(
+                    "channel `{}` at {time} is {back:.1} s before its previous sample (line {}, {}): the logger's clock stepped back; split the export there",
+                    channel.spec.name, channel.last_line, last.time
+                ));
             }
             if last.time > time {
                 self.stats.out_of_order += 1;
@@ -428,7 +485,8 @@ impl<'m> Reader<'m> {
             }
         }
         channel.last_line = line_no;
-        channel.samples.push(Sample { time, value, status });
+        let file = self.stats.files.len() - 1;
+        channel.samples.push(Sample { time, value, status, at: (file, line_no) });
         self.stats.samples += 1;
         Ok(())
     }
@@ -441,14 +499,25 @@ impl<'m> Reader<'m> {
             .map(|c| MissingChannel { name: c.spec.name.clone(), tag: c.spec.tag.clone(), rejected_status: c.rejected_status })
             .collect();
         if !missing.is_empty() {
-            return Err(LoggerError::MissingChannels { files: files.to_string(), missing });
+            // When lines were skipped as malformed, that is likely why.
+            let files = match self.stats.note() {
+                Some(note) if self.stats.skipped_malformed > 0 => format!("{files} ({note})"),
+                _ => files.to_string(),
+            };
+            return Err(LoggerError::MissingChannels { files, missing });
         }
         if self.stats.out_of_order > 0 {
             for c in &mut self.channels {
                 c.samples.sort_by_key(|s| s.time);
                 // Out of order, a stamp logged twice need not have come on adjacent lines.
                 if let Some(w) = c.samples.windows(2).find(|w| w[0].time == w[1].time && w[0].value != w[1].value) {
-                    return Err(LoggerError::Conflict { files: files.to_string(), channel: c.spec.name.clone(), time: w[0].time.to_string(), values: (w[0].value, w[1].value) });
+                    let at = |s: &Sample| format!("{}:{}", self.stats.files[s.at.0].display(), s.at.1);
+                    return Err(LoggerError::Conflict {
+                        files: format!("{} and {}", at(&w[0]), at(&w[1])),
+                        channel: c.spec.name.clone(),
+                        time: w[0].time.to_string(),
+                        values: (w[0].value, w[1].value),
+                    });
                 }
             }
         }

@@ -45,6 +45,11 @@ impl Timestamp {
             }
         };
         let (year, month, day) = (num(0..4)?, num(5..7)?, num(8..10)?);
+        // Nanoseconds in an i64 reach from 1677 to 2262; a logger's clock is well inside
+        // this, and a year outside it is a typo (it would wrap around without it).
+        if !(1900..=2200).contains(&year) {
+            return Err(format!("time stamp `{s}`: the year {year} is outside 1900-2200 (a typo?)"));
+        }
         let (hour, minute, second) = (num(11..13)?, num(14..16)?, num(17..19)?);
         if !(1..=12).contains(&month) || day < 1 || day > days_in_month(year, month) {
             return Err(format!("time stamp `{s}` has no such date"));

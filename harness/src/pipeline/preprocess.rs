@@ -89,7 +89,11 @@ pub fn preprocess(data: &LoggerData, options: &PreprocessOptions) -> Result<Moti
         if !is_force {
             continue;
         }
-        let mut t = resampled.trace(&ch.spec.name).with_context(|| format!("channel '{}' has no samples", ch.spec.name))?.clone();
+        // An optional channel the export does not have (the reader refuses a required one).
+        let Some(t) = resampled.trace(&ch.spec.name).filter(|_| !ch.samples.is_empty()) else {
+            continue;
+        };
+        let mut t = t.clone();
         if options.upsample > 1 {
             t = upsample(&t, options.upsample, Interpolation::CubicSpline)?;
         }
