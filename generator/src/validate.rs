@@ -106,19 +106,42 @@ mod si {
     pub const ACCELERATION: &str = "m/s2";
 }
 
-/// Units compared as spelled without separators: `N.m.s/rad`, `N m s/rad` and `N*m*s/rad`
-/// are one unit, as are `m/s2` and `m/s^2`; `-` and `1` (or nothing) mean dimensionless,
-/// and `Pa` is `N/m2`.
+/// Units compared as spelled without separators or brackets: `N.m.s/rad`, `N m s/rad`,
+/// `N·m·s/rad` and `[N*m*s/rad]` are one unit, as are `m/s2`, `m/s^2` and `m/s²`. A few
+/// equal units written otherwise count as one: `-`, `1` or nothing (dimensionless), `Pa`
+/// and `N/m2`, `s^-1` and `1/s`, `N.m.s` and `kg.m2/s` for `N.m.s/rad` (a radian is
+/// dimensionless). Nothing else is converted: `kN` is not `N`.
 pub fn same_unit(a: &str, b: &str) -> bool {
-    fn norm(u: &str) -> String {
-        let s: String = u.chars().filter(|c| !matches!(c, ' ' | '.' | '*' | '^' | '\u{b7}')).collect();
-        match s.as_str() {
-            "" | "-" => "1".to_string(),
-            "Pa" => "N/m2".to_string(),
-            _ => s.replace('\u{b2}', "2"),
-        }
+    fn canonical(u: &str) -> String {
+        let s: String = u
+            .trim()
+            .trim_start_matches('[')
+            .trim_end_matches(']')
+            .chars()
+            .filter(|c| !matches!(c, ' ' | '.' | '*' | '^' | '\u{b7}' | '\u{22c5}'))
+            .map(|c| match c {
+                '\u{b9}' => '1',
+                '\u{b2}' => '2',
+                '\u{b3}' => '3',
+                '\u{207b}' => '-',
+                c => c,
+            })
+            .collect();
+        let same = match s.as_str() {
+            "" | "-" => "1",
+            "Pa" => "N/m2",
+            "s-1" | "/s" => "1/s",
+            "ms-2" => "m/s2",
+            "ms-1" => "m/s",
+            "rads-1" => "rad/s",
+            "rads-2" => "rad/s2",
+            "Nms" | "kgm2/s" | "kgm2/s/rad" | "Nm/(rad/s)" => "Nms/rad",
+            "kg/s2" => "N/m",
+            other => other,
+        };
+        same.to_string()
     }
-    norm(a) == norm(b)
+    canonical(a) == canonical(b)
 }
 
 /// A parameter given with a unit must be in the SI unit of the field using it.
@@ -126,9 +149,10 @@ fn check_unit(p: &model::Parameter, field: &str, unit: &str) -> Result<(), Inval
     if p.unit.trim().is_empty() || same_unit(&p.unit, unit) {
         return Ok(());
     }
+    let si = if unit == si::FRACTION { "1 (a plain number)" } else { unit };
     Err(Invalid::new(
         format!("parameters.{}", p.name),
-        format!("its unit is '{}', but {field} takes {unit}: give the value in {unit} (the model uses SI units and converts nothing)", p.unit),
+        format!("its unit is '{}', but {field} takes {si}: give the value in {si} (the model uses SI units and converts nothing)", p.unit),
     ))
 }
 
@@ -160,13 +184,19 @@ pub fn expand_ids(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
     if ids.is_empty() {
         return Err(Invalid::new(field, "no sheave ids given"));
     }
+    Ok(ids)
+}
+
+/// [`expand_ids`] that may be empty (the second half of an alternating run of one sheave).
+fn expand_id_list(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
+    let ids = expand_id_ranges(spec, field)?;
     if ids.contains(&0) {
         return Err(Invalid::new(field, "sheave ids start at 1"));
     }
     Ok(ids)
 }
 
-fn expand_id_list(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
+fn expand_id_ranges(spec: &IdListSpec, field: &str) -> Result<Vec<u32>, Invalid> {
     let too_many = |n: usize| Invalid::new(field, format!("{n} sheave ids: a model has at most {MAX_SHEAVES} (a typo in a range?)"));
     match spec {
         IdListSpec::List(v) if v.len() > MAX_SHEAVES => Err(too_many(v.len())),
@@ -208,7 +238,7 @@ fn expand_path(spec: &SheavePathSpec, field: &str) -> Result<Vec<u32>, Invalid> 
         SheavePathSpec::List(v) => Ok(v.clone()),
         SheavePathSpec::Alternate(alt) => {
             let a = expand_ids(&alt.alternate[0], &format!("{field}.alternate[0]"))?;
-            let b = expand_ids(&alt.alternate[1], &format!("{field}.alternate[1]"))?;
+            let b = expand_id_list(&alt.alternate[1], &format!("{field}.alternate[1]"))?;
             if a.len() != b.len() && a.len() != b.len() + 1 {
                 return Err(Invalid::new(
                     field,
@@ -438,6 +468,12 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             return Err(Invalid::new(format!("{field}.name"), format!("'{}' is also the name of sheave_blocks[{j}]", blk.name)));
         }
         let ids = expand_ids(&blk.sheaves, &format!("{field}.sheaves"))?;
+        if block_of.len() + ids.len() > MAX_SHEAVES {
+            return Err(Invalid::new(
+                format!("{field}.sheaves"),
+                format!("{} sheaves with the blocks before it: a model has at most {MAX_SHEAVES} (a typo in a range?)", block_of.len() + ids.len()),
+            ));
+        }
         let mass = match &blk.mass {
             Some(m) => Some(b.value(m, &format!("{field}.mass"), ParameterKind::Positive, si::MASS)?),
             None => None,

@@ -140,6 +140,18 @@ fn sheave_ids_are_positive_few_enough_and_written_plainly() {
     // A typo in a range is refused at once (it used to build a model of 440 000 sheaves).
     let m = message("sheaves = [1, 3]", "sheaves = \"1-440000\"");
     assert_mentions(&m, &["sheave_blocks[0].sheaves", "440000 sheave ids: a model has at most 10000"]);
+    // The limit is the model's: two blocks of 6000 sheaves are too many together.
+    let text = SMALL.replace("sheaves = [1, 3]", "sheaves = \"1, 3, 10-6007\"").replace("sheaves = [2]", "sheaves = \"2, 7000-12998\"");
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["sheave_blocks[1].sheaves", "12000 sheaves with the blocks before it: a model has at most 10000"]);
+    // One sheave in an alternating run: the second list may be empty. The cable then runs
+    // from the winch over the bottom sheave to the dead end, without the top block.
+    let top = "[[sheave_blocks]]\nname = \"top\"\ncarrier = \"ship\"\npoint = \"C\"\nsheaves = [1, 3]\nradius = 0.5\nmass = \"ms\"\n\n";
+    assert!(SMALL.contains(top));
+    let one = SMALL.replace(top, "").replace("alternate = [[1, 3], [2]]", "alternate = [[2], []]").replace("[\"k3\", \"k2\", \"k2\", \"k1\"]", "[\"k3\", \"k1\"]").replace("k2 = { value = 1.0e6, unit = \"N/m\" }\n", "");
+    if let Err(e) = Reeving::from_str(&one, Path::new("one.toml"), one.as_bytes()) {
+        panic!("an alternating run of one sheave is valid: {e}");
+    }
     let m = message("sheaves = [2]", "sheaves = [0]");
     assert_mentions(&m, &["sheave_blocks[1].sheaves", "sheave ids start at 1"]);
     let m = message("sheaves = [2]", "sheaves = []");
@@ -173,6 +185,14 @@ fn a_parameter_is_in_the_si_unit_of_its_use_and_is_one_quantity() {
     assert_mentions(&m, &["parameters.g", "its unit is 'kg', but gravity takes m/s2"]);
     // Spellings of one unit are one unit.
     assert!(load_with("g = 9.81", "g = { value = 9.81, unit = \"m/s^2\" }").is_ok());
+    assert!(load_with("g = 9.81", "g = { value = 9.81, unit = \"m s^-2\" }").is_ok());
+    use hangoff_generator::validate::same_unit;
+    for (a, b) in [("[-]", "1"), ("-", "1"), ("", "1"), ("N.m.s", "N.m.s/rad"), ("kg.m2/s", "N.m.s/rad"), ("N\u{22c5}m\u{22c5}s/rad", "N.m.s/rad"), ("kg m\u{b2}", "kg.m2"), ("s^-1", "1/s"), ("s\u{207b}\u{b9}", "1/s"), ("Pa", "N/m2"), ("[N/m]", "N/m")] {
+        assert!(same_unit(a, b), "'{a}' is '{b}'");
+    }
+    for (a, b) in [("kN", "N"), ("t", "kg"), ("deg", "rad"), ("mm", "m"), ("N/m2", "N/m"), ("%", "1")] {
+        assert!(!same_unit(a, b), "'{a}' is not '{b}'");
+    }
     assert!(load_with("k1 = { value = 3.0e6, unit = \"N/m\" }", "k1 = { value = 3.0e6, unit = \" N / m \" }").is_ok());
     // A parameter without a unit serving as a mass and as a stiffness (its value passed
     // both checks: positive) is refused.

@@ -114,13 +114,15 @@ impl Rows {
     }
 }
 
-/// A header field `name [unit]` split into its name and unit; `name` alone has none.
-fn split_unit(field: &str) -> (String, Option<String>) {
-    if let Some(open) = field.strip_suffix(']').and_then(|f| f.rfind('[').map(|i| (f, i))) {
-        let (f, i) = open;
-        let name = f[..i].trim();
-        if !name.is_empty() {
-            return (name.to_string(), Some(f[i + 1..].trim().to_string()));
+/// A header field `name [unit]` split into its name and unit; `name` alone has none. The
+/// space before `[` is what marks a unit: `u[1]` (an FMI array element) is a name.
+pub(crate) fn split_unit(field: &str) -> (String, Option<String>) {
+    if let Some(f) = field.strip_suffix(']') {
+        if let Some(i) = f.rfind(" [") {
+            let name = f[..i].trim();
+            if !name.is_empty() && !f[i + 2..].contains('[') {
+                return (name.to_string(), Some(f[i + 2..].trim().to_string()));
+            }
         }
     }
     (field.to_string(), None)
@@ -151,7 +153,10 @@ impl<'a> LineCounter<'a> {
             // Not expected (records come in order); counted afresh rather than wrong.
             (self.byte, self.line) = (0, 1);
         }
-        self.line += self.text[self.byte..byte].iter().filter(|&&b| b == b'\n').count() as u64;
+        // A line ends at `\n`, at `\r\n`, or at a lone `\r` (old Mac files).
+        let span = &self.text[self.byte..byte];
+        let ends = span.iter().enumerate().filter(|&(i, &b)| b == b'\n' || (b == b'\r' && span.get(i + 1) != Some(&b'\n'))).count();
+        self.line += ends as u64;
         self.byte = byte;
         self.line
     }
@@ -238,8 +243,11 @@ impl TimeTable {
         // write.
         let mut text = Vec::new();
         reader.read_to_end(&mut text).map_err(|e| table_error(String::new(), format!("cannot read: {e}")))?;
+        // A spreadsheet's byte-order mark is not part of the first column's name.
+        let body = text.strip_prefix("\u{feff}".as_bytes()).unwrap_or(&text);
+        let skipped = text.len() - body.len();
         let lines_before = std::cell::RefCell::new(LineCounter::new(&text));
-        let line_of = |p: &csv::Position| lines_before.borrow_mut().line_at(p.byte());
+        let line_of = |p: &csv::Position| lines_before.borrow_mut().line_at(p.byte() + skipped as u64);
         let csv_error = |e: csv::Error| {
             let place = e.position().map(|p| format!(", line {}", line_of(p))).unwrap_or_default();
             let message = match e.kind() {
@@ -248,7 +256,7 @@ impl TimeTable {
             };
             table_error(place, message)
         };
-        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_slice());
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(body);
         let header = reader.headers().map_err(csv_error)?.clone();
         let mut fields = header.iter().map(split_unit);
         match fields.next() {
@@ -321,6 +329,12 @@ impl TimeTable {
     /// The values of column `name` (one per time), or None if there is no such column.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice())
+    }
+
+    /// Where row `row` (0-based) came from, for messages: "line 7" of a CSV file (counted
+    /// as an editor counts them), or "row 6" of an in-memory table.
+    pub fn row_name(&self, row: usize) -> String {
+        self.rows.place(row, None).trim_start_matches(", ").to_string()
     }
 
     /// The unit column `name`'s header gave (`heave [m]`), if any.
@@ -915,9 +929,13 @@ mod tests {
         assert_eq!(e, "m.csv, line 1, column 'pitch': is in 'deg'; it must be in rad (nothing is converted)");
         let e = InputTable::from_csv_reader("time [ms],u\n0,1\n".as_bytes(), "m.csv").unwrap_err().to_string();
         assert_eq!(e, "m.csv, line 1, column 'time': time is in 'ms'; it must be in seconds ('time' or 'time [s]')");
-        // Brackets that are not a trailing unit stay in the name.
+        // Brackets that are not a unit after a space stay in the name (FMI array elements).
         assert_eq!(split_unit("a[1]b"), ("a[1]b".to_string(), None));
+        assert_eq!(split_unit("u[1]"), ("u[1]".to_string(), None));
+        assert_eq!(split_unit("force[1] [N]"), ("force[1]".to_string(), Some("N".to_string())));
         assert_eq!(split_unit("[N]"), ("[N]".to_string(), None));
+        let t = InputTable::from_csv_reader("time,force[1],force[2]\n0,1,2\n".as_bytes(), "a.csv").unwrap();
+        assert_eq!(t.names(), ["force[1]", "force[2]"]);
         assert_eq!(split_unit("load_cell_1 [ N ]"), ("load_cell_1".to_string(), Some("N".to_string())));
     }
 
@@ -931,6 +949,7 @@ mod tests {
         // The reader's own errors, and the checks after reading.
         assert_eq!(error("time,u\r\n0,1\r\n1,2\r\n3,0,5\r\n"), "m.csv, line 4: 3 fields where the header has 2");
         assert!(error("time,u\r\n0,1\r\n1,2\r\n1,3\r\n").starts_with("m.csv, line 4, column 'time'"));
+        assert_eq!(error("time,u\r0,1\r1,2\r2,abc\r"), "m.csv, line 4, column 'u': 'abc' is not a number");
     }
 
     #[test]

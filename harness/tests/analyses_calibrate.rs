@@ -68,6 +68,7 @@ fn calibration_recovers_known_factors() {
             skip_s: 60.0,
             optimiser: NelderMeadOptions { max_evaluations: 300, ..NelderMeadOptions::default() },
             hold: InputHold::BandLimited,
+            review: Default::default(),
         };
         let r = calibrate(&setup, &rec, &items, &options).unwrap();
         assert!(r.converged, "{objective:?}: {}", r.message);
@@ -97,7 +98,7 @@ fn group_fit_and_a_fit_against_a_bound() {
     let rec0 = MeasuredRecord { motions, output: "load_cell_2".into(), measured: vec![] };
     let measured = predict(&setup, &truth, &rec0, InputHold::BandLimited).unwrap();
     let rec = MeasuredRecord { measured, ..rec0 };
-    let options = CalibrationOptions { objective: Objective::Rms, skip_s: 30.0, optimiser: NelderMeadOptions::default(), hold: InputHold::BandLimited };
+    let options = CalibrationOptions { objective: Objective::Rms, skip_s: 30.0, optimiser: NelderMeadOptions::default(), hold: InputHold::BandLimited, review: Default::default() };
     let items = parse_fit(&setup, "K3_*_scale", (0.1, 10.0)).unwrap();
     assert_eq!(items[0].names, vec!["K3_1", "K3_2", "K3_3", "K3_4"]);
     let r = calibrate(&setup, &rec, &items, &options).unwrap();

@@ -185,6 +185,7 @@ fn bad_inputs_are_named() {
     fails_with(&["sensitivity", &a, "m.csv", "--gamma", "2"], "give either a motion record or a sea state (--rao, --hs, --tp, --gamma, --spectrum), not both");
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--skip", "100"], "--skip applies to a motion record only, not to a sea state");
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--band", "none", "--hold", "linear"], "--band, --hold apply to a motion record only");
+    fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--skip", "0", "--hold", "band-limited"], "--skip, --hold apply to a motion record only");
     // A trace that is not uniformly sampled, and a missing column.
     let trace = write(dir.path(), "f.csv", "time,total_force\n0,1\n1,2\n2.5,1\n3,0\n");
     fails_with(&["uplift-trace", &trace, "--threshold", "0.001"], "samples are not uniformly spaced: time[2] - time[1] = 1.5 s");
@@ -265,18 +266,50 @@ fn every_analysis_refuses_a_model_it_cannot_describe_naming_the_file() {
     fails_with(&["matrices", &pushing], "pushing.toml: at the static equilibrium a rope segment would push");
 }
 
+/// Ten minutes of surge, heave and pitch as 9 s sines every 0.5 s, CSV rows after `time`,
+/// each followed by `extra(t, w)`.
+fn sine_rows(extra: impl Fn(f64, f64) -> String) -> String {
+    (0..1200)
+        .map(|i| {
+            let (t, w) = (i as f64 * 0.5, 2.0 * std::f64::consts::PI / 9.0);
+            format!("{t},{},{},{}{}\n", 0.3 * (w * t).sin(), 0.8 * (w * t + 0.4).sin(), 0.01 * (w * t + 1.1).sin(), extra(t, w))
+        })
+        .collect()
+}
+
+/// `calibrate --peak-threshold` reaches the reviews before and after the fit (a load cell's
+/// peaks never rise the thesis's 190 kN above its mean).
+#[test]
+fn calibrate_reviews_with_the_peak_threshold_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = sine_rows(|t, w| format!(",{}", 4.6e5 + 2e4 * (w * t).sin()));
+    let data = write(dir.path(), "cell.csv", &format!("time,surge,heave,pitch,load_cell_1\n{rows}"));
+    let a = audacia();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["calibrate", a.as_str(), data.as_str(), "--set", "base", "--output", "load_cell_1", "--fit", "K2_scale", "--max-evaluations", "2", "--json"];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = hangoff(&args);
+        assert!(ok, "{err}");
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()
+    };
+    let default = run(&[]);
+    assert_eq!(default["review_before"]["options"]["peak_threshold_above_mean"], 190e3);
+    assert!(default["review_before"]["peak_amplitude_correlation"].get("not_computed").is_some(), "{}", default["review_before"]["peak_amplitude_correlation"]);
+    let given = run(&["--peak-threshold", "10"]);
+    for when in ["review_before", "review_after"] {
+        assert_eq!(given[when]["options"]["peak_threshold_above_mean"], 10e3);
+        // The measured crests, 20 kN above the mean, at t = 2.25 + 9 k s: 67 in 600 s.
+        assert_eq!(given[when]["peaks"]["measured"].as_u64(), Some(67), "{}", given[when]["peaks"]);
+    }
+}
+
 /// Headers may carry units, as `synth --truth` writes them (`heave [m]`): a file with the SI
 /// units gives the same results as without, and one in other units is refused, naming the
 /// column (nothing is converted: a pitch in degrees was read as radians).
 #[test]
 fn headers_with_units_are_read_and_other_units_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let rows: String = (0..1200)
-        .map(|i| {
-            let (t, w) = (i as f64 * 0.5, 2.0 * std::f64::consts::PI / 9.0);
-            format!("{t},{},{},{}\n", 0.3 * (w * t).sin(), 0.8 * (w * t + 0.4).sin(), 0.01 * (w * t + 1.1).sin())
-        })
-        .collect();
+    let rows = sine_rows(|_, _| String::new());
     let plain = write(dir.path(), "plain.csv", &format!("time,surge,heave,pitch\n{rows}"));
     let si = write(dir.path(), "si.csv", &format!("time [s],surge [m],heave [m],pitch [rad]\n{rows}"));
     let deg = write(dir.path(), "deg.csv", &format!("time [s],surge [m],heave [m],pitch [deg]\n{rows}"));

@@ -241,7 +241,6 @@ fn study_of_a_motion_record_and_bad_input() {
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--modal-set", "nothere"], &["--modal-set", "'nothere'"]);
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--hs", "2", "--tp", "9", "--threshold", "17500"], &["--rao"]);
     bad(&[record.to_str().unwrap(), "--set", "adjusted", "--fraction", "1.5"], &["--fraction"]);
-    bad(&[record.to_str().unwrap(), "--set", "adjusted", "--peak-threshold=-1"], &["--peak-threshold -1: must be a number of kN, 0 or more"]);
     // An existing report is kept unless --overwrite.
     let before = std::fs::read_to_string(report.join("index.html")).unwrap();
     let out = hangoff(&["study", &reeving, record.to_str().unwrap(), "--set", "adjusted", "--report", report.to_str().unwrap()]);

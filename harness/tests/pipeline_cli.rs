@@ -47,6 +47,15 @@ fn preprocess_finds_the_channel_map_beside_the_export_as_run_does() {
         assert!(matches!(source, InputSource::Motions(_)), "{name}: {source:?}");
         source.load(&Default::default()).unwrap();
     }
+    // A row left out of a motion record is named by its line as an editor counts it: here
+    // a blank line 4, and the sample after the gap (t = 6 s) on line 8.
+    let text = std::fs::read_to_string(dir.path().join("given.csv")).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.remove(6);
+    lines.insert(3, "");
+    std::fs::write(dir.path().join("gap.csv"), lines.join("\n") + "\n").unwrap();
+    let e = format!("{:#}", InputSource::detect(&dir.path().join("gap.csv"), None, false).unwrap().load(&Default::default()).unwrap_err());
+    assert!(e.contains("gap.csv: line 8: time step 2 s differs from the record's first, 1 s"), "{e}");
 }
 
 #[test]

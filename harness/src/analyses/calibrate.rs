@@ -169,6 +169,9 @@ pub struct CalibrationOptions {
     pub optimiser: NelderMeadOptions,
     /// How the motions are held between samples ([`InputHold`]).
     pub hold: InputHold,
+    /// The settings of the reviews before and after the fit (the peak threshold is the
+    /// output's: 190 kN suits the total force, not one load cell).
+    pub review: ReviewOptions,
 }
 
 /// A fitted factor and the parameter values it gives.
@@ -253,9 +256,8 @@ pub fn calibrate(setup: &ModelSetup, record: &MeasuredRecord, items: &[FitItem],
     let trace = |v: &[f64]| Trace::new(0.0, dt, v[skip..].to_vec());
     let p_before = predict(setup, &values_for(setup, items, &start), record, options.hold)?;
     let p_after = predict(setup, &values, record, options.hold)?;
-    let ro = ReviewOptions::default();
-    let review_before = review(&trace(&p_before), &trace(&record.measured), &ro)?;
-    let review_after = review(&trace(&p_after), &trace(&record.measured), &ro)?;
+    let review_before = review(&trace(&p_before), &trace(&record.measured), &options.review)?;
+    let review_after = review(&trace(&p_after), &trace(&record.measured), &options.review)?;
     let names = setup.parameter_names();
     let fitted = items
         .iter()

@@ -192,7 +192,9 @@ pub const MAX_STATIC_ROTATION_RAD: f64 = 0.35;
 pub fn check_static_equilibrium(model: &LinearModel, what: &str) -> Result<()> {
     let (q, tensions) = static_values(model, &model.segments)?;
     let min_tension = tensions.iter().copied().fold(f64::INFINITY, f64::min);
-    if min_tension < 0.0 {
+    let max_tension = tensions.iter().copied().fold(0.0, f64::max);
+    // A rope unloaded at rest comes out zero to rounding, of either sign.
+    if min_tension < -1e-9 * max_tension.max(1.0) {
         return Err(AnalysisError::Invalid(format!(
             "{what}: at the static equilibrium a rope segment would push with {:.2} kN (min_tension < 0), which a rope cannot: \
              check the points (the cables must hold the stinger up)",

@@ -280,6 +280,8 @@ pub enum AnalysesCommand {
         /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
+        #[command(flatten)]
+        review: ReviewArgs,
         #[arg(long)]
         json: bool,
     },
@@ -300,16 +302,17 @@ pub enum AnalysesCommand {
         /// Sheave id (default: the sheave next to the first load cell; Audacia: 6).
         #[arg(long)]
         sheave: Option<u32>,
-        /// Seconds of a motion record left out (start-up).
-        #[arg(long, default_value_t = 0.0)]
-        skip: f64,
+        /// Seconds of a motion record left out (start-up) [default: 0].
+        #[arg(long)]
+        skip: Option<f64>,
         /// How missing velocities/accelerations of a motion record are derived, as for
         /// `calibrate --band`.
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
-        #[arg(long, default_value = DEFAULT_HOLD)]
-        hold: String,
+        /// Input hold between samples of a motion record: `band-limited` (exact for
+        /// band-limited motions) or `linear` (as an FMU master) [default: band-limited].
+        #[arg(long)]
+        hold: Option<String>,
         #[arg(long)]
         json: bool,
     },
@@ -347,8 +350,6 @@ pub enum AnalysesCommand {
         filter: FilterArgs,
         #[command(flatten)]
         switching: SwitchingArgs,
-        #[command(flatten)]
-        review: ReviewArgs,
         /// Fraction by which the sensitivity reduces each parameter and motion.
         #[arg(long, default_value_t = 0.02)]
         fraction: f64,
@@ -869,7 +870,7 @@ impl AnalysesCommand {
                     println!("    Tp {tp:>6.2} s: {}", h.map_or("none on the grid".to_string(), |h| format!("{h:.3} m")));
                 }
             }
-            AnalysesCommand::Calibrate { reeving, data, set, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, json } => {
+            AnalysesCommand::Calibrate { reeving, data, set, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, review, json } => {
                 if max_evaluations == 0 {
                     bail!("--max-evaluations 0: the fit needs at least one evaluation");
                 }
@@ -886,12 +887,10 @@ impl AnalysesCommand {
                     None => vec![output.clone(), format!("measured_{output}")],
                 };
                 let unit = OutputSel::parse(&setup.model(), &output)?.unit();
-                for name in &candidates {
-                    table.column_in(name, unit)?;
-                }
                 let (measured, m) = candidates
                     .iter()
-                    .find_map(|name| table.column(name).map(|c| (name.clone(), c.to_vec())))
+                    .find_map(|name| table.column(name).map(|_| table.column_in(name, unit).map(|c| (name.clone(), c.expect("found").to_vec()))))
+                    .transpose()?
                     .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?;
                 let record = MeasuredRecord { motions, output: output.clone(), measured: m };
                 let options = CalibrationOptions {
@@ -899,6 +898,7 @@ impl AnalysesCommand {
                     skip_s: skip,
                     optimiser: NelderMeadOptions { max_evaluations, ..NelderMeadOptions::default() },
                     hold: InputHold::parse(&hold)?,
+                    review: review.options()?,
                 };
                 let r = calibrate(&setup, &record, &items, &options)?;
                 if json {
@@ -939,12 +939,12 @@ impl AnalysesCommand {
                     (Some(p), false) => {
                         let table = InputTable::read_csv(p)?;
                         record = MotionRecord::from_table(&table, derivatives_for(&table, band.as_deref())?)?;
-                        Excitation::Record { motions: &record, skip_s: skip, hold: InputHold::parse(&hold)? }
+                        Excitation::Record { motions: &record, skip_s: skip.unwrap_or(0.0), hold: InputHold::parse(hold.as_deref().unwrap_or(DEFAULT_HOLD))? }
                     }
                     (None, true) => {
                         // These shape a motion record; a sea state's spectrum has no start-up,
                         // derivatives or hold between samples.
-                        let record_only = [("--skip", skip != 0.0), ("--band", band.is_some()), ("--hold", hold != DEFAULT_HOLD)];
+                        let record_only = [("--skip", skip.is_some()), ("--band", band.is_some()), ("--hold", hold.is_some())];
                         let given: Vec<&str> = record_only.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect();
                         if !given.is_empty() {
                             let verb = if given.len() == 1 { "applies" } else { "apply" };
@@ -969,7 +969,7 @@ impl AnalysesCommand {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, review, fraction, skip, sea, threshold, duration, overwrite, png } => {
+            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
@@ -996,7 +996,9 @@ impl AnalysesCommand {
                         filter.check_for(&source, channels.as_deref(), skip_malformed)?;
                         source
                     },
-                    run: RunOptions { preprocess: filter.options()?, upsample: filter.upsample, switching, fmu, review: review.options()? },
+                    // The study's question 1 compares means, spreads and cross-covariances, not
+                    // the peak methods, so it takes no --peak-threshold.
+                    run: RunOptions { preprocess: filter.options()?, upsample: filter.upsample, switching, fmu, review: Default::default() },
                     fraction,
                     skip_s: skip,
                     sea,

@@ -273,10 +273,6 @@ fn workspace_file(rel: &str) -> PathBuf {
 
 /// One column of a CSV time table as a uniformly sampled trace.
 fn trace_of(table: &TimeTable, names: &[String], file: &Path) -> Result<Trace> {
-    // The reviewing methods compare forces in N (the peak threshold is given in kN).
-    for n in names {
-        table.column_in(n, "N")?;
-    }
     let name = names.iter().find(|n| table.column(n).is_some()).with_context(|| {
         format!("{}: no column {} (it has: {})", file.display(), names.join(" or "), table.names().join(", "))
     })?;
@@ -288,7 +284,8 @@ fn trace_of(table: &TimeTable, names: &[String], file: &Path) -> Result<Trace> {
     if t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
         bail!("{}: time is not uniformly sampled; resample it first", file.display());
     }
-    Ok(Trace::new(t[0], dt, table.column(name).expect("found").to_vec()))
+    // The reviewing methods compare forces in N (the peak threshold is given in kN).
+    Ok(Trace::new(t[0], dt, table.column_in(name, "N")?.expect("found").to_vec()))
 }
 
 impl PipelineCommand {

@@ -31,7 +31,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use clap::Subcommand;
-use hangoff_generator::Reeving;
 use hangoff_linear::{Integrator, Propagator};
 use nalgebra::DVector;
 use rand::rngs::Xoshiro256PlusPlus;
@@ -190,9 +189,8 @@ pub fn synthesize(cfg: &SynthConfig) -> anyhow::Result<SynthOutput> {
     let rao = RaoTable::load(&cfg.rao)?;
     let synthesis = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed: cfg.seed, components: cfg.components, ..Default::default() })?;
 
-    let reeving = Reeving::load(&cfg.reeving)?;
-    let set = reeving.set(cfg.set.as_deref())?;
-    let model = reeving.linear_model(set);
+    let setup = crate::analyses::ModelSetup::load(&cfg.reeving, cfg.set.as_deref())?;
+    let model = setup.model();
     let rows = model.outputs.clone();
     let names: Vec<String> = rows.iter().map(|r| r.name.clone()).collect();
     let load_cells: Vec<usize> = (0..names.len()).filter(|&i| names[i].starts_with("load_cell_")).collect();
@@ -240,7 +238,8 @@ pub fn synthesize(cfg: &SynthConfig) -> anyhow::Result<SynthOutput> {
     // A load cell cannot read a pull below zero: there the rope would go slack, which the
     // linear model does not know. Such a record would look like a logger's and not be one.
     for &k in &load_cells {
-        if let Some((i, &f)) = forces[k].iter().enumerate().filter(|(i, _)| grid_t0 + h * *i as f64 >= 0.0).min_by(|a, b| a.1.total_cmp(b.1)) {
+        let in_record = |i: usize| (0.0..=cfg.duration).contains(&(grid_t0 + h * i as f64));
+        if let Some((i, &f)) = forces[k].iter().enumerate().filter(|(i, _)| in_record(*i)).min_by(|a, b| a.1.total_cmp(b.1)) {
             if f < 0.0 {
                 bail!(
                     "{}: the linear model's {} falls to {:.1} kN at t = {:.2} s, a rope that pushes: in this sea state the \

@@ -92,19 +92,22 @@ impl MotionRecord {
         if time.len() < 2 {
             bail!("{}: a motion record needs at least two rows", path.display());
         }
-        let dt = (time[time.len() - 1] - time[0]) / (time.len() - 1) as f64;
+        // Each step against the first, so that a missing row is named where it is missing
+        // (against the mean step every step would differ a little).
+        let first = time[1] - time[0];
         for (i, w) in time.windows(2).enumerate() {
-            if ((w[1] - w[0]) - dt).abs() > 1e-6 * dt.max(1e-9) {
+            if ((w[1] - w[0]) - first).abs() > 1e-6 * first.max(1e-9) {
                 bail!(
-                    "{}: line {}: time step {} s differs from the record's uniform step {} s (resample it first: \
+                    "{}: {}: time step {} s differs from the record's first, {} s (resample it first: \
                      `hangoff preprocess`)",
                     path.display(),
-                    i + 3,
+                    table.row_name(i + 1),
                     w[1] - w[0],
-                    dt
+                    first
                 );
             }
         }
+        let dt = (time[time.len() - 1] - time[0]) / (time.len() - 1) as f64;
         let mut inputs = Vec::with_capacity(9);
         for (name, unit) in INPUT_NAMES.iter().zip(hangoff_linear::INPUT_UNITS) {
             let col = table
@@ -115,7 +118,8 @@ impl MotionRecord {
         let mut measured = Vec::new();
         for name in table.names() {
             if let Some(n) = name.strip_prefix(MEASURED) {
-                measured.push((n.to_string(), table.column(name).expect("listed").to_vec()));
+                // Measured channels are forces (load cells, the total) in N.
+                measured.push((n.to_string(), table.column_in(name, "N")?.expect("listed").to_vec()));
             } else if !INPUT_NAMES.contains(&name.as_str()) {
                 bail!("{}: unknown column '{name}' (expected the nine inputs and measured_<name> columns)", path.display());
             }

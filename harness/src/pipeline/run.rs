@@ -50,9 +50,10 @@ impl InputSource {
         let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
         let mut first = String::new();
         std::io::BufReader::new(file).read_line(&mut first).with_context(|| format!("{}: cannot read", path.display()))?;
-        // A motion record's header starts with its time column, with or without the unit.
-        let head = first.trim_start();
-        if head.starts_with("time,") || head.starts_with("time [") {
+        // A motion record's header starts with its time column, with or without its unit
+        // (and quoted or not), as the CSV reader takes it.
+        let field = first.trim_start_matches('\u{feff}').split(',').next().unwrap_or_default().trim().trim_matches('"');
+        if first.contains(',') && crate::master::split_unit(field).0 == "time" {
             return Ok(InputSource::Motions(path.to_path_buf()));
         }
         let channels = channel_map_for(path, channels)?;
