@@ -192,7 +192,7 @@ impl LoggerData {
             if let Some(end) = end {
                 let early = end.seconds_since(last.time);
                 if early > LONG_GAP_S {
-                    parts.push(format!("channel `{}` has no sample in the record's last {early:.0} s, after {}: the resampling holds its last value to the end (a stopped logger or a misdated line?)", ch.spec.name, last.time));
+                    parts.push(format!("channel `{}` has no sample in the record's last {early:.0} s, after {}: the resampling holds its last value to the end, or with --resample linear or cubic ends the record there (a stopped logger or a misdated line?)", ch.spec.name, last.time));
                 }
             }
             if ch.rejected_status > 0 {
