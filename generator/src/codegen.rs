@@ -156,6 +156,8 @@ fn kind_name(k: ParameterKind) -> String {
         ParameterKind::NonNegative => "NonNegative".into(),
         ParameterKind::Fraction => "Fraction".into(),
         ParameterKind::WaterLevel { hinge_z } => format!("WaterLevel {{ hinge_z: {} }}", float_lit(hinge_z)),
+        ParameterKind::FrictionCoefficient => "FrictionCoefficient".into(),
+        ParameterKind::BoreDiameter { sheave_diameter } => format!("BoreDiameter {{ sheave_diameter: {} }}", float_lit(sheave_diameter)),
     }
 }
 

@@ -783,12 +783,14 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         }))
         .chain(sheaves.iter().filter(|s| s.carrier == Carrier::Stinger).map(|s| s.position[1]))
         .fold(hinge[1], f64::min);
+    // The bearing sits inside the sheave: its bore is smaller than the smallest sheave.
+    let sheave_diameter = sheaves.iter().map(|s| 2.0 * s.radius).fold(f64::INFINITY, f64::min);
     let reserved = [
         (
             FRICTION_COEFFICIENT,
             friction.and_then(|f| f.coefficient).unwrap_or(hangoff_linear::DEFAULT_FRICTION_COEFFICIENT),
             "friction.coefficient",
-            ParameterKind::NonNegative,
+            ParameterKind::FrictionCoefficient,
             "1",
             "friction coefficient of the sheaves' double-row cylindrical roller bearings (thesis eq. 7.51)",
         ),
@@ -796,7 +798,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             BORE_DIAMETER,
             friction.and_then(|f| f.bore_diameter).unwrap_or(hangoff_linear::DEFAULT_BORE_DIAMETER),
             "friction.bore_diameter",
-            ParameterKind::NonNegative,
+            ParameterKind::BoreDiameter { sheave_diameter },
             "m",
             "bore diameter of the sheaves' bearings (thesis eq. 7.51)",
         ),

@@ -331,6 +331,11 @@ fn appended(extra: &str) -> String {
     }
 }
 
+fn appended_ok(extra: &str) -> bool {
+    let text = SMALL.to_string() + extra;
+    Reeving::from_str(&text, Path::new("ok.toml"), text.as_bytes()).map_err(|e| eprintln!("{e}")).is_ok()
+}
+
 #[test]
 fn negative_friction_constants() {
     let m = appended("\n[friction]\ncoefficient = -0.001\n");
@@ -341,6 +346,15 @@ fn negative_friction_constants() {
     assert_mentions(&m, &["unknown field `bore`"]);
     let m = appended("\n[sets.x]\nvalues = { friction_coefficient = -1.0 }\n");
     assert_mentions(&m, &["sets.x.values.friction_coefficient", "must not be negative"]);
+    // Values no bearing has: a coefficient of 50, and a bore wider than the paper's 1 m
+    // sheaves it sits in (in the file and in a set).
+    let m = appended("\n[friction]\ncoefficient = 50.0\n");
+    assert_mentions(&m, &["friction.coefficient", "50 must be below 1"]);
+    let m = appended("\n[friction]\nbore_diameter = 100.0\n");
+    assert_mentions(&m, &["friction.bore_diameter", "100 must be smaller than the sheaves"]);
+    let m = appended("\n[sets.x]\nvalues = { bore_diameter = 1.0 }\n");
+    assert_mentions(&m, &["sets.x.values.bore_diameter", "must be smaller than the sheaves"]);
+    assert!(appended_ok("\n[sets.x]\nvalues = { bore_diameter = 0.99, friction_coefficient = 0.5 }\n"));
 }
 
 #[test]

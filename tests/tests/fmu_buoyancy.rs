@@ -68,6 +68,8 @@ fn bad_friction_and_buoyancy_values_are_refused_at_exit_initialization() {
     for (name, value, why) in [
         ("friction_coefficient", -0.001, "must not be negative"),
         ("bore_diameter", -0.1, "must not be negative"),
+        ("friction_coefficient", 50.0, "must be below 1"),
+        ("bore_diameter", 100.0, "must be smaller than the sheaves"),
         ("water_density", -1.0, "must not be negative"),
         ("water_level", 5.0, "must lie below the stinger's hinge A"),
         ("water_level", 50.0, "must lie below the stinger's hinge A"),
