@@ -255,6 +255,9 @@ fn a_clock_that_steps_back_a_year_out_of_range_and_an_overflowing_value_are_refu
     // the tag: the sample is read, not dropped as an unmapped channel.
     let d = read(&(steady(0, 2) + "\u{feff}" + &logged("PHOCT.Heave", 3.0, 0.5))).unwrap();
     assert_eq!(d.channel("heave").unwrap().samples.len(), 3);
+    // A tab-separated export is named as such (it read as "a stray quote").
+    let e = read(&steady(0, 2).replace(',', "\t")).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:1: malformed line: the fields are separated by tabs; a logger export separates them by commas"), "{e}");
 }
 
 #[test]

@@ -430,6 +430,9 @@ impl<'m> Reader<'m> {
     /// Interprets one non-blank line (`line_no` of `path`); the error is the reason it is
     /// malformed.
     fn line(&mut self, text: &str, path: &Path, line_no: usize) -> Result<(), String> {
+        if text.contains('\t') && !text.contains(',') {
+            return Err("the fields are separated by tabs; a logger export separates them by commas (tag,\"time\",value,status)".into());
+        }
         let fields = split_fields(text)?;
         if fields.len() != 4 {
             return Err(format!("expected 4 comma-separated fields (tag, \"time\", value, status), found {}", fields.len()));
