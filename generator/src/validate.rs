@@ -821,7 +821,17 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     ];
     for (name, value, field, kind, unit, description) in reserved {
         if let Some(why) = kind.violation(value) {
-            return Err(Invalid::new(field, format!("{value} {why}")));
+            // A default the file never gave (Audacia's bore on a small vessel's sheaves)
+            // is named as such, with where to give the right value.
+            let given = match name {
+                FRICTION_COEFFICIENT => friction.and_then(|f| f.coefficient).is_some(),
+                BORE_DIAMETER => friction.and_then(|f| f.bore_diameter).is_some(),
+                WATER_LEVEL => water.and_then(|w| w.water_level).is_some(),
+                _ => water.and_then(|w| w.water_density).is_some(),
+            };
+            let (section, key) = field.split_once('.').unwrap_or(("", field));
+            let default = if given { String::new() } else { format!(" (the default; give `{key}` in [{section}])") };
+            return Err(Invalid::new(field, format!("{value}{default} {why}")));
         }
         b.parameters.push(model::Parameter { name: name.into(), value, unit: unit.into(), description: description.into(), kind });
         b.used.push(true);

@@ -355,6 +355,10 @@ fn negative_friction_constants() {
     let m = appended("\n[sets.x]\nvalues = { bore_diameter = 1.0 }\n");
     assert_mentions(&m, &["sets.x.values.bore_diameter", "must be smaller than the sheaves"]);
     assert!(appended_ok("\n[sets.x]\nvalues = { bore_diameter = 0.99, friction_coefficient = 0.5 }\n"));
+    // Sheaves of 0.2 m, smaller than the default bore (Audacia's): the message says where
+    // to give the right one.
+    let m = message("radius = 0.5\nmass = \"ms\"\n\n[[sheave_blocks]]", "radius = 0.1\nmass = \"ms\"\n\n[[sheave_blocks]]");
+    assert_mentions(&m, &["friction.bore_diameter", "0.25 (the default; give `bore_diameter` in [friction]) must be smaller than the sheaves"]);
 }
 
 #[test]

@@ -267,7 +267,8 @@ impl TimeTable {
             }
             Some(_) => {
                 let first = header.get(0).unwrap_or_default();
-                return Err(table_error(", line 1".to_string(), format!("the first column is '{first}'; it must be 'time'")));
+                let hint = if first.starts_with("time[") { " (a unit follows a space: 'time [s]')" } else { "" };
+                return Err(table_error(", line 1".to_string(), format!("the first column is '{first}'; it must be 'time'{hint}")));
             }
             None => return Err(table_error(String::new(), "the file is empty (it needs a header 'time,<input names...>')".to_string())),
         }
@@ -927,6 +928,8 @@ mod tests {
         assert_eq!(t.column_in("surge", "m").unwrap(), None);
         let e = t.column_in("pitch", "rad").unwrap_err().to_string();
         assert_eq!(e, "m.csv, line 1, column 'pitch': is in 'deg'; it must be in rad (nothing is converted)");
+        let e = InputTable::from_csv_reader("time[s],u\n0,1\n".as_bytes(), "m.csv").unwrap_err().to_string();
+        assert_eq!(e, "m.csv, line 1: the first column is 'time[s]'; it must be 'time' (a unit follows a space: 'time [s]')");
         let e = InputTable::from_csv_reader("time [ms],u\n0,1\n".as_bytes(), "m.csv").unwrap_err().to_string();
         assert_eq!(e, "m.csv, line 1, column 'time': time is in 'ms'; it must be in seconds ('time' or 'time [s]')");
         // Brackets that are not a unit after a space stay in the name (FMI array elements).

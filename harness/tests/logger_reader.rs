@@ -239,12 +239,19 @@ fn read(text: &str) -> Result<hangoff::logger::LoggerData, LoggerError> {
 }
 
 #[test]
-fn a_clock_that_steps_back_a_year_out_of_range_and_an_overflowing_value_are_refused_at_their_line() {
-    // A clock stepping back half an hour (a time-zone change): the two passes would be
-    // merged into one and half of the record lost; lines a second out of order are sorted.
+fn samples_far_out_of_order_are_pointed_out_and_a_year_out_of_range_and_an_overflowing_value_refused_at_their_line() {
+    // A sample half an hour before its channel's previous one: exports given out of order
+    // (right once sorted) or a clock that stepped back (two passes mixed): it is sorted
+    // and said, with where.
     let text = steady(0, 1800) + &logged("PHOCT.Heave", 0.5, 0.02);
-    let e = read(&text).unwrap_err().to_string();
-    assert!(e.starts_with("x.csv:7201: malformed line: channel `heave` at 2015-01-05 00:00:00.500 is 1798.5 s before its previous sample (line 7197, 2015-01-05 00:29:59.000): the logger's clock stepped back"), "{e}");
+    let note = read(&text).unwrap().note().unwrap();
+    assert!(note.contains("1 of them more than 60 s before it (first x.csv:7201, channel `heave` at 2015-01-05 00:00:00.500, 1798.5 s before its sample at 2015-01-05 00:29:59.000)"), "{note}");
+    assert!(note.contains("a logger clock that stepped back has two passes mixed now"), "{note}");
+    // The second half of an export before its first: every sample is kept, in order.
+    let (first, second) = (steady(0, 900), steady(900, 1800));
+    let d = read(&(second + &first)).unwrap();
+    assert_eq!(d.channel("heave").unwrap().samples.len(), 1800);
+    assert!(d.note().unwrap().contains("more than 60 s before it"));
     // Years the stamp cannot hold (they used to wrap around to 1816).
     let e = read(&(steady(0, 2) + "AU-413L6-SER-001.ROOT.PHOCT.Heave,\"9999-12-31 23:59:59.999\",0.031,1\n")).unwrap_err().to_string();
     assert!(e.starts_with("x.csv:9: malformed line: time stamp `9999-12-31 23:59:59.999`: the year 9999 is outside 1900-2200"), "{e}");

@@ -55,7 +55,13 @@ fn preprocess_finds_the_channel_map_beside_the_export_as_run_does() {
     lines.insert(3, "");
     std::fs::write(dir.path().join("gap.csv"), lines.join("\n") + "\n").unwrap();
     let e = format!("{:#}", InputSource::detect(&dir.path().join("gap.csv"), None, false).unwrap().load(&Default::default()).unwrap_err());
-    assert!(e.contains("gap.csv: line 8: time step 2 s differs from the record's first, 1 s"), "{e}");
+    assert!(e.contains("gap.csv: line 8: time step 2 s differs from the record's, 1 s"), "{e}");
+    // Also when the row missing is the second.
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.remove(2);
+    std::fs::write(dir.path().join("second.csv"), lines.join("\n") + "\n").unwrap();
+    let e = format!("{:#}", InputSource::detect(&dir.path().join("second.csv"), None, false).unwrap().load(&Default::default()).unwrap_err());
+    assert!(e.contains("second.csv: line 3: time step 2 s differs from the record's, 1 s"), "{e}");
 }
 
 #[test]

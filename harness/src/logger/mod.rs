@@ -121,6 +121,10 @@ pub struct ReadStats {
     pub out_of_order: usize,
     /// Where the first of them was (file, line).
     pub first_out_of_order: Option<SkippedLine>,
+    /// Of those, the ones more than [`LONG_GAP_S`] before their channel's previous sample,
+    /// and where the first was.
+    pub far_out_of_order: usize,
+    pub first_far_out_of_order: Option<SkippedLine>,
 }
 
 impl ReadStats {
@@ -134,6 +138,15 @@ impl ReadStats {
         }
         if let Some(l) = &self.first_out_of_order {
             parts.push(format!("{} samples came before their channel's previous one and were put in time order (first {}:{})", self.out_of_order, l.path.display(), l.line));
+        }
+        if let Some(l) = &self.first_far_out_of_order {
+            parts.push(format!(
+                "{} of them more than {LONG_GAP_S} s before it (first {}:{}, {}): exports given out of order, or a misdated line before it, are right once sorted, but a logger clock that stepped back has two passes mixed now; check the record is one pass",
+                self.far_out_of_order,
+                l.path.display(),
+                l.line,
+                l.reason
+            ));
         }
         (!parts.is_empty()).then(|| parts.join("; "))
     }
@@ -173,7 +186,11 @@ impl LoggerData {
     pub fn note(&self) -> Option<String> {
         let mut parts: Vec<String> = self.stats.note().into_iter().collect();
         for ch in self.channels.iter().filter(|c| c.samples.is_empty()) {
-            parts.push(format!("optional channel `{}` (tag `{}`) never appears and is left out", ch.spec.name, ch.spec.tag));
+            if ch.rejected_status > 0 {
+                parts.push(format!("optional channel `{}` (tag `{}`) appears in {} lines but none has an accepted status, and is left out", ch.spec.name, ch.spec.tag, ch.rejected_status));
+            } else {
+                parts.push(format!("optional channel `{}` (tag `{}`) never appears and is left out", ch.spec.name, ch.spec.tag));
+            }
         }
         let with_samples = || self.channels.iter().filter(|c| !c.samples.is_empty());
         let start = with_samples().filter_map(|c| c.samples.first().map(|s| s.time)).max();
@@ -195,7 +212,7 @@ impl LoggerData {
                     parts.push(format!("channel `{}` has no sample in the record's last {early:.0} s, after {}: the resampling holds its last value to the end, or with --resample linear or cubic ends the record there (a stopped logger or a misdated line?)", ch.spec.name, last.time));
                 }
             }
-            if ch.rejected_status > 0 {
+            if ch.rejected_status > 0 && !ch.samples.is_empty() {
                 parts.push(format!("{} samples of channel `{}` were left out for their status flag", ch.rejected_status, ch.spec.name));
             }
             let implausible = match ch.spec.role {
@@ -470,15 +487,20 @@ impl<'m> Reader<'m> {
             if last.time == time && last.value != value {
                 return Err(format!("channel `{}` already has a sample at {time} with another value (line {}): two values for one instant", channel.spec.name, channel.last_line));
             }
-            // Lines a little out of order are put in order; a stamp far before its
-            // channel's previous one is a clock that stepped back (a time-zone or daylight-
-            // saving change, a resynchronisation), whose two passes cannot be merged.
-            let back = last.time.seconds_since(time);
-            if back > LONG_GAP_S {
-                return Err(format!(
-                    "channel `{}` at {time} is {back:.1} s before its previous sample (line {}, {}): the logger's clock stepped back; split the export there",
-                    channel.spec.name, channel.last_line, last.time
-                ));
+            // Lines out of order are put in order. A stamp far before its channel's previous
+            // one may be exports given out of order or a misdated line before it (both fine
+            // once sorted), or a clock that stepped back (a time-zone change, a
+            // resynchronisation), whose two passes sorting mixes: which one cannot be told
+            // from the stamps, so it is pointed out.
+            if last.time.seconds_since(time) > LONG_GAP_S {
+                self.stats.far_out_of_order += 1;
+                if self.stats.first_far_out_of_order.is_none() {
+                    self.stats.first_far_out_of_order = Some(SkippedLine {
+                        path: path.to_path_buf(),
+                        line: line_no,
+                        reason: format!("channel `{}` at {time}, {:.1} s before its sample at {}", channel.spec.name, last.time.seconds_since(time), last.time),
+                    });
+                }
             }
             if last.time > time {
                 self.stats.out_of_order += 1;

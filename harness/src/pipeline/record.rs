@@ -92,13 +92,16 @@ impl MotionRecord {
         if time.len() < 2 {
             bail!("{}: a motion record needs at least two rows", path.display());
         }
-        // Each step against the first, so that a missing row is named where it is missing
-        // (against the mean step every step would differ a little).
-        let first = time[1] - time[0];
+        // Each step against the record's usual one (the median of its first hundred), so
+        // that a missing row is named where it is missing (against the mean step every
+        // step would differ a little, against the first one a gap there blames the rest).
+        let mut early: Vec<f64> = time.windows(2).take(101).map(|w| w[1] - w[0]).collect();
+        early.sort_by(f64::total_cmp);
+        let first = early[early.len() / 2];
         for (i, w) in time.windows(2).enumerate() {
             if ((w[1] - w[0]) - first).abs() > 1e-6 * first.max(1e-9) {
                 bail!(
-                    "{}: {}: time step {} s differs from the record's first, {} s (resample it first: \
+                    "{}: {}: time step {} s differs from the record's, {} s (resample it first: \
                      `hangoff preprocess`)",
                     path.display(),
                     table.row_name(i + 1),
