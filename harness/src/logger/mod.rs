@@ -216,10 +216,15 @@ impl LoggerData {
                 parts.push(format!("{} samples of channel `{}` were left out for their status flag", ch.rejected_status, ch.spec.name));
             }
             let implausible = match ch.spec.role {
-                Role::LoadCell => ch.samples.iter().filter(|s| s.value < 0.0).map(|s| s.value).reduce(f64::min).map(|v| {
-                    let n = ch.samples.iter().filter(|s| s.value < 0.0).count();
-                    format!("load cell `{}` reads below zero in {n} of {} samples (down to {:.1} kN): a rope cannot push; check the channel's unit, scale and offset", ch.spec.name, ch.samples.len(), v / 1e3)
-                }),
+                // Below a percent of the largest reading, beyond a tare offset's noise.
+                Role::LoadCell => {
+                    let floor = -0.01 * ch.samples.iter().map(|s| s.value.abs()).fold(0.0, f64::max);
+                    let below = || ch.samples.iter().filter(move |s| s.value < floor);
+                    below().map(|s| s.value).reduce(f64::min).map(|v| {
+                        let n = below().count();
+                        format!("load cell `{}` reads below zero in {n} of {} samples (down to {:.1} kN): a rope cannot push; check the channel's unit, scale and offset", ch.spec.name, ch.samples.len(), v / 1e3)
+                    })
+                }
                 Role::Pitch => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| v.to_degrees() > PLAUSIBLE_PITCH_DEG).map(|v| {
                     format!("pitch channel `{}` reaches {:.1} degrees, beyond any pipelay operation: check the channel's unit (degrees or radians) and scale", ch.spec.name, v.to_degrees())
                 }),
