@@ -163,6 +163,11 @@ pub const LONG_GAP_S: f64 = 60.0;
 /// 57 times too large).
 pub const PLAUSIBLE_PITCH_DEG: f64 = 15.0;
 
+/// The largest surge or heave of the ship's CoG a record can plausibly hold [m]: motion
+/// amplitudes of some metres in a storm; beyond this the channel's unit or scale is wrong
+/// (millimetres mapped as metres), or the logger wrote nonsense.
+pub const PLAUSIBLE_MOTION_M: f64 = 30.0;
+
 /// The channels read from one or more logger files.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoggerData {
@@ -181,7 +186,8 @@ impl LoggerData {
     /// at the record's start and end (a channel that starts late cuts every channel's start,
     /// one that stops early is held to the end); samples left out for their status; and
     /// values no hang-off can have (a load cell below zero, a pitch beyond
-    /// [`PLAUSIBLE_PITCH_DEG`]), which point at a channel's unit, scale or offset. `None`
+    /// [`PLAUSIBLE_PITCH_DEG`], a surge or heave beyond [`PLAUSIBLE_MOTION_M`]), which point
+    /// at a channel's unit, scale or offset. `None`
     /// when there is nothing to say.
     pub fn note(&self) -> Option<String> {
         let mut parts: Vec<String> = self.stats.note().into_iter().collect();
@@ -227,6 +233,9 @@ impl LoggerData {
                 }
                 Role::Pitch => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| v.to_degrees() > PLAUSIBLE_PITCH_DEG).map(|v| {
                     format!("pitch channel `{}` reaches {:.1} degrees, beyond any pipelay operation: check the channel's unit (degrees or radians) and scale", ch.spec.name, v.to_degrees())
+                }),
+                Role::Surge | Role::Heave => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| *v > PLAUSIBLE_MOTION_M).map(|v| {
+                    format!("{} channel `{}` reaches {v:.4e} m, beyond any ship's motion: check the channel's unit and scale", ch.spec.role.name(), ch.spec.name)
                 }),
                 _ => None,
             };
