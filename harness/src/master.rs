@@ -89,11 +89,9 @@ enum Rows {
 }
 
 impl Rows {
+    /// ", line 7" or ", row 6", and the column when one is named, for messages.
     fn place(&self, row: usize, column: Option<&str>) -> String {
-        let row = match self {
-            Rows::Lines(lines) => format!(", line {}", lines.get(row).copied().unwrap_or(0)),
-            Rows::Indices => format!(", row {row}"),
-        };
+        let row = format!(", {}", self.span(row, row));
         match column {
             Some(column) => format!("{row}, column '{column}'"),
             None => row,
@@ -335,7 +333,7 @@ impl TimeTable {
     /// Where row `row` (0-based) came from, for messages: "line 7" of a CSV file (counted
     /// as an editor counts them), or "row 6" of an in-memory table.
     pub fn row_name(&self, row: usize) -> String {
-        self.rows.place(row, None).trim_start_matches(", ").to_string()
+        self.rows.span(row, row)
     }
 
     /// The unit column `name`'s header gave (`heave [m]`), if any.

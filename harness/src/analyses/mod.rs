@@ -291,12 +291,18 @@ impl ModelSetup {
         self.reeving.model.file.display().to_string()
     }
 
-    /// `file (set NAME)` for reports.
+    /// `file (set NAME)` for reports ([`set_label`]).
     pub fn label(&self) -> String {
-        match &self.set {
-            Some(s) => format!("{} (set {s})", self.file()),
-            None => self.file(),
-        }
+        set_label(&self.reeving.model.file, self.set.as_deref())
+    }
+}
+
+/// `file (set NAME)`, or the file alone for its own values: how messages and reports name
+/// a model.
+pub fn set_label(file: &Path, set: Option<&str>) -> String {
+    match set {
+        Some(s) => format!("{} (set {s})", file.display()),
+        None => file.display().to_string(),
     }
 }
 

@@ -887,11 +887,12 @@ impl AnalysesCommand {
                     None => vec![output.clone(), format!("measured_{output}")],
                 };
                 let unit = OutputSel::parse(&setup.model(), &output)?.unit();
-                let (measured, m) = candidates
+                let measured = candidates
                     .iter()
-                    .find_map(|name| table.column(name).map(|_| table.column_in(name, unit).map(|c| (name.clone(), c.expect("found").to_vec()))))
-                    .transpose()?
-                    .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?;
+                    .find(|name| table.column(name).is_some())
+                    .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?
+                    .clone();
+                let m = table.column_in(&measured, unit)?.expect("found").to_vec();
                 let record = MeasuredRecord { motions, output: output.clone(), measured: m };
                 let options = CalibrationOptions {
                     objective: Objective::parse(&objective)?,

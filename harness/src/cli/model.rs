@@ -51,11 +51,7 @@ pub fn load_model(path: &Path, set: Option<&str>) -> anyhow::Result<(Reeving, Li
     let reeving = Reeving::load(path)?;
     let s = reeving.set(set)?;
     let model = reeving.linear_model(s);
-    let what = match set {
-        Some(name) => format!("{} (set {name})", path.display()),
-        None => path.display().to_string(),
-    };
-    crate::analyses::check_static_equilibrium(&model, &what)?;
+    crate::analyses::check_static_equilibrium(&model, &crate::analyses::set_label(path, set))?;
     Ok((reeving, model))
 }
 
@@ -155,7 +151,7 @@ impl ModelCommand {
                     m.insert("q".into(), vector(&st.q));
                     println!("{}", serde_json::to_string_pretty(&Value::Object(m))?);
                 } else {
-                    println!("static equilibrium of {}{}", reeving.display(), set.map_or(String::new(), |s| format!(" (set {s})")));
+                    println!("static equilibrium of {}", crate::analyses::set_label(&reeving, set.as_deref()));
                     println!("  phi          = {:.6e} rad ({:.4} deg)", st.q[0], st.q[0].to_degrees());
                     for (n, v) in &st.outputs {
                         println!("  {n:<12} = {:.2} kN", v / 1e3);

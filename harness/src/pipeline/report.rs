@@ -278,11 +278,7 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     let trace = |v: &[f64]| Trace::new(rec.t0, rec.dt, v.to_vec());
     let fl_total = trace(result.fl("total_force").context("no FL total_force")?);
     let rl_total = trace(&result.rl_total);
-    let mut report = Report::new(format!(
-        "hang-off forces: {}{}",
-        result.reeving.display(),
-        result.set.as_deref().map_or(String::new(), |s| format!(" (set {s})"))
-    ));
+    let mut report = Report::new(format!("hang-off forces: {}", crate::analyses::set_label(&result.reeving, result.set.as_deref())));
     let fl_what = match &result.switching {
         None => "flexible-links model through its FMU and the harness (exact for piecewise-linear inputs, started at static equilibrium)".to_string(),
         Some(sw) => format!(
