@@ -7,6 +7,8 @@
 //! moment balance involves its two neighbours only and the balances of the free sheaves
 //! form a tridiagonal system (a stuck sheave's row is `alpha_i = alpha_fixed`).
 
+use std::sync::OnceLock;
+
 use crate::hybrid::Bearing;
 use crate::LinearError;
 
@@ -67,6 +69,30 @@ pub(crate) struct Rope {
     /// Per sheave, its balance row slipping with sigma = -1, without friction, and with
     /// sigma = +1 (index sigma + 1): they depend on the rope only, so they are set up once.
     rows: Vec<[BalanceRow; 3]>,
+    /// The solutions of runs of free sheaves ([`Rope::solve_run`]), filled as they are met.
+    runs: RunTable,
+}
+
+/// The longest run of free sheaves whose solutions are kept: a run of `len` sheaves has
+/// `2^len` combinations of slip directions, and its slot a table of that many entries.
+/// Longer runs (ropes over more than 12 sheaves) are solved afresh at every visit.
+const MAX_TABLED_RUN: usize = 12;
+
+/// Per run of free sheaves (slot `first * n + last`), a table of its solutions indexed by
+/// slip directions (bit k set for sheave `first + k` slipping in +1; the last entry for no
+/// friction). A solution is a function of the rope alone, so the table belongs to the rope
+/// and every state shares it: a saved state does not copy it, and a state reached switch by
+/// switch and one restored from the same switch states read the same numbers.
+#[derive(Clone)]
+struct RunTable {
+    slots: Vec<OnceLock<Box<[OnceLock<Box<[f64]>>]>>>,
+}
+
+impl std::fmt::Debug for RunTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let filled = self.slots.iter().filter_map(OnceLock::get).map(|t| t.iter().filter(|e| e.get().is_some()).count()).sum::<usize>();
+        write!(f, "RunTable({filled} solutions)")
+    }
 }
 
 /// What a guard protects; a guard `c1 psi + c0` must stay >= 0.
@@ -120,15 +146,9 @@ pub(crate) struct RopeState {
     c0: Vec<f64>,
     /// [`RopeState::thresholds`] with and without the slack guards.
     levels: [Levels; 2],
-    /// Per run of free sheaves (index `first * n + last`), the solutions seen, keyed by
-    /// their slip directions ([`Rope::solve_run`]).
-    runs: Vec<Vec<(u64, Box<[f64]>)>>,
 }
 
 type Levels = ((f64, Option<Guard>), (f64, Option<Guard>));
-
-/// Solutions kept per run of free sheaves (slip-direction combinations).
-const RUNS_PER_SLOT: usize = 16;
 
 const NO_LEVELS: Levels = ((f64::INFINITY, None), (f64::NEG_INFINITY, None));
 
@@ -151,8 +171,9 @@ impl Rope {
                 })
             })
             .collect();
-        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), s_rounding: 0.0, rows };
-        let n = rope.sheaves.len();
+        let n = sheaves.len();
+        let runs = RunTable { slots: (0..n * n).map(|_| OnceLock::new()).collect() };
+        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), s_rounding: 0.0, rows, runs };
         let st = rope.state(false, vec![Bearing::Slipping(1); n], vec![0.0; n], false)?;
         rope.s_rounding = 1e-12 * st.s.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         rope.frictionless_s = st.s;
@@ -182,7 +203,6 @@ impl Rope {
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
             levels: [NO_LEVELS; 2],
-            runs: vec![Vec::new(); n_sh * n_sh],
         };
         self.refresh(&mut st, friction)?;
         Ok(st)
@@ -298,7 +318,7 @@ impl Rope {
     /// balances are linear in psi and in the two stuck neighbours' angles,
     /// `alpha = S psi + U alpha_(a-1) + V alpha_(b+1)`, and S, U, V depend only on the run
     /// and its sheaves' slip directions. So they are solved once (Thomas algorithm, three
-    /// right-hand sides) and kept in the state's run cache; every later visit of the same
+    /// right-hand sides) and kept in the rope's [`RunTable`]; every later visit of the same
     /// run is a lookup and two products per sheave, and the same numbers whichever switch
     /// or refresh gets there (a restored state continues bit for bit).
     fn solve_run(&self, st: &mut RopeState, a: usize, b: usize, friction: bool) -> Result<(), LinearError> {
@@ -307,32 +327,29 @@ impl Rope {
             Bearing::Slipping(sigma) if friction => sigma.signum(),
             _ => 0,
         };
-        // The key: bit k for sheave a + k slipping in +1, bit 63 for no friction.
-        let key = (b - a < 63).then(|| (a..=b).fold(if friction { 0u64 } else { 1 << 63 }, |k, i| k | (u64::from(direction(st, i) > 0) << (i - a))));
-        let slot = a * n + b;
-        let cached = key.and_then(|k| st.runs[slot].iter().position(|(key, _)| *key == k));
+        let len = b - a + 1;
+        let fresh;
+        let sol: &[f64] = if len <= MAX_TABLED_RUN {
+            let table = self.runs.slots[a * n + b].get_or_init(|| (0..=1usize << len).map(|_| OnceLock::new()).collect());
+            let index = if friction { (a..=b).fold(0, |k, i| k | (usize::from(direction(st, i) > 0) << (i - a))) } else { 1 << len };
+            match table[index].get() {
+                Some(sol) => sol,
+                None => {
+                    let sol = self.run_solution(a, b, |i| direction(st, i))?;
+                    table[index].get_or_init(|| sol)
+                }
+            }
+        } else {
+            fresh = self.run_solution(a, b, |i| direction(st, i))?;
+            &fresh
+        };
         let left = if a > 0 { st.alpha_fixed[a - 1] } else { 0.0 };
         let right = if b + 1 < n { st.alpha_fixed[b + 1] } else { 0.0 };
-        let mut fresh = None;
-        let sol: &[f64] = match cached {
-            Some(index) => &st.runs[slot][index].1,
-            None => fresh.insert(self.run_solution(a, b, |i| direction(st, i))?),
-        };
-        let len = b - a + 1;
         let (sv, rest) = sol.split_at(len);
         let (uv, vv) = rest.split_at(len);
         for k in 0..len {
             st.s[a + k] = sv[k];
             st.t[a + k] = uv[k] * left + vv[k] * right;
-        }
-        if let (Some(sol), Some(key)) = (fresh, key) {
-            // Slip directions can combine in many ways over a long record: keep the list
-            // short (the last ones seen).
-            let list = &mut st.runs[slot];
-            if list.len() >= RUNS_PER_SLOT {
-                list.clear();
-            }
-            list.push((key, sol));
         }
         Ok(())
     }
