@@ -227,6 +227,8 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     let (ok, out, err) = hangoff(&["uplift-trace", &trace, "--threshold", "950", "--segments", "5"]);
     assert!(ok, "{err}");
     assert!(out.contains("counted down-crossings below 950 kN: 100") && out.contains("band-passed 0.04-0.2 Hz first (mean kept)"), "{out}");
+    // Its header gives no unit: the values are taken as N, and it says so.
+    assert!(err.contains("trace.csv: column 'total_force' gives no unit in its header ('total_force [N]'); its values are taken as N"), "{err}");
     let (ok, out, err) = hangoff(&["uplift-trace", &trace, "--threshold", "950", "--segments", "5", "--band", "none"]);
     assert!(ok && out.contains("as recorded (--band none)") && out.contains("below 950 kN: 100"), "{err}");
     fails_with(&["uplift-trace", &trace, "--threshold", "950", "--band", "0.3:0.1"], "--band '0.3:0.1': need 0 <= low < high");
@@ -323,7 +325,7 @@ fn headers_with_units_are_read_and_other_units_refused() {
     let trace: String = (0..400).map(|i| format!("{},{}\n", i as f64 * 0.25, 1.0e6 + 1.0e5 * (0.2 * std::f64::consts::PI * i as f64 * 0.25).sin())).collect();
     let newton = write(dir.path(), "n.csv", &format!("time [s],total_force [N]\n{trace}"));
     let (ok, out, err) = hangoff(&["uplift-trace", &newton, "--threshold", "950", "--segments", "2", "--band", "none"]);
-    assert!(ok && out.contains("below 950 kN: 10"), "{out} {err}");
+    assert!(ok && out.contains("below 950 kN: 10") && !err.contains("gives no unit"), "{out} {err}");
     let kilo = write(dir.path(), "kn.csv", &format!("time [s],total_force [kN]\n{trace}"));
     fails_with(&["uplift-trace", &kilo, "--threshold", "950"], "kn.csv, line 1, column 'total_force': is in 'kN'; it must be in N");
 }

@@ -801,6 +801,11 @@ impl AnalysesCommand {
                 };
                 let table = ResultTable::read_csv(&trace)?;
                 let values = table.column_in(&column, "N")?.with_context(|| format!("{}: no column '{column}' (columns: {})", trace.display(), table.names().join(", ")))?.to_vec();
+                if table.unit(&column).is_none() {
+                    // A force in kN without its unit would be read 1000 times too small and
+                    // every down-crossing missed: say what it was taken as.
+                    eprintln!("note: {}: column '{column}' gives no unit in its header ('{column} [N]'); its values are taken as N", trace.display());
+                }
                 let dt = crate::analyses::timedomain::uniform_interval(table.time(), &trace.display().to_string())?;
                 let tr = Trace::new(table.time()[0], dt, values);
                 if let Some(d) = duration {
