@@ -10,7 +10,7 @@ pub enum LinearError {
     #[error("the stiffness matrix is singular or not positive definite (is every cable restrained at both ends?)")]
     StiffnessNotPositiveDefinite,
     /// A value is out of its valid range.
-    #[error("{name} = {value}: {reason}")]
+    #[error("{name} = {}: {reason}", Shown(*.value))]
     InvalidValue {
         name: String,
         value: f64,
@@ -45,4 +45,36 @@ pub enum LinearError {
     /// A state snapshot does not fit this propagator.
     #[error("invalid snapshot: {0}")]
     Snapshot(String),
+}
+
+/// A value as an error message shows it: as Rust prints it (the shortest text that reads
+/// back to the same number) from 1e-5 to 1e15, in exponent form outside that range, so that
+/// a mistyped `1e300` is echoed as `1e300`, not as 301 digits.
+#[derive(Debug, Clone, Copy)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-5..1e15).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_far_from_one_are_shown_in_exponent_form() {
+        let shown = |v: f64| Shown(v).to_string();
+        assert_eq!((shown(1e300), shown(-2.5e-300), shown(1e15), shown(9e-6)), ("1e300".into(), "-2.5e-300".into(), "1e15".into(), "9e-6".into()));
+        assert_eq!((shown(0.5), shown(100.0), shown(-0.0), shown(123456.75), shown(1e-5)), ("0.5".into(), "100".into(), "-0".into(), "123456.75".into(), "0.00001".into()));
+        assert_eq!((shown(f64::NAN), shown(f64::NEG_INFINITY)), ("NaN".into(), "-inf".into()));
+        let e = LinearError::InvalidValue { name: "dt".into(), value: 1e300, reason: "too long".into() };
+        assert_eq!(e.to_string(), "dt = 1e300: too long");
+    }
 }

@@ -37,7 +37,7 @@ pub mod synthetic;
 
 pub use buoyancy::{static_buoyancy_force, BuoyantPart, BuoyantShape};
 pub use damping::{DampingModel, ModalRange};
-pub use error::LinearError;
+pub use error::{LinearError, Shown};
 pub use frequency::{
     frequency_response, steady_state, FrequencyResponse, Harmonic, MotionChannel, SteadyState,
 };

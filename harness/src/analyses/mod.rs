@@ -58,7 +58,7 @@ pub enum AnalysisError {
     #[error("unknown parameter '{name}' ({context}); the parameters of {file} are: {available}")]
     UnknownParameter { name: String, context: String, file: String, available: String },
     /// A value out of its range: `name` is the option or variable.
-    #[error("{name} = {value}: {reason}")]
+    #[error("{name} = {}: {reason}", hangoff_linear::Shown(*.value))]
     InvalidValue { name: String, value: f64, reason: String },
     /// Anything else that is wrong with an input, with its own message.
     #[error("{0}")]

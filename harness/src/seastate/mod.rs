@@ -39,7 +39,7 @@ pub enum SeastateError {
     Table { path: PathBuf, line: usize, column: String, message: String },
     #[error("{}: {message}", path.display())]
     File { path: PathBuf, message: String },
-    #[error("{name} = {value}: {reason}")]
+    #[error("{name} = {}: {reason}", hangoff_linear::Shown(*.value))]
     InvalidValue { name: String, value: f64, reason: String },
     #[error("{0}")]
     Invalid(String),
