@@ -211,13 +211,17 @@ fn intervals(events: &[(f64, EventKind)], n_seg: usize) -> Vec<(f64, f64, Vec<us
     out
 }
 
-/// Totals over the records of the table test: (partial, whole, capped by next, by T1).
+/// Totals over the records of the table test: events with some or every segment slack,
+/// windows ended by the next event, windows ended where the tension came down (and those
+/// of them that went on past the first sample a first-mode period after retightening,
+/// because the tension was still rising there).
 #[derive(Default, Debug)]
 struct Seen {
     partial: usize,
     whole: usize,
     by_next: usize,
-    by_period: usize,
+    by_fall: usize,
+    extended: usize,
 }
 
 /// One record through `hangoff run --slack`, checked against the propagator driven here.
@@ -228,7 +232,7 @@ fn check_table(amp: f64, seen: &mut Seen) {
     ok(&["run", s(&reeving()), s(&input), "--report", s(&report), "--slack"]);
     let rows = table(&report);
     let record = MotionRecord::read_csv(&input).unwrap();
-    let (events, _, names) = drive(&record, 1, &[]);
+    let (events, coarse, names) = drive(&record, 1, &[]);
     let reference = intervals(&events, names.len());
     assert!(reference.len() >= 10, "amp {amp}: the rope goes slack again and again: {}", reference.len());
     assert_eq!(rows.len(), reference.len(), "amp {amp}");
@@ -252,19 +256,38 @@ fn check_table(amp: f64, seen: &mut Seen) {
     seen.partial += partial;
     seen.whole += whole;
 
-    // The snap-load window: from retightening to the next event's start, at most one
-    // period of the first natural mode, at most to the record's end.
+    // The snap-load window: from retightening to the first recorded sample at least one
+    // period of the first natural mode later at which the largest tension has come down
+    // from the window's peak (judged at samples whose whole step lies in the window), at
+    // most to the next event's start and the record's end. Checked below against a run
+    // sampled finely: at every sample the window passed it was still at its running
+    // largest, and where it ended it had come down.
     let r = Reeving::load(&reeving()).unwrap();
     let m = r.linear_model(None);
     let t1 = 1.0 / hangoff_linear::modes(&m.mass, &m.stiffness).unwrap().frequencies_hz()[0];
     assert!((t1 - 0.2763).abs() < 1e-3, "first mode period {t1}");
     let t_end = 30.0;
+    let cuts: Vec<f64> = rows.iter().flat_map(|r| [r.end, r.window_end, r.peak_at]).collect();
+    let (_, fine, _) = drive(&record, 200, &cuts);
     for (k, r) in rows.iter().enumerate() {
         let next = rows.get(k + 1).map_or(f64::INFINITY, |n| n.start);
-        let expected = (r.end + t1).min(next).min(t_end);
-        assert!((r.window_end - expected).abs() <= 1e-9, "amp {amp}, event {k}: window end {} vs {expected}", r.window_end);
-        seen.by_next += (next < (r.end + t1).min(t_end)) as usize;
-        seen.by_period += (r.end + t1 < next.min(t_end)) as usize;
+        let cap = next.min(t_end);
+        assert!(r.window_end <= cap + 1e-9, "amp {amp}, event {k}: window end {} past {cap}", r.window_end);
+        // The samples judged: a whole step in the window, at least t1 after retightening.
+        let judged: Vec<(f64, f64)> = coarse.iter().copied().filter(|&(c, _)| c - DT >= r.end - 1e-9 && c >= r.end + t1 - 1e-9 && c < r.window_end - 1e-9).collect();
+        for &(c, tension) in &judged {
+            let most = fine.iter().filter(|(t, _)| *t >= r.end - 1e-12 && *t <= c + 1e-12).map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            assert!(tension >= most - 1e-6 * most.abs(), "amp {amp}, event {k}: at {c} s the tension {tension} had come down from {most}, yet the window went on to {}", r.window_end);
+        }
+        if (r.window_end - cap).abs() <= 1e-9 {
+            seen.by_next += usize::from(next <= t_end);
+        } else {
+            // Ended at a sample where the tension was below the peak.
+            let &(c, tension) = coarse.iter().find(|(c, _)| (c - r.window_end).abs() < 1e-9).expect("the window ends at a recorded sample");
+            assert!(c >= r.end + t1 - 1e-9 && c - DT >= r.end - 1e-9 && tension < r.peak, "amp {amp}, event {k}: window end {c} (tension {tension}, peak {})", r.peak);
+            seen.by_fall += 1;
+            seen.extended += usize::from(c > r.end + t1 + DT + 1e-9);
+        }
     }
 
     // Every tension of a run sampled every 0.25 ms (and at each window's ends: the
@@ -273,8 +296,6 @@ fn check_table(amp: f64, seen: &mut Seen) {
     // model reaches; the true largest lies within the tolerance above it), and the
     // finest-sampled largest is within the tolerance of it.
     let tol = 100.0;
-    let cuts: Vec<f64> = rows.iter().flat_map(|r| [r.end, r.window_end, r.peak_at]).collect();
-    let (_, fine, _) = drive(&record, 200, &cuts);
     for (k, r) in rows.iter().enumerate() {
         // When: inside the window, and the largest tension at that instant of the finely
         // cut run is the peak (the sample sits at exactly that time; the two runs' switch
@@ -308,6 +329,8 @@ fn check_table(amp: f64, seen: &mut Seen) {
     assert_eq!(sw["events"].as_array().unwrap().len(), rows.len());
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(html.contains("id=\"table-slack-events\"") && html.contains("id=\"fig-slack-events\""));
+    // Quasi-static sheaves locate the peak exactly; --peak-tolerance is the full model's.
+    assert!(html.contains("exact (quasi-static sheaves)") && !html.contains("found to"), "the table's caption");
     assert!(html.contains(&format!("{} slack events", rows.len())) && html.contains(&format!("{whole} with every segment slack at once")), "the note");
     assert!(!html.contains("NaN"));
 }
@@ -315,15 +338,15 @@ fn check_table(amp: f64, seen: &mut Seen) {
 #[test]
 fn the_slack_event_table_is_the_switching_models_own_and_each_snap_peak_holds_its_window() {
     // Heave 2 m: free falls with bounces between them (the next event ends the window);
-    // 1.8 m: free falls with the rope taut long enough after each for a whole first-mode
-    // period.
+    // 1.8 m: free falls with the rope taut long enough after each for its tension to come
+    // down from the snap peak.
     let mut seen = Seen::default();
     for amp in [2.0, 1.8] {
         check_table(amp, &mut seen);
     }
     // With quasi-static sheaves (the default) a rope goes slack as a whole (docs/hybrid.md):
     // this reeving has one rope, so every event has every segment slack.
-    assert!(seen.whole >= 20 && seen.partial == 0 && seen.by_next >= 10 && seen.by_period >= 5, "{seen:?}");
+    assert!(seen.whole >= 20 && seen.partial == 0 && seen.by_next >= 10 && seen.by_fall >= 5, "{seen:?}");
 }
 
 #[test]

@@ -114,6 +114,45 @@ fn the_dropped_mass_gives_the_closed_form_event_and_snap_peak() {
     assert_eq!(first[7].parse::<f64>().unwrap(), p);
 }
 
+/// Heavily damped (damping ratio 3, so the mass sinks at no more than its terminal speed
+/// m g / c = 5.2 cm/s), the mass is left behind by the ship moving down at V for 0.2 s,
+/// catches the rope up about a second and a half later, and the tension then rises towards
+/// m g without overshoot (time constant c / k = 0.19 s): no load peak within a period of
+/// the undamped mode, 2 pi / w = 0.199 s, after retightening. The snap-load window follows
+/// the tension until it comes down, here never: it ends with the record, and its peak is
+/// the tension there, well above the one a period after retightening (where a window of one
+/// period would have cut it off).
+#[test]
+fn an_overdamped_rope_has_its_snap_window_follow_the_tension_to_its_peak() {
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 1.0, ..Default::default() };
+    let lm = hangoff_linear::synthetic::hanging_mass(M, K, 3.0);
+    let map = OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
+    let m = SwitchingModel::new(&lm, map, &options).unwrap();
+    let (dt, seconds, stop): (f64, f64, f64) = (0.01, 4.0, 0.2);
+    let n = (seconds / dt).round() as usize + 1;
+    let mut inputs = vec![vec![0.0; n]; 9];
+    inputs[HEAVE] = (0..n).map(|i| -V * (i as f64 * dt).min(stop)).collect();
+    inputs[3 + HEAVE] = (0..n).map(|i| if (i as f64 * dt) < stop { -V } else { 0.0 }).collect();
+    let run = m.run(&MotionRecord { t0: 0.0, dt, inputs, measured: vec![] }, 1, &|_, _| {}).unwrap();
+    assert_eq!(run.slack_events.len(), 1, "{:?}", run.slack_events);
+    let e = &run.slack_events[0];
+    let end = e.end_s.expect("the rope takes load again");
+    assert!(end > 1.0 && end < 2.5, "retightening at {end} s");
+    assert!((run.snap_window_s - 2.0 * std::f64::consts::PI / (K / M).sqrt()).abs() < 1e-12);
+    // The tension at the samples after retightening rises all the way.
+    let cell = run.output("load_cell_rope").unwrap();
+    let after: Vec<f64> = (0..n).filter(|&i| i as f64 * dt > end).map(|i| cell[i]).collect();
+    assert!(after.windows(2).all(|w| w[1] >= w[0]), "monotone rise");
+    let at_period = cell[((end + run.snap_window_s) / dt).ceil() as usize];
+    let last = *after.last().unwrap();
+    assert!(last > 0.99 * M * G && at_period < 0.8 * last, "{at_period} at a period after retightening, {last} at the end");
+    // So the window runs to the record's end and takes the tension there.
+    assert_eq!(e.window_end_s, Some(seconds));
+    let p = e.snap_peak_n.unwrap();
+    assert!((p - last).abs() <= 1.0, "snap peak {p} vs the final tension {last}");
+    assert!((e.snap_peak_time_s.unwrap() - seconds).abs() < 0.05, "{:?}", e.snap_peak_time_s);
+}
+
 #[test]
 fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_last_row() {
     let options = SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 1.0, ..Default::default() };

@@ -19,9 +19,12 @@
 //! it starts at the first segment's Slack switch and ends at the Taut switch after which no
 //! segment is slack (the retightening instant). Its snap-load peak is the largest segment
 //! tension (any segment) from the retightening instant until the first of: the next slack
-//! event's start, one period of the linear model's first natural mode after retightening
-//! (the slowest mode; the rope's first load peak after it takes load again comes within a
-//! quarter to a half of it), the end of the record. The peak is the switching model's
+//! event's start, the end of the record, and the first communication point (recorded
+//! sample) at least one period of the linear model's first natural mode after
+//! retightening at which the largest tension has come down from that peak. A lightly
+//! damped rope's first load peak comes within a quarter to a half of that period; where the
+//! first mode is overdamped the tension goes on rising with the motion for seconds, and
+//! the window follows it to its first maximum rather than cutting it off. The peak is the switching model's
 //! `last_peak_tension` at its `last_peak_time` (exact with quasi-static sheaves; with
 //! sheave inertia a tension the model attains, the true largest within `peak_tolerance`
 //! above it); where the window starts or ends inside a step, that step is repeated in
@@ -248,7 +251,7 @@ pub struct SwitchingRun {
     /// Every switch in time order.
     pub switches: Vec<Switch>,
     pub slack_events: Vec<SlackEvent>,
-    /// Length of the snap-load window [s] (one period of the first natural mode).
+    /// Shortest length of the snap-load window [s] (one period of the first natural mode).
     pub snap_window_s: f64,
     pub segment_names: Vec<String>,
     /// Start and end of the record [s].
@@ -338,7 +341,7 @@ impl SwitchingModel {
         &self.options
     }
 
-    /// Length of the snap-load window [s].
+    /// Shortest length of the snap-load window [s] (one period of the first mode).
     pub fn snap_window_s(&self) -> f64 {
         self.snap_window_s
     }
@@ -391,7 +394,7 @@ impl SwitchingModel {
             for (time, kind) in prop.switches() {
                 let at = t + time;
                 switches.push(Switch { time: at, kind });
-                tracker.switch(kind, at, (at + self.snap_window_s).min(t_end));
+                tracker.switch(kind, at, at + self.snap_window_s, t_end);
             }
             let end_tension = max_of(&prop.tensions(&u1), t + h);
             let step_peak = prop.peak(t).max(end_tension);
@@ -439,6 +442,7 @@ impl SwitchingModel {
                     s0 = s1;
                 }
             }
+            tracker.come_down(t, t + h, end_tension.tension);
             tracker.close_windows(t + h, i + 2 == n);
 
             if (i + 1) % every == 0 {
@@ -594,7 +598,11 @@ impl Recorder {
 struct Window {
     event: usize,
     from: f64,
+    /// Where it ends: the record's end or the next event's start until it closes earlier.
     to: f64,
+    /// It may close at a communication point from here on [s] (one period of the first
+    /// mode after `from`).
+    shortest_to: f64,
     peak: Peak,
 }
 
@@ -621,7 +629,9 @@ impl SlackTracker {
         SlackTracker { slack, open, done: Vec::new(), windows: Vec::new(), peaks: Vec::new() }
     }
 
-    fn switch(&mut self, kind: SwitchKind, at: f64, window_to: f64) {
+    /// A switch at `at`; a window opened here may close from `shortest_to` on and ends by
+    /// `t_end`.
+    fn switch(&mut self, kind: SwitchKind, at: f64, shortest_to: f64, t_end: f64) {
         match kind {
             SwitchKind::Slack { segment } => {
                 self.slack[segment] = true;
@@ -639,11 +649,26 @@ impl SlackTracker {
                 if self.slack.iter().all(|&s| !s) {
                     if let Some(open) = self.open.take() {
                         self.done.push((open, at));
-                        self.windows.push(Window { event: self.done.len() - 1, from: at, to: window_to.max(at), peak: Peak::NONE });
+                        self.windows.push(Window { event: self.done.len() - 1, from: at, to: t_end.max(at), shortest_to, peak: Peak::NONE });
                     }
                 }
             }
             SwitchKind::Stick { .. } | SwitchKind::Slip { .. } => {}
+        }
+    }
+
+    /// At the communication point `t`, the end of a step from `start`, where the largest
+    /// tension is `now` [N]: a window past its shortest length whose tension has come down
+    /// from its peak ends here. A tension still rising has its peak at the step's end, which
+    /// the model evaluates along its own path (a pitch of `u0 + h du`, not `u1`): equal to
+    /// `now` but for rounding, so "down" means down by more than 1e-9 of the peak. Only a
+    /// window open over the whole step is judged; one opened inside it has its peak from
+    /// the step repeated in pieces, and is judged at the next point.
+    fn come_down(&mut self, start: f64, t: f64, now: f64) {
+        for w in &mut self.windows {
+            if w.from <= start && t >= w.shortest_to && now < w.peak.tension - 1e-9 * w.peak.tension.abs() {
+                w.to = w.to.min(t);
+            }
         }
     }
 
@@ -700,7 +725,7 @@ pub struct SwitchingSummary {
     pub event_tolerance_s: f64,
     pub peak_tolerance_n: f64,
     pub max_events_per_step: usize,
-    /// Length of the snap-load window [s] and how it is bounded.
+    /// Shortest length of the snap-load window [s] and how the window is bounded.
     pub snap_window_s: f64,
     pub snap_window: String,
     /// Every switch, and the bearings' stick and slip switches among them.
@@ -722,7 +747,7 @@ pub struct SwitchingSummary {
 }
 
 /// How the snap-load window is bounded (module documentation), for reports.
-pub const SNAP_WINDOW: &str = "from the retightening instant until the next slack event starts, at most one period of the first natural mode, at most to the end of the record";
+pub const SNAP_WINDOW: &str = "from the retightening instant until the first recorded sample, at least one period of the first natural mode later, at which the tension has come down from its peak; at most until the next slack event starts or the record ends";
 
 impl SwitchingRun {
     pub fn summary(&self) -> SwitchingSummary {

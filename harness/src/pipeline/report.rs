@@ -224,11 +224,13 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
     } else {
         format!(
             "One row per slack event: a maximal interval with at least one rope segment slack; times are record times, located to {} s. \
-             Free fall: every segment slack at once. Snap peak: the largest segment tension {} ({:.3} s here), found to {} N{}. All rows: slack_events.csv.",
+             Free fall: every segment slack at once. Snap peak: the largest segment tension {} (one period of the first mode: {:.3} s), {}{}. All rows: slack_events.csv.",
             sw.options.event_tolerance,
             crate::models::switching::SNAP_WINDOW,
             sw.snap_window_s,
-            sw.options.peak_tolerance,
+            // Quasi-static sheaves take the largest tension between switches exactly (it is
+            // affine in psi); only the full model's peak search has a tolerance.
+            if sw.options.sheave_inertia { format!("found to {} N", sw.options.peak_tolerance) } else { "exact (quasi-static sheaves)".to_string() },
             if sw.slack_events.len() > MAX_TABLE_ROWS { format!("; the first {MAX_TABLE_ROWS} of {} are shown", sw.slack_events.len()) } else { String::new() }
         )
     };
@@ -267,7 +269,7 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
             },
         )
         .with_caption(format!(
-            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, where and when it was reached (mostly between the recorded samples, hence above the traces)."
+            "The load cells and the largest segment tension at the recorded samples (every {dt} s); shaded: the slack events; crosses: each event's snap-load peak, where and when it was reached (at its own time, often between the recorded samples, where it stands above the traces)."
         )),
     );
 }
