@@ -52,6 +52,22 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
     assert!(html.contains("<svg"), "the page has inline figures");
     assert!(html.contains("normalised cross-covariance"), "the page has the reviewing figures");
     assert!(!html.contains("NaN"), "no NaN in the page");
+    // Method 7's rows carry summary.json's numbers, FL | RL (7a read keys the review does
+    // not have and showed "- / - | - / -" in every report).
+    let cells = |model: &str| {
+        let (sp, sg) = (&summary[model]["spectrum"]["value"], &summary[model]["spectrogram"]["value"]);
+        let f = |v: &serde_json::Value| v.as_f64().unwrap_or_else(|| panic!("{model}: {v}"));
+        [
+            format!("{:.4} / {:.4}", f(&sp["predicted"]["peak_frequency_hz"]), f(&sp["measured"]["peak_frequency_hz"])),
+            format!("{:.3} / {:.3}", f(&sg["map_correlation"]), f(&sg["band_energy_correlation"])),
+            format!("{:.4} / {:.4}", f(&sg["predicted_mean_dominant_frequency_hz"]), f(&sg["measured_mean_dominant_frequency_hz"])),
+        ]
+    };
+    let names = ["7a. spectrum peak frequency predicted / measured [Hz]", "7b. spectrogram correlation: power maps / in-band energy per segment", "7b. mean dominant frequency predicted / measured [Hz]"];
+    for ((name, fl), rl) in names.iter().zip(cells("review_fl")).zip(cells("review_rl")) {
+        let row = format!("<tr><th>{name}</th><td>{fl} | {rl}</td></tr>");
+        assert!(html.contains(&row), "no row {row} in the review table");
+    }
     let csv = std::fs::read_to_string(report.join("predictions.csv")).unwrap();
     assert!(csv.lines().next().unwrap().contains("fl_total_force"));
     assert_eq!(csv.lines().count(), 3601, "one row per second of the one-hour record");

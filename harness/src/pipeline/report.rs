@@ -56,10 +56,14 @@ pub fn figure_rows(reviews: &[(&str, &ReviewReport)]) -> Vec<Vec<String>> {
     row("5. mean peak time difference [s]", &|r| fmt(&r.mean_peak_time_difference, |v| format!("{v:.2}")));
     row("6. minimum distance, time & amplitude", &|r| fmt(&r.minimum_distance, |v| format!("{v:.1}")));
     row("7a. spectrum peak frequency predicted / measured [Hz]", &|r| {
-        fmt(&r.spectrum, |s| {
-            let v = serde_json::to_value(s).unwrap_or_default();
-            format!("{} / {}", v["predicted_peak_hz"].as_f64().map_or("-".into(), |x| format!("{x:.3}")), v["measured_peak_hz"].as_f64().map_or("-".into(), |x| format!("{x:.3}")))
-        })
+        fmt(&r.spectrum, |s| format!("{:.4} / {:.4}", s.predicted.peak_frequency_hz, s.measured.peak_frequency_hz))
+    });
+    let correlation = |c: Option<f64>| c.map_or("-".to_string(), |v| format!("{v:.3}"));
+    row("7b. spectrogram correlation: power maps / in-band energy per segment", &|r| {
+        fmt(&r.spectrogram, |s| format!("{} / {}", correlation(s.map_correlation), correlation(s.band_energy_correlation)))
+    });
+    row("7b. mean dominant frequency predicted / measured [Hz]", &|r| {
+        fmt(&r.spectrogram, |s| format!("{:.4} / {:.4}", s.predicted_mean_dominant_frequency_hz, s.measured_mean_dominant_frequency_hz))
     });
     rows
 }
