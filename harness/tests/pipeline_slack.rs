@@ -422,6 +422,11 @@ fn options_off_change_nothing_and_slack_without_slack_is_the_linear_model() {
     let (code, _, err) = hangoff(&["run", s(&reeving()), s(&input), "--report", s(&b), "--event-tolerance", "1e-3", "--peak-tolerance", "5"]);
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("--event-tolerance and --peak-tolerance have no effect without --slack or --friction"), "{err}");
+    let (code, _, err) = hangoff(&["run", s(&reeving()), s(&input), "--report", s(&c), "--sheave-inertia"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("note: --sheave-inertia has no effect without --slack or --friction"), "{err}");
+    assert!(std::fs::read(a.join("predictions.csv")).unwrap() == std::fs::read(c.join("predictions.csv")).unwrap());
+    std::fs::remove_dir_all(&c).unwrap();
     let files = |d: &Path| {
         let mut v: Vec<String> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         v.sort();
@@ -442,6 +447,12 @@ fn options_off_change_nothing_and_slack_without_slack_is_the_linear_model() {
     let d = dir.path().join("d");
     ok(&["run", s(&reeving()), s(&input), "--report", s(&c), "--slack", "--sheave-inertia"]);
     ok(&["run", s(&reeving()), s(&input), "--report", s(&d), "--slack"]);
+    // Quasi-static sheaves have exact peaks: a peak tolerance changes nothing, and says so.
+    let e = dir.path().join("e");
+    let (code, _, err) = hangoff(&["run", s(&reeving()), s(&input), "--report", s(&e), "--slack", "--peak-tolerance", "5"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("note: --peak-tolerance has no effect with quasi-static sheaves (their peaks are exact)"), "{err}");
+    assert!(std::fs::read(d.join("predictions.csv")).unwrap() == std::fs::read(e.join("predictions.csv")).unwrap());
     for (report, tolerance) in [(&c, 1e-8), (&d, 1e-3)] {
         for name in ["fl_load_cell_main", "fl_total_force", "fl_phi", "fl_min_tension"] {
             let (lin, sw) = (column(&a.join("predictions.csv"), name), column(&report.join("predictions.csv"), name));

@@ -161,8 +161,24 @@ impl SwitchingArgs {
         };
         o.check()?;
         let d = SwitchingOptions::default();
-        if !o.on() && (o.event_tolerance != d.event_tolerance || o.peak_tolerance != d.peak_tolerance) {
-            eprintln!("note: --event-tolerance and --peak-tolerance have no effect without --slack or --friction");
+        let given: Vec<&str> = [
+            (o.event_tolerance != d.event_tolerance, "--event-tolerance"),
+            (o.peak_tolerance != d.peak_tolerance, "--peak-tolerance"),
+            (o.sheave_inertia, "--sheave-inertia"),
+        ]
+        .into_iter()
+        .filter_map(|(set, flag)| set.then_some(flag))
+        .collect();
+        if !o.on() && !given.is_empty() {
+            let (list, verb) = match given.as_slice() {
+                [one] => (one.to_string(), "has"),
+                [rest @ .., last] => (format!("{} and {last}", rest.join(", ")), "have"),
+                [] => unreachable!("checked non-empty"),
+            };
+            eprintln!("note: {list} {verb} no effect without --slack or --friction");
+        } else if o.on() && !o.sheave_inertia && o.peak_tolerance != d.peak_tolerance {
+            // Quasi-static sheaves take the largest tension between switches exactly.
+            eprintln!("note: --peak-tolerance has no effect with quasi-static sheaves (their peaks are exact); it is the peak search's of --sheave-inertia");
         }
         Ok(o)
     }
