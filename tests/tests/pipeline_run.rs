@@ -49,6 +49,13 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
         assert!(pac > 0.9, "{model}: peak amplitude correlation {pac}");
     }
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    // The report names what it was made from (an old report in the same folder could pass
+    // for a new one).
+    let input = format!("logger export {} (channel map {})", logger.display(), root.join("data/logger/synthetic_audacia.channels.toml").display());
+    assert_eq!(summary["input"].as_str(), Some(input.as_str()));
+    let fl_model = summary["fl_model"].as_str().unwrap();
+    assert!(fl_model.starts_with("the FMU built for this file and set (GUID {") && fl_model.ends_with("})"), "{fl_model}");
+    assert!(html.contains(&format!("Input: {input}. FL prediction: {fl_model}.")), "the page names its input");
     assert!(html.contains("<svg"), "the page has inline figures");
     assert!(html.contains("normalised cross-covariance"), "the page has the reviewing figures");
     assert!(!html.contains("NaN"), "no NaN in the page");
@@ -115,6 +122,11 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
         assert_eq!(a.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "{}", a.name);
     }
     assert_eq!(given.fl[0].values.len(), 600, "the header and 600 samples were kept");
+    // Each names the FMU it ran, with the same GUID (the same file and set).
+    let guid = |r: &hangoff::pipeline::RunResult| r.fl_model.rsplit_once("(GUID ").map(|(_, g)| g.to_string());
+    assert!(given.fl_model.starts_with(&format!("the FMU {} (GUID {{", adjusted.display())), "{}", given.fl_model);
+    assert!(built.fl_model.starts_with("the FMU built for this file and set") && guid(&built).is_some() && guid(&built) == guid(&given), "{} / {}", built.fl_model, given.fl_model);
+    assert_eq!(given.input, format!("motion record {}", motions.display()));
     let e = format!("{:#}", run_with(Some(&base), &SwitchingOptions::default()).unwrap_err());
     // The first parameter that differs, in alphabetical order (D1 before K1).
     assert!(e.contains(&format!("{}: parameter D1 is 1200 in the FMU but 42000 in {} (set adjusted); build the FMU for this set", base.display(), reeving.display())), "{e}");

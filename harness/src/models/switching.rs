@@ -266,7 +266,8 @@ impl SwitchingRun {
 
     /// Total time with some segment slack [s].
     pub fn total_slack_time(&self) -> f64 {
-        self.slack_events.iter().map(|e| e.duration_s).sum()
+        // From +0: an empty f64 sum is -0, which summary.json printed as "-0.0".
+        self.slack_events.iter().fold(0.0, |total, e| total + e.duration_s)
     }
 
     /// The event with the largest snap-load peak.

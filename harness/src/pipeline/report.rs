@@ -296,6 +296,7 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
             }
         ),
     };
+    report.note(format!("Input: {}. FL prediction: {}.", result.input, result.fl_model));
     report.note(format!(
         "{} samples at {} s ({:.2} h). FL: {fl_what}. RL: rigid-links moment balance (docs/rigid-links.md).",
         rec.len(),
@@ -353,6 +354,8 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     let mut summary = json!({
         "reeving": result.reeving,
         "set": result.set,
+        "input": result.input,
+        "fl_model": result.fl_model,
         "samples": rec.len(),
         "dt_s": rec.dt,
         "notes": result.notes,

@@ -43,6 +43,14 @@ pub enum InputSource {
 }
 
 impl InputSource {
+    /// The source as a report names it: the file, and a logger export's channel map.
+    pub fn describe(&self) -> String {
+        match self {
+            InputSource::Motions(p) => format!("motion record {}", p.display()),
+            InputSource::Logger { path, channels, .. } => format!("logger export {} (channel map {})", path.display(), channels.display()),
+        }
+    }
+
     /// A CSV whose header starts with `time,` is a motion record; anything else a logger
     /// export, whose channel map is `channels` or else `<file stem>.channels.toml` beside it.
     pub fn detect(path: &Path, channels: Option<&Path>, skip_malformed: bool) -> Result<Self> {
@@ -88,6 +96,11 @@ pub struct Series {
 pub struct RunResult {
     pub reeving: PathBuf,
     pub set: Option<String>,
+    /// What the record was read from, as the report names it ([`InputSource::describe`]).
+    pub input: String,
+    /// What gave the FL prediction: the FMU (given, or built for the file and set) with its
+    /// GUID, or the switching model.
+    pub fl_model: String,
     pub record: MotionRecord,
     /// The record the FL model ran on: `record` upsampled `upsample` times (`record` is
     /// every `upsample`-th sample of it).
@@ -262,19 +275,21 @@ pub fn run_with_progress(
             record.dt
         ));
     }
-    let (fl, switching_run) = match &switching_model {
+    let (fl, switching_run, fl_model) = match &switching_model {
         None => {
-            let (fmu, _dir) = match given_fmu {
-                Some(f) => {
+            let (fmu, _dir, whose) = match (given_fmu, fmu) {
+                (Some(f), Some(path)) => {
                     stage("running the FL model (the FMU given)");
-                    (f, None)
+                    (f, None, format!("the FMU {}", path.display()))
                 }
-                None => {
+                _ => {
                     stage("building the FMU and running the FL model");
-                    vessel_fmu(&setup, reeving_path, set, None)?
+                    let (f, dir) = vessel_fmu(&setup, reeving_path, set, None)?;
+                    (f, dir, "the FMU built for this file and set".to_string())
                 }
             };
-            (predict_fl(&fmu, &fine, record.dt)?, None)
+            let described = format!("{whose} (GUID {})", fmu.model_description().guid);
+            (predict_fl(&fmu, &fine, record.dt)?, None, described)
         }
         Some(m) => {
             let what = m.options().describe();
@@ -291,7 +306,7 @@ pub fn run_with_progress(
                 r.switches.len(),
                 r.slack_events.len()
             ));
-            (r.outputs.clone(), Some(r))
+            (r.outputs.clone(), Some(r), format!("the switching model ({what})"))
         }
     };
     if fl.iter().any(|s| s.values.len() != record.len()) {
@@ -315,6 +330,8 @@ pub fn run_with_progress(
     Ok(RunResult {
         reeving: reeving_path.to_path_buf(),
         set: set.map(str::to_string),
+        input: source.describe(),
+        fl_model,
         record,
         fl_record: fine,
         upsample: factor,
