@@ -105,8 +105,9 @@ fn frf_matches_harmonic_runs_of_the_exact_propagator() {
 /// Why the analyses split off the quasi-static response: Audacia's adjusted (stiff)
 /// ropes make the force under pitch a small difference between the DOF response and the
 /// direct term, so a straight-line hold in the model's own coordinates (what an FMU driven
-/// by a master computes) is more than 100 % wrong at 10 samples per period, while both
-/// split holds stay within 3 %.
+/// by a master computes) is more than 100 % wrong at 10 samples per period, the split with
+/// straight lines through the samples about 1 %, and the band-limited hold (split, a finer
+/// grid with eight steps per period of the 1.57 Hz first mode) 1e-5.
 #[test]
 fn stiff_reeving_needs_the_quasi_static_split_for_coarse_samples() {
     let setup = ModelSetup::load(&vessel("audacia.toml"), Some("adjusted")).unwrap();
@@ -121,7 +122,8 @@ fn stiff_reeving_needs_the_quasi_static_split_for_coarse_samples() {
     };
     let (fmu, linear, band) = (err(InputHold::Fmu), err(InputHold::Linear), err(InputHold::BandLimited));
     assert!(fmu > 1.0, "FMU-style hold error {fmu}");
-    assert!(linear < 0.03 && band < 0.03, "split holds: linear {linear}, band-limited {band}");
+    assert!(linear > 0.005 && linear < 0.03, "split, straight lines through the samples: {linear}");
+    assert!(band < 1e-4, "band-limited hold: {band}");
     // phi/theta is within a fraction of a percent of 1 (the cancellation).
     let phi = transfer_at(&model, &damping, 2.0 * PI * 0.05).unwrap()[model.outputs.len()][2];
     assert!((phi.norm() - 1.0).abs() < 5e-3, "{phi}");

@@ -258,12 +258,21 @@ fn synthesise(fft: &Arc<dyn Fft<f64>>, buf: &mut [Complex64], scratch: &mut [Com
     (0..warm + samples).map(|i| buf[(n - warm + i) % n].re).collect()
 }
 
+/// The FFT plans a realisation needs: one over the record's grid, and one over the grid
+/// `substeps` times finer that the propagator or FMU is stepped on (the band-limited
+/// hold, [`super::timedomain::band_limited_substeps`]).
+struct Plans {
+    coarse: Arc<dyn Fft<f64>>,
+    fine: Arc<dyn Fft<f64>>,
+    substeps: usize,
+}
+
 /// Everything a realisation needs that does not change between realisations.
 struct Prepared {
     comp: Components,
     means: Vec<f64>,
     q_static: DVector<f64>,
-    fft: Arc<dyn Fft<f64>>,
+    fft: Plans,
     /// A runner with the discretisation for dt cached (propagator method).
     propagator: Option<Runner>,
     /// The FMU's output and the warm-up in samples (FMU method; the FMU itself is passed
@@ -303,9 +312,12 @@ impl Prepared {
         };
         let rows = output.rows(model);
         let (q_static, means) = static_values(model, &rows)?;
-        let fft = FftPlanner::new().plan_fft_inverse(comp.fft_len);
+        let substeps = super::timedomain::band_limited_substeps(super::timedomain::first_mode_hz(model)?, dt);
+        let mut planner = FftPlanner::new();
+        let fft = Plans { coarse: planner.plan_fft_inverse(comp.fft_len), fine: planner.plan_fft_inverse(comp.fft_len * substeps), substeps };
         let propagator = if with_propagator {
             let mut p = Runner::new(model, &rows, InputHold::BandLimited)?;
+            debug_assert_eq!(p.substeps(dt), substeps);
             p.prepare(dt)?;
             Some(p)
         } else {
@@ -330,7 +342,7 @@ impl Prepared {
             })
             .collect();
         let mut buf = vec![Complex64::new(0.0, 0.0); comp.fft_len];
-        let mut scratch = vec![Complex64::new(0.0, 0.0); self.fft.get_inplace_scratch_len()];
+        let mut scratch = vec![Complex64::new(0.0, 0.0); self.fft.coarse.get_inplace_scratch_len()];
         if self.propagator.is_none() && self.fmu.is_none() {
             return Ok((0..self.n_rows)
                 .map(|j| {
@@ -338,40 +350,52 @@ impl Prepared {
                     for (i, &k) in comp.bins.iter().enumerate() {
                         buf[k] = comp.amplitude[i] * comp.rows[i][j] * phase[i];
                     }
-                    let mut y = synthesise(&self.fft, &mut buf, &mut scratch, 0, comp.samples);
+                    let mut y = synthesise(&self.fft.coarse, &mut buf, &mut scratch, 0, comp.samples);
                     y.iter_mut().for_each(|v| *v += self.means[j]);
                     y
                 })
                 .collect());
         }
-        // The nine inputs: displacement, velocity (x i w), acceleration (x -w^2); and the
-        // same pre-filtered by 1/sinc^2(w dt/2) to step the propagator with (the
-        // band-limited hold of super::timedomain, exact here since every component is
-        // known).
+        // The nine inputs at the record's samples: displacement, velocity (x i w),
+        // acceleration (x -w^2); and the same on the grid `substeps` times finer,
+        // pre-filtered by 1/sinc^2(w h/2) for its step h, to step the propagator or the FMU
+        // with (the band-limited hold of super::timedomain, exact here since every
+        // component is known).
         let warm = self.fmu.as_ref().map_or(0, |f| f.1);
+        let l = self.fft.substeps;
+        let h = self.dt / l as f64;
         let mut inputs: Vec<[f64; 9]> = vec![[0.0; 9]; warm + comp.samples];
-        let mut steps: Vec<[f64; 9]> = vec![[0.0; 9]; warm + comp.samples];
+        let mut steps: Vec<[f64; 9]> = vec![[0.0; 9]; (warm + comp.samples - 1) * l + 1];
+        let mut fine_buf = vec![Complex64::new(0.0, 0.0); comp.fft_len * l];
+        let mut fine_scratch = vec![Complex64::new(0.0, 0.0); self.fft.fine.get_inplace_scratch_len()];
         for c in 0..3 {
             for d in 0..3 {
-                for (target, compensate) in [(&mut inputs, false), (&mut steps, true)] {
-                    buf.iter_mut().for_each(|b| *b = Complex64::new(0.0, 0.0));
+                let fill = |target: &mut [Complex64], step: Option<f64>| {
+                    target.iter_mut().for_each(|b| *b = Complex64::new(0.0, 0.0));
                     for (i, &k) in comp.bins.iter().enumerate() {
                         let w = comp.omega[i];
                         let f = [Complex64::new(1.0, 0.0), Complex64::new(0.0, w), Complex64::new(-w * w, 0.0)][d];
-                        let x = 0.5 * w * self.dt;
-                        let g = if compensate { (x / x.sin()).powi(2) } else { 1.0 };
-                        buf[k] = comp.amplitude[i] * comp.rao[i][c] * phase[i] * f * g;
+                        let g = step.map_or(1.0, |h| {
+                            let x = 0.5 * w * h;
+                            (x / x.sin()).powi(2)
+                        });
+                        target[k] = comp.amplitude[i] * comp.rao[i][c] * phase[i] * f * g;
                     }
-                    let x = synthesise(&self.fft, &mut buf, &mut scratch, warm, comp.samples);
-                    for (u, v) in target.iter_mut().zip(x) {
-                        u[c + 3 * d] = v;
-                    }
+                };
+                fill(&mut buf, None);
+                for (u, v) in inputs.iter_mut().zip(synthesise(&self.fft.coarse, &mut buf, &mut scratch, warm, comp.samples)) {
+                    u[c + 3 * d] = v;
+                }
+                fill(&mut fine_buf, Some(h));
+                for (u, v) in steps.iter_mut().zip(synthesise(&self.fft.fine, &mut fine_buf, &mut fine_scratch, warm * l, (comp.samples - 1) * l + 1)) {
+                    u[c + 3 * d] = v;
                 }
             }
         }
         if let (Some((name, warm)), Some(fmu)) = (&self.fmu, fmu) {
-            let y = super::fmu_drive::drive(fmu, -(*warm as f64) * self.dt, self.dt, &steps, std::slice::from_ref(name))?;
-            return Ok(y.into_iter().map(|v| v[*warm..].to_vec()).collect());
+            let y = super::fmu_drive::drive(fmu, -(*warm as f64) * self.dt, h, &steps, std::slice::from_ref(name))?;
+            // Back on the record's grid.
+            return Ok(y.into_iter().map(|v| v[*warm * l..].iter().step_by(l).copied().collect()).collect());
         }
         let prepared = self.propagator.as_ref().expect("the propagator method");
         // The steady state of the same sum at t = 0: no start-up transient.
@@ -391,7 +415,7 @@ impl Prepared {
             source: format!("Monte Carlo realisation {index}"),
         };
         let mut runner = prepared.clone();
-        runner.run_with_steps(&record, &steps, &Start::State(q, qd))
+        runner.run_with_steps(&record, &steps, l, &Start::State(q, qd))
     }
 }
 

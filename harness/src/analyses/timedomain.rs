@@ -33,11 +33,15 @@
 //! displacement). The displacements then enter only through the output, at the exact
 //! samples; the DOFs respond to the velocities and accelerations, whose interpolation
 //! error is no longer amplified. [`InputHold::Linear`] holds these inputs linearly;
-//! [`InputHold::BandLimited`] (the default) also pre-filters each column by
-//! `1 / sinc^2(w dt / 2)` (in the frequency domain, after removing the straight line from
-//! the first to the last sample so that the periodic extension is continuous), so that the
-//! straight lines through the filtered samples carry each harmonic below the Nyquist
-//! frequency with its exact amplitude.
+//! [`InputHold::BandLimited`] (the default) interpolates each column band-limited onto a
+//! grid [`band_limited_substeps`] times finer (in the frequency domain, after removing the
+//! straight line from the first to the last sample so that the periodic extension is
+//! continuous), pre-filtered by `1 / sinc^2(w h / 2)` for the fine step h, and holds the
+//! fine samples linearly: each harmonic below the record's Nyquist frequency has its exact
+//! amplitude, and the images that straight lines add (near multiples of 1/h) lie far above
+//! the model's first mode. Pre-filtering the record's own samples alone corrected the
+//! amplitudes but left the images near 1/dt, which a stiff set's 1.57 Hz mode turned into
+//! a 2 % error of the force's standard deviation at 1 s samples.
 
 use std::path::Path;
 
@@ -220,8 +224,10 @@ pub enum InputHold {
     Fmu,
     /// Quasi-static split, straight lines through the samples.
     Linear,
-    /// Quasi-static split, straight lines through samples pre-filtered by
-    /// `1/sinc^2(w dt/2)`: exact for a band-limited record. Needs uniform sampling.
+    /// Quasi-static split, band-limited interpolation onto a finer grid
+    /// ([`band_limited_substeps`]), pre-filtered by `1/sinc^2(w h/2)`, straight lines
+    /// through it: a band-limited record's harmonics with their exact amplitudes and its
+    /// images far above the first mode. Needs uniform sampling.
     BandLimited,
 }
 
@@ -280,6 +286,9 @@ pub struct Runner {
     hold: InputHold,
     /// `T` of the quasi-static split (`None` for [`InputHold::Fmu`]).
     split: Option<DMatrix<f64>>,
+    /// The model's first (slowest) natural frequency [Hz], for the band-limited hold's
+    /// sub-steps.
+    first_mode_hz: f64,
     model: LinearModel,
 }
 
@@ -305,7 +314,7 @@ impl Runner {
         } else {
             (Propagator::new(model, integrator, rows.to_vec())?, None)
         };
-        Ok(Runner { prop, hold, split, model: model.clone() })
+        Ok(Runner { prop, hold, split, first_mode_hz: first_mode_hz(model)?, model: model.clone() })
     }
 
     /// The hold in use.
@@ -313,25 +322,42 @@ impl Runner {
         self.hold
     }
 
-    /// Cache the discretisation for step `h` [s].
-    pub fn prepare(&mut self, h: f64) -> Result<()> {
-        Ok(self.prop.prepare(h)?)
+    /// Propagator steps per sample interval `dt` [s]: [`band_limited_substeps`] for the
+    /// band-limited hold, 1 for the others (their straight lines are the same at any
+    /// refinement).
+    pub fn substeps(&self, dt: f64) -> usize {
+        match self.hold {
+            InputHold::BandLimited => band_limited_substeps(self.first_mode_hz, dt),
+            InputHold::Fmu | InputHold::Linear => 1,
+        }
+    }
+
+    /// Cache the discretisation for records sampled every `dt` [s] (the step is `dt`
+    /// over [`Runner::substeps`]).
+    pub fn prepare(&mut self, dt: f64) -> Result<()> {
+        Ok(self.prop.prepare(dt / self.substeps(dt) as f64)?)
     }
 
     /// Run over `record` (step inputs per the hold); `[row][sample]`.
     pub fn run(&mut self, record: &MotionRecord, start: &Start) -> Result<Vec<Vec<f64>>> {
-        let steps = record.step_inputs(self.hold)?;
-        self.run_with_steps(record, &steps, start)
+        let substeps = match self.hold {
+            InputHold::BandLimited => self.substeps(record.dt()?),
+            InputHold::Fmu | InputHold::Linear => 1,
+        };
+        let steps = record.step_inputs(self.hold, substeps)?;
+        self.run_with_steps(record, &steps, substeps, start)
     }
 
-    /// Run over `record`, stepping with `step_inputs` (one per sample; the outputs use
-    /// the record's own samples).
-    pub fn run_with_steps(&mut self, record: &MotionRecord, step_inputs: &[[f64; 9]], start: &Start) -> Result<Vec<Vec<f64>>> {
+    /// Run over `record`, stepping `substeps` times per sample interval with
+    /// `step_inputs` (`substeps` per interval and one at the end; the outputs use the
+    /// record's own samples).
+    pub fn run_with_steps(&mut self, record: &MotionRecord, step_inputs: &[[f64; 9]], substeps: usize, start: &Start) -> Result<Vec<Vec<f64>>> {
         if record.is_empty() {
             return Err(AnalysisError::Invalid(format!("{}: the motion record is empty", record.source)));
         }
-        if step_inputs.len() != record.len() {
-            return Err(AnalysisError::Invalid(format!("{} step inputs for {} samples", step_inputs.len(), record.len())));
+        let substeps = substeps.max(1);
+        if step_inputs.len() != (record.len() - 1) * substeps + 1 {
+            return Err(AnalysisError::Invalid(format!("{} step inputs for {} samples at {substeps} steps each", step_inputs.len(), record.len())));
         }
         let u0 = DVector::from_column_slice(&record.inputs[0]);
         let (mut q, mut qd) = match start {
@@ -355,10 +381,12 @@ impl Runner {
             o.push(*v);
         }
         for i in 1..record.len() {
-            let h = record.time[i] - record.time[i - 1];
-            let (a, b) = (&step_inputs[i - 1], &step_inputs[i]);
-            let du: [f64; 9] = std::array::from_fn(|k| (b[k] - a[k]) / h);
-            self.prop.step(a, &du, h)?;
+            let h = (record.time[i] - record.time[i - 1]) / substeps as f64;
+            for j in (i - 1) * substeps..i * substeps {
+                let (a, b) = (&step_inputs[j], &step_inputs[j + 1]);
+                let du: [f64; 9] = std::array::from_fn(|k| (b[k] - a[k]) / h);
+                self.prop.step(a, &du, h)?;
+            }
             self.prop.outputs(&record.inputs[i], &mut buf);
             for (o, v) in out.iter_mut().zip(&buf) {
                 o.push(*v);
@@ -368,45 +396,85 @@ impl Runner {
     }
 }
 
-/// The pre-filter of [`InputHold::BandLimited`] for one uniformly sampled column: remove
-/// the straight line through the first and last samples, multiply each DFT bin of
-/// frequency f by `1/sinc^2(pi f dt)` (up to `pi^2/4` at the Nyquist frequency), transform
-/// back, and add the line again (a straight line is held exactly already).
-pub fn band_limited_column(values: &[f64]) -> Vec<f64> {
+/// Steps per period of the model's first natural mode that the band-limited hold's fine
+/// grid has at least (measured on Audacia's adjusted set, 1 s samples of the bundled
+/// record, docs/analyses.md: the force's standard deviation within 0.05 % from 4 on).
+pub const STEPS_PER_FIRST_MODE_PERIOD: f64 = 8.0;
+
+/// At most this many sub-steps per sample interval (a record that would need more is far
+/// too coarse for the model; it is run with these).
+pub const MAX_SUBSTEPS: usize = 256;
+
+/// Sub-steps per sample interval `dt` [s] of the band-limited hold for a model whose first
+/// natural frequency is `first_mode_hz`: enough for [`STEPS_PER_FIRST_MODE_PERIOD`].
+pub fn band_limited_substeps(first_mode_hz: f64, dt: f64) -> usize {
+    let n = (STEPS_PER_FIRST_MODE_PERIOD * first_mode_hz * dt).ceil();
+    if n.is_finite() && n > 1.0 {
+        (n as usize).min(MAX_SUBSTEPS)
+    } else {
+        1
+    }
+}
+
+/// The model's first (slowest) natural frequency [Hz].
+pub fn first_mode_hz(model: &LinearModel) -> Result<f64> {
+    Ok(hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0])
+}
+
+/// The band-limited hold's inputs for one uniformly sampled column: remove the straight
+/// line through the first and last samples, interpolate the rest band-limited onto a grid
+/// `substeps` times finer (zero-padding its DFT; the Nyquist bin of an even length split
+/// between +f and -f), multiply each fine bin of frequency f by `1/sinc^2(pi f h)` for the
+/// fine step h, transform back and add the line again (a straight line is held exactly
+/// already). `(n - 1) substeps + 1` values; the original samples at every `substeps`-th
+/// (before the pre-filter).
+pub fn band_limited_column(values: &[f64], substeps: usize) -> Vec<f64> {
     let n = values.len();
+    let l = substeps.max(1);
     if n < 3 {
-        return values.to_vec();
+        // Nothing but a straight line to hold.
+        let (a, b) = (values.first().copied().unwrap_or(0.0), values.last().copied().unwrap_or(0.0));
+        return (0..(n.max(1) - 1) * l + 1).map(|i| if n < 2 { a } else { a + (b - a) * i as f64 / l as f64 }).collect();
     }
     let (a, b) = (values[0], values[n - 1]);
-    let line = |i: usize| a + (b - a) * i as f64 / (n - 1) as f64;
-    let mut buf: Vec<Complex64> = values.iter().enumerate().map(|(i, v)| Complex64::new(v - line(i), 0.0)).collect();
+    let slope = (b - a) / (n - 1) as f64;
+    let mut buf: Vec<Complex64> = values.iter().enumerate().map(|(i, v)| Complex64::new(v - a - slope * i as f64, 0.0)).collect();
     let mut planner = rustfft::FftPlanner::new();
     planner.plan_fft_forward(n).process(&mut buf);
-    for (k, x) in buf.iter_mut().enumerate() {
-        // Frequency in cycles per sample, |f dt| <= 1/2.
-        let m = if k <= n / 2 { k as f64 } else { k as f64 - n as f64 };
-        let u = std::f64::consts::PI * m / n as f64;
-        if u != 0.0 {
-            let sinc = u.sin() / u;
-            *x /= sinc * sinc;
+    let nf = n * l;
+    let mut fine = vec![Complex64::new(0.0, 0.0); nf];
+    for (k, x) in buf.iter().enumerate() {
+        // Signed frequency index; an even length's Nyquist bin goes half to each side.
+        let (m, share) = if 2 * k < n { (k as i64, 1.0) } else if 2 * k == n { (k as i64, 0.5) } else { (k as i64 - n as i64, 1.0) };
+        let mut put = |m: i64, v: Complex64| {
+            // Cycles per fine sample, |u| <= pi / (2 l).
+            let u = std::f64::consts::PI * m as f64 / nf as f64;
+            let gain = if u == 0.0 { 1.0 } else { (u / u.sin()).powi(2) };
+            fine[m.rem_euclid(nf as i64) as usize] += v * gain;
+        };
+        put(m, *x * share);
+        if share < 1.0 {
+            put(-m, *x * share);
         }
     }
-    planner.plan_fft_inverse(n).process(&mut buf);
-    buf.iter().enumerate().map(|(i, c)| c.re / n as f64 + line(i)).collect()
+    planner.plan_fft_inverse(nf).process(&mut fine);
+    (0..(n - 1) * l + 1).map(|i| fine[i].re / n as f64 + a + slope * i as f64 / l as f64).collect()
 }
 
 impl MotionRecord {
-    /// The inputs the propagator is stepped with for `hold` (the samples themselves for
-    /// [`InputHold::Fmu`] and [`InputHold::Linear`]). Errors: non-uniform sampling for
-    /// [`InputHold::BandLimited`].
-    pub fn step_inputs(&self, hold: InputHold) -> Result<Vec<[f64; 9]>> {
+    /// The inputs the propagator is stepped with for `hold`, `substeps` steps per sample
+    /// interval (the samples themselves for [`InputHold::Fmu`] and [`InputHold::Linear`],
+    /// which take 1). Errors: non-uniform sampling for [`InputHold::BandLimited`], or
+    /// sub-steps with another hold.
+    pub fn step_inputs(&self, hold: InputHold, substeps: usize) -> Result<Vec<[f64; 9]>> {
         match hold {
-            InputHold::Fmu | InputHold::Linear => Ok(self.inputs.clone()),
+            InputHold::Fmu | InputHold::Linear if substeps <= 1 => Ok(self.inputs.clone()),
+            InputHold::Fmu | InputHold::Linear => Err(AnalysisError::Invalid(format!("{substeps} sub-steps: only the band-limited hold refines the samples"))),
             InputHold::BandLimited => {
                 self.dt().map_err(|e| AnalysisError::Invalid(format!("{e} (the band-limited input hold needs uniform samples; use the linear hold)")))?;
                 let cols: Vec<Vec<f64>> =
-                    (0..9).map(|k| band_limited_column(&self.inputs.iter().map(|u| u[k]).collect::<Vec<_>>())).collect();
-                Ok((0..self.len()).map(|i| std::array::from_fn(|k| cols[k][i])).collect())
+                    (0..9).map(|k| band_limited_column(&self.inputs.iter().map(|u| u[k]).collect::<Vec<_>>(), substeps)).collect();
+                Ok((0..cols[0].len()).map(|i| std::array::from_fn(|k| cols[k][i])).collect())
             }
         }
     }
@@ -437,4 +505,55 @@ pub fn simulate_with(
     integrator: Integrator,
 ) -> Result<Vec<Vec<f64>>> {
     Runner::with_integrator(model, rows, hold, integrator)?.run(record, start)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight line plus harmonics that repeat every n samples and are symmetric about
+    /// i = -1/2, so that the first and last samples differ by the line alone: the line
+    /// removed is the record's own, what is left is the harmonics (and a constant), and the
+    /// fine grid must hold each harmonic at the fine times scaled by 1/sinc^2(w h / 2) for
+    /// the fine step h, plus the line.
+    #[test]
+    fn the_band_limited_column_is_the_harmonics_on_the_fine_grid_pre_filtered() {
+        let n = 64;
+        let (c0, c1) = (0.5, -0.01);
+        let harmonics = [(3.0, 0.7), (11.0, -0.3), (29.0, 0.05)];
+        let value = |t: f64, l: f64| {
+            c0 + c1 * t
+                + harmonics
+                    .iter()
+                    .map(|&(k, a)| {
+                        let u = std::f64::consts::PI * k / (n as f64 * l);
+                        let gain = if u == 0.0 { 1.0 } else { (u / u.sin()).powi(2) };
+                        a * gain * (2.0 * std::f64::consts::PI * k * (t + 0.5) / n as f64).cos()
+                    })
+                    .sum::<f64>()
+        };
+        // The record itself: no pre-filter (l = infinity, gain 1).
+        let raw: Vec<f64> = (0..n).map(|i| value(i as f64, f64::INFINITY)).collect();
+        for l in [1usize, 4, 13] {
+            let got = band_limited_column(&raw, l);
+            assert_eq!(got.len(), (n - 1) * l + 1);
+            for (m, g) in got.iter().enumerate() {
+                let expected = value(m as f64 / l as f64, l as f64);
+                assert!((g - expected).abs() < 1e-12, "{l} sub-steps, fine sample {m}: {g} vs {expected}");
+            }
+        }
+        // Two samples are a straight line, held as it is.
+        assert_eq!(band_limited_column(&[1.0, 3.0], 4), vec![1.0, 1.5, 2.0, 2.5, 3.0]);
+    }
+
+    #[test]
+    fn the_fine_grid_has_eight_steps_per_period_of_the_first_mode() {
+        // Audacia's adjusted set (1.5703 Hz) and base set (0.2930 Hz) at 1 s samples.
+        assert_eq!(band_limited_substeps(1.5703, 1.0), 13);
+        assert_eq!(band_limited_substeps(0.2930, 1.0), 3);
+        // Samples fine enough already, and far too coarse ones.
+        assert_eq!(band_limited_substeps(0.2930, 0.1), 1);
+        assert_eq!(band_limited_substeps(1.5703, 1e3), MAX_SUBSTEPS);
+        assert_eq!(band_limited_substeps(f64::NAN, 1.0), 1);
+    }
 }

@@ -24,7 +24,7 @@ use crate::analyses::optimise::NelderMeadOptions;
 use crate::analyses::plot::{frf_plot, operability_plot};
 use crate::analyses::response::{governing_channel, GridOptions, ResponseStatistics, WaveTransfer};
 use crate::analyses::sensitivity::{sensitivity, Excitation};
-use crate::analyses::timedomain::{simulate, Derivatives, InputHold, MotionRecord, Start};
+use crate::analyses::timedomain::{band_limited_substeps, first_mode_hz, simulate, Derivatives, InputHold, MotionRecord, Start};
 use crate::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use crate::analyses::uplift::{min_tension_bounds, rice_poisson, trace_uplift, UpliftEstimate};
 use crate::analyses::study::{study, SeaStudy, StudyInputs};
@@ -277,7 +277,7 @@ pub enum AnalysesCommand {
         /// (default, when any is missing: the thesis's 0.04:0.2), or `none` (unfiltered).
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
+        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as an FMU master holds them).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[command(flatten)]
@@ -309,8 +309,10 @@ pub enum AnalysesCommand {
         /// `calibrate --band`.
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples of a motion record: `band-limited` (exact for
-        /// band-limited motions) or `linear` (as an FMU master) [default: band-limited].
+        /// Input hold between samples of a motion record: `band-limited` (band-limited
+        /// interpolation onto a grid with eight steps per period of the first mode; within
+        /// 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as
+        /// an FMU master holds them) [default: band-limited].
         #[arg(long)]
         hold: Option<String>,
         #[arg(long)]
@@ -393,7 +395,7 @@ pub enum AnalysesCommand {
         band: String,
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
-        /// Input hold between samples: `band-limited` (exact for band-limited motions) or `linear` (as an FMU master).
+        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as an FMU master holds them).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[arg(long)]
@@ -657,10 +659,13 @@ impl AnalysesCommand {
                     }
                     let record = MotionRecord::from_synthesis(&synth, dt, check_hours * 3600.0).map_err(|e| anyhow::anyhow!("--check-hours {check_hours}: {e}"))?;
                     let y = if through_fmu {
-                        // The FMU starts at static equilibrium too; the inputs carry the
-                        // band-limited hold's pre-filter, as the propagator's do.
+                        // The FMU starts at static equilibrium too, and is stepped on the
+                        // band-limited hold's finer grid, as the propagator is; its outputs
+                        // are taken back on the record's.
                         let (f, _guard) = vessel_fmu(&setup, &reeving, set.as_deref(), fmu.as_deref())?;
-                        drive(&f, 0.0, dt, &record.step_inputs(InputHold::BandLimited)?, &[fmu_output(&model, sel)?])?.remove(0)
+                        let l = band_limited_substeps(first_mode_hz(&model)?, dt);
+                        let y = drive(&f, 0.0, dt / l as f64, &record.step_inputs(InputHold::BandLimited, l)?, &[fmu_output(&model, sel)?])?.remove(0);
+                        y.into_iter().step_by(l).collect()
                     } else {
                         simulate(&model, &record, &sel.rows(&model), &Start::QuasiStatic, InputHold::BandLimited)?.remove(0)
                     };
