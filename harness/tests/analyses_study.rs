@@ -169,6 +169,15 @@ fn study_of_the_bundled_record_answers_the_five_questions() {
     let p = f(&up["spectral"]["probability"]);
     assert!(rel(f(&s["sea"]["probability"]), p) < 1e-12);
     assert!(html.contains(&format!("{p:.3e}")), "{p:.3e} not in the report");
+    // The contents table names each figure's form: the Hs x Tp map and the ranking are not
+    // a spectrogram and time traces.
+    let kind_of = |id: &str| {
+        let at = html.find(&format!("<a href=\"#fig-{id}\">")).unwrap_or_else(|| panic!("no figure {id} in the contents"));
+        html[at..].split("</td><td>").nth(1).unwrap().to_string()
+    };
+    assert_eq!(kind_of("sea-operability"), "heat map");
+    assert_eq!(kind_of("rq4-sensitivity"), "line chart");
+    assert_eq!(kind_of("rq3-errors"), "time traces");
 }
 
 #[test]

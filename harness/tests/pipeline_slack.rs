@@ -536,6 +536,13 @@ fn friction_is_reported_with_either_sheave_model_and_a_refused_run_leaves_no_rep
     }
     let undamped = root().join("vessels/examples/paper.toml");
     let violent = heave_record(dir.path(), 2.0, 5.0);
+    // Friction without slack on a sea that unloads the rope: refused, naming the segment
+    // as the report names it (it said "rope segment 0"), and no report.
+    let pushed = dir.path().join("pushed");
+    let (code, _, err) = hangoff(&["run", s(&reeving), s(&violent), "--report", s(&pushed), "--friction"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("segment_main_1 carries -") && err.contains("with friction on and slack off") && err.contains("turn slack on"), "{err}");
+    assert!(!pushed.exists());
     for command in ["run", "study"] {
         let mut args = vec![command, s(&undamped), s(&violent), "--report", s(&report), "--slack", "--sheave-inertia"];
         if command == "study" {
@@ -578,6 +585,14 @@ fn study_reports_the_same_slack_events_as_run() {
     assert_eq!(names, ["FL (switching)", "FL direct", "FL modal", "RL"]);
     let html = std::fs::read_to_string(study_dir.join("index.html")).unwrap();
     assert!(html.contains("id=\"table-slack-events\"") && html.contains("id=\"fig-slack-events\""));
+    assert!(html.contains("and the slack events come from the switching model"));
+    // Friction alone (a gentler sea, so that the rope never pushes): no slack events to
+    // speak of.
+    let gentle = heave_record(dir.path(), 0.3, 30.0);
+    let friction_dir = dir.path().join("friction");
+    ok(&["study", s(&modal), s(&gentle), "--report", s(&friction_dir), "--friction"]);
+    let html = std::fs::read_to_string(friction_dir.join("index.html")).unwrap();
+    assert!(html.contains("comes from the switching model with bearing friction") && !html.contains("the slack events come from"), "the note");
 }
 
 /// `hangoff study` on a reeving without modal damping (its FL modal prediction needs it):

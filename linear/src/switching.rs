@@ -81,7 +81,11 @@ impl SwitchingPropagator {
         if self.options().friction && !self.options().slack {
             let u1: [f64; 9] = std::array::from_fn(|c| u0[c] + h * du[c]);
             if let Some((j, tension)) = self.tensions(&u1).into_iter().enumerate().find(|(_, t)| *t < 0.0) {
-                return Err(LinearError::PushingRopeWithFriction { rope: format!("rope segment {j}"), tension });
+                let name = match self {
+                    SwitchingPropagator::QuasiStatic(p) => p.segment_name(j),
+                    SwitchingPropagator::Full(p) => p.segment_name(j),
+                };
+                return Err(LinearError::PushingRopeWithFriction { rope: name.to_string(), tension });
             }
         }
         Ok(())

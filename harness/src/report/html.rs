@@ -450,12 +450,17 @@ fn svg_body(svg: &str) -> &str {
     }
 }
 
+/// What a figure shows, for the contents table. Line and map plots serve other axes than
+/// time too (a ranking, an Hs x Tp grid): those are named by their form.
 fn kind(p: &Plot) -> &'static str {
+    let over_time = |x_label: &str| x_label.starts_with("time");
     match p {
-        Plot::TimeTraces { .. } => "time traces",
+        Plot::TimeTraces { x_label, .. } if over_time(x_label) => "time traces",
+        Plot::TimeTraces { .. } => "line chart",
         Plot::Spectrum { .. } => "spectrum",
         Plot::BinnedSpectrum { .. } => "binned spectrum",
-        Plot::Spectrogram { .. } => "spectrogram",
+        Plot::Spectrogram { x_label, .. } if over_time(x_label) => "spectrogram",
+        Plot::Spectrogram { .. } => "heat map",
         Plot::CrossCovariance { .. } => "cross-covariance",
         Plot::PeakScatter { .. } => "peak pairs",
         Plot::MagnitudePhase { .. } => "magnitude and phase",

@@ -162,6 +162,11 @@ pub(crate) struct SegmentTerms {
 const VELOCITY_INPUTS: std::ops::Range<usize> = 3..6;
 
 impl HybridModel {
+    /// Segment `j`'s name (its output row's).
+    pub fn segment_name(&self, j: usize) -> &str {
+        self.segments.get(j).map_or("?", |s| s.row.name.as_str())
+    }
+
     /// Split `model` (its damping assembled to a matrix) into segment terms and the rest.
     /// `forcing` is the static forcing [N m]: gravity, plus buoyancy where there is any.
     /// `stiffness[j]` is segment j's k_j; `bearings` may be empty when friction is off.

@@ -131,6 +131,11 @@ impl HybridPropagator {
         &self.options
     }
 
+    /// Segment `j`'s name, as the model's output rows give it.
+    pub fn segment_name(&self, j: usize) -> &str {
+        self.model.segment_name(j)
+    }
+
     /// The switches of the last step, in time order.
     pub fn last_events(&self) -> &[Event] {
         &self.events

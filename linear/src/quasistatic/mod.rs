@@ -81,6 +81,8 @@ pub struct QuasiStaticModel {
     pub(crate) coupled: Option<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>)>,
     pub(crate) n_dof: usize,
     pub(crate) n_segments: usize,
+    /// The model's segment names, by segment index (for messages).
+    pub(crate) segment_names: Vec<String>,
 }
 
 impl QuasiStaticModel {
@@ -226,6 +228,7 @@ impl QuasiStaticModel {
             ropes: out,
             n_dof: n,
             n_segments: model.segments.len(),
+            segment_names: model.segments.iter().map(|s| s.row.name.clone()).collect(),
         })
     }
 
@@ -242,6 +245,11 @@ impl QuasiStaticModel {
     /// Number of rope segments.
     pub fn n_segments(&self) -> usize {
         self.n_segments
+    }
+
+    /// Segment `j`'s name (its output row's).
+    pub fn segment_name(&self, j: usize) -> &str {
+        self.segment_names.get(j).map_or("?", String::as_str)
     }
 
     /// The model's segment indices, rope by rope.

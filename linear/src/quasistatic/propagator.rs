@@ -158,6 +158,11 @@ impl QuasiStaticPropagator {
         &self.options
     }
 
+    /// Segment `j`'s name, as the model's output rows give it.
+    pub fn segment_name(&self, j: usize) -> &str {
+        self.model.segment_name(j)
+    }
+
     /// Switches in the last step, times from its start [s], in order.
     pub fn last_events(&self) -> &[Event] {
         &self.events

@@ -202,9 +202,11 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
     stage("answering the research questions");
     let answers = questions::answer(&setup, inputs, &run, &mut report)?;
     if let Some(sw) = &run.switching {
-        report.note(
-            "The FL prediction of question 1 (FL (switching)) and the slack events come from the switching model (--slack/--friction, docs/hybrid.md); FL direct, FL modal and questions 2-5 use the linear model.",
-        );
+        report.note(if sw.options.slack {
+            "The FL prediction of question 1 (FL (switching)) and the slack events come from the switching model (--slack/--friction, docs/hybrid.md); FL direct, FL modal and questions 2-5 use the linear model."
+        } else {
+            "The FL prediction of question 1 (FL (switching)) comes from the switching model with bearing friction (--friction, docs/hybrid.md; the ropes cannot go slack without --slack); FL direct, FL modal and questions 2-5 use the linear model."
+        });
         crate::pipeline::report::add_switching_section(&mut report, sw, run.record.t0, run.record.dt);
     }
     let sea = match (&inputs.sea, &sea_transfer) {
