@@ -71,10 +71,19 @@ fn uplift_prints_both_estimates_and_json() {
     assert!(p > 0.0 && p < 1.0, "{p}");
     assert_eq!(v["threshold_n"].as_f64().unwrap(), 17.0e6);
     assert!(v["monte_carlo"].is_null());
-    // min_tension: both bounds.
-    let (ok, out, err) = hangoff(&["uplift", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "3", "--tp", "9", "--threshold", "300", "--duration", "1", "--output", "min_tension"]);
+    // min_tension: the union bound is the reported probability, the governing segment's own
+    // estimate is shown under its own label; both as in the JSON.
+    let args = ["uplift", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "3", "--tp", "9", "--threshold", "300", "--duration", "1", "--output", "min_tension"];
+    let (ok, out, err) = hangoff(&args);
     assert!(ok, "{err}");
-    assert!(out.contains("P lower bound (governing segment)") && out.contains("P upper bound (union over 48 segments)"), "{out}");
+    let (ok, json, err) = hangoff(&[&args[..], &["--json"]].concat());
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let (union, governing) = (v["spectral"]["upper_bound"].as_f64().unwrap(), v["spectral"]["largest_segment"].as_f64().unwrap());
+    assert!(governing > 0.0 && governing <= union && union <= 1.0, "{governing} {union}");
+    assert!(out.contains(&format!("P(uplift), spectral     {union:>14.4e}   union bound over 48 segments (reported)")), "{out}");
+    assert!(out.contains(&format!("P(segment below)        {governing:>14.4e}")), "{out}");
+    assert_eq!(out.matches("P(uplift), spectral").count(), 1, "{out}");
 }
 
 #[test]
@@ -210,6 +219,7 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     let (ok, out, err) = hangoff(&["sensitivity", &audacia(), &motions, "--set", "base", "--skip", "100"]);
     assert!(ok, "{err}");
     assert!(out.contains("rank") && out.contains("K2"), "{out}");
+    assert!(out.contains("base: std total_force ") && out.contains(" N, std "), "the output's std with its unit: {out}");
     let (ok, out, err) = hangoff(&["uncertainty", &audacia(), &motions, "--set", "base", "--skip", "100"]);
     assert!(ok, "{err}");
     assert!(out.contains("maximum input motions (maximum error)") && out.contains("accuracy band"), "{out}");
@@ -235,6 +245,24 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     let (ok, out, err) = hangoff(&["force-spectrum", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "2", "--tp", "9", "--check-hours", "0.5"]);
     assert!(ok, "{err}");
     assert!(out.contains("standard deviation") && out.contains("check: 0.5 h synthesised"), "{out}");
+    // The spectrum table: each density's unit in its header, and the response density
+    // integrates over omega to the m0 the command reports (trapezoids on its own grid).
+    let dir = tempfile::tempdir().unwrap();
+    for (output, header) in [("phi", "S_phi_rad2_s_rad"), ("total_force", "S_total_force_N2_s_rad")] {
+        let table = dir.path().join(format!("{output}.csv"));
+        let (ok, json, err) = hangoff(&["force-spectrum", &audacia(), "--rao", &rao(), "--hs", "2", "--tp", "9", "--output", output, "-o", table.to_str().unwrap(), "--json"]);
+        assert!(ok, "{err}");
+        let m0 = serde_json::from_str::<serde_json::Value>(&json).unwrap()["statistics"]["m0"].as_f64().unwrap();
+        let text = std::fs::read_to_string(&table).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), format!("omega_rad_s,f_hz,S_eta_m2_s_rad,{header}"));
+        let rows: Vec<(f64, f64)> = lines.map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[3])
+        }).collect();
+        let integral: f64 = rows.windows(2).map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1)).sum();
+        assert!((integral / m0 - 1.0).abs() < 0.01, "{output}: the table integrates to {integral}, m0 {m0}");
+    }
 }
 
 /// A reeving file every analysis must refuse, naming it: a geometry whose static

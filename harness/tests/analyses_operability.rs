@@ -44,7 +44,7 @@ fn every_cell_is_the_uplift_estimate_of_its_sea_state() {
     }
     let csv = table.to_csv(0.01);
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "hs_m,tp_s,std_kN,tz_s,probability,lower_bound,wave_energy_outside,acceptable");
+    assert_eq!(lines[0], "hs_m,tp_s,std_kN,tz_s,probability,largest_segment,wave_energy_outside,acceptable");
     assert_eq!(lines.len(), 26);
     assert!(lines[1].starts_with("1,6,"));
     // The limiting Hs per Tp agrees with the cells.

@@ -172,8 +172,8 @@ fn propagator_realisations_match_the_synthesised_force() {
     assert!((s.mean_down_crossings - p.mean_down_crossings).abs() < 1e-9);
 }
 
-/// min_tension: the per-segment Rice-Poisson estimates bound the estimate for the smallest
-/// tension (the largest of them below, their sum above), and the Monte Carlo probability
+/// min_tension: the reported estimate is the union bound of the per-segment Rice-Poisson
+/// estimates, the governing segment the one with the largest, and the Monte Carlo probability
 /// of the minimum over segments is bounded by its segments' on the same realisations: at
 /// least the governing segment's (a realisation in which that segment dips below the
 /// threshold is one in which the minimum does; the union bound is 1 here, 48 segments
@@ -196,9 +196,9 @@ fn min_tension_bounds_and_the_monte_carlo_estimate() {
     let per: Vec<_> = stats.iter().zip(&t.rows).map(|(s, r)| rice_poisson(&r.name, s.mean, s.m0, s.m2, threshold, 1800.0).unwrap()).collect();
     let governing_rice = per[j].probability;
     let b = min_tension_bounds(per).unwrap();
-    assert!(b.lower_bound <= b.upper_bound && b.upper_bound <= 1.0);
+    assert!(b.largest_segment <= b.upper_bound && b.upper_bound <= 1.0);
     assert_eq!(b.governing_segment, t.rows[j].name);
-    assert_eq!(b.lower_bound, governing_rice);
+    assert_eq!(b.largest_segment, governing_rice);
     let options = McOptions { realisations: 300, seed: 4, dt: 0.1, method: McMethod::Spectral, confidence: 0.95 };
     let mc = monte_carlo(&model, sel, &rao, &spectrum, threshold, 1800.0, &options).unwrap();
     // The governing segment alone, as an output of the same model (same seed, so the same

@@ -83,8 +83,9 @@ pub struct OperabilityCell {
     pub tz_s: f64,
     /// Uplift probability in the duration (for min_tension: the union bound).
     pub probability: f64,
-    /// For min_tension: the largest single-segment probability (lower bound).
-    pub lower_bound: Option<f64>,
+    /// For min_tension: the largest single-segment estimate (the governing segment's; not a
+    /// lower bound, [`super::uplift::MinTensionEstimate::largest_segment`]).
+    pub largest_segment: Option<f64>,
     /// Share of the wave variance outside the RAO range.
     pub wave_energy_outside: f64,
 }
@@ -131,7 +132,7 @@ pub fn operability(
             let cell = if transfer.rows.len() == 1 {
                 let st = transfer.statistics_with(0, &s, grid_m0, total);
                 let est = rice_poisson(&transfer.rows[0].name, st.mean, st.m0, st.m2, threshold, duration_s)?;
-                OperabilityCell { hs_m: hs_v[j], tp_s: tp_v[i], std: st.std, tz_s: st.tz, probability: est.probability, lower_bound: None, wave_energy_outside: st.wave_energy_outside() }
+                OperabilityCell { hs_m: hs_v[j], tp_s: tp_v[i], std: st.std, tz_s: st.tz, probability: est.probability, largest_segment: None, wave_energy_outside: st.wave_energy_outside() }
             } else {
                 let stats: Vec<_> = (0..transfer.rows.len()).map(|r| transfer.statistics_with(r, &s, grid_m0, total)).collect();
                 let per = stats
@@ -147,7 +148,7 @@ pub fn operability(
                     std: stats[g].std,
                     tz_s: stats[g].tz,
                     probability: b.upper_bound,
-                    lower_bound: Some(b.lower_bound),
+                    largest_segment: Some(b.largest_segment),
                     wave_energy_outside: stats[g].wave_energy_outside(),
                 }
             };
@@ -181,7 +182,7 @@ impl OperabilityTable {
     /// The CSV text: one row per sea state, `hs_m,tp_s,std_kN,tz_s,probability,
     /// lower_bound,wave_energy_outside,acceptable` (acceptable: probability <= `acceptable`).
     pub fn to_csv(&self, acceptable: f64) -> String {
-        let mut s = String::from("hs_m,tp_s,std_kN,tz_s,probability,lower_bound,wave_energy_outside,acceptable\n");
+        let mut s = String::from("hs_m,tp_s,std_kN,tz_s,probability,largest_segment,wave_energy_outside,acceptable\n");
         for row in &self.cells {
             for c in row {
                 s.push_str(&format!(
@@ -191,7 +192,7 @@ impl OperabilityTable {
                     c.std / 1e3,
                     c.tz_s,
                     c.probability,
-                    c.lower_bound.map_or(String::new(), |l| format!("{l:.6e}")),
+                    c.largest_segment.map_or(String::new(), |l| format!("{l:.6e}")),
                     c.wave_energy_outside,
                     c.probability <= acceptable
                 ));

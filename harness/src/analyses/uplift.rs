@@ -22,10 +22,13 @@
 //! it at least half of the time.
 //!
 //! `min_tension` (the smallest rope-segment tension) is not a linear output. Each segment
-//! tension is Gaussian with its own mean and spectrum, so each has its own P_j; the
-//! probability that the minimum falls below the threshold lies between the largest P_j
-//! (the governing segment) and the union bound `min(1, sum_j P_j)`. Both are reported; the
-//! union bound is the one used as "the" probability (conservative). The Monte Carlo
+//! tension is Gaussian with its own mean and spectrum, so each has its own P_j; the exact
+//! probability that the minimum falls below the threshold lies between the largest exact
+//! per-segment probability and their union bound. With the Rice-Poisson estimates in their
+//! place, the union bound `min(1, sum_j P_j)` stays conservative and is the one used as
+//! "the" probability; the largest P_j (the governing segment) is reported beside it but is
+//! no lower bound: Rice-Poisson overestimates a narrow-banded force's first passage
+//! (wave groups), so it can exceed the true probability (docs/uplift.md 3). The Monte Carlo
 //! estimate ([`super::montecarlo`]) takes the minimum over segments sample by sample and
 //! needs no bound.
 
@@ -133,8 +136,10 @@ pub fn rice_poisson(name: &str, mean: f64, m0: f64, m2: f64, threshold: f64, dur
 /// The spectral estimate for `min_tension` from the per-segment estimates.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MinTensionEstimate {
-    /// Largest per-segment probability (lower bound) and its segment.
-    pub lower_bound: f64,
+    /// Largest per-segment estimate and its segment (the governing segment). A lower bound
+    /// only were the per-segment estimates exact: Rice-Poisson is conservative for a
+    /// narrow-banded force, so this can exceed the true probability of the minimum.
+    pub largest_segment: f64,
     pub governing_segment: String,
     /// `min(1, sum_j P_j)` (upper bound; the value reported as the probability).
     pub upper_bound: f64,
@@ -149,7 +154,7 @@ pub fn min_tension_bounds(segments: Vec<UpliftEstimate>) -> Result<MinTensionEst
     }
     let g = (0..segments.len()).fold(0, |b, j| if segments[j].probability > segments[b].probability { j } else { b });
     let upper = segments.iter().map(|s| s.probability).sum::<f64>().min(1.0);
-    Ok(MinTensionEstimate { lower_bound: segments[g].probability, governing_segment: segments[g].name.clone(), upper_bound: upper, segments })
+    Ok(MinTensionEstimate { largest_segment: segments[g].probability, governing_segment: segments[g].name.clone(), upper_bound: upper, segments })
 }
 
 /// Uplift figures of a recorded or predicted force trace.

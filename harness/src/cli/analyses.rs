@@ -474,7 +474,10 @@ fn fmu_dt(model: &hangoff_linear::LinearModel) -> anyhow::Result<f64> {
     Ok(1.0 / (crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD * f1))
 }
 
-fn print_estimate(e: &UpliftEstimate) {
+const P_SPECTRAL: &str = "P(uplift), spectral";
+
+/// `p_label`: what the probability is of (`P(uplift), spectral` for the output itself).
+fn print_estimate(e: &UpliftEstimate, p_label: &str) {
     println!("  mean (static)           {:>14.3} kN", kn(e.mean));
     println!("  standard deviation      {:>14.3} kN", kn(e.std));
     println!("  threshold               {:>14.3} kN   beta = (mean - threshold)/std = {:.3}", kn(e.threshold), e.beta);
@@ -482,7 +485,7 @@ fn print_estimate(e: &UpliftEstimate) {
     println!("  Rice down-crossing rate {:>14.4e} 1/h", e.rate * 3600.0);
     println!("  expected down-crossings {:>14.4e}     in {:.2} h", e.expected_crossings, e.duration_s / 3600.0);
     println!("  P(start below)          {:>14.4e}", e.p_initial);
-    println!("  P(uplift), spectral     {:>14.4e}", e.probability);
+    println!("  {p_label:<23} {:>14.4e}", e.probability);
     if let Some(n) = &e.note {
         println!("  note: {n}");
     }
@@ -681,7 +684,7 @@ impl AnalysesCommand {
                 };
                 if let Some(path) = &csv {
                     let s_f = t.response_density(0, &spectrum);
-                    let mut s = format!("omega_rad_s,f_hz,S_eta_m2_s_rad,S_{output}_unit2_s_rad\n");
+                    let mut s = format!("omega_rad_s,f_hz,S_eta_m2_s_rad,S_{output}_{}2_s_rad\n", sel.unit());
                     for (k, w) in t.omega.iter().enumerate() {
                         s.push_str(&format!("{w},{},{:e},{:e}\n", w / (2.0 * std::f64::consts::PI), spectrum.density(*w), s_f[k]));
                     }
@@ -774,17 +777,17 @@ impl AnalysesCommand {
                 println!("threshold {threshold} kN over {duration} h");
                 match &bounds {
                     None => {
-                        print_estimate(&estimates[0]);
+                        print_estimate(&estimates[0], P_SPECTRAL);
                         println!("  Tz {:.3} s, bandwidth q {:.3}, governing motion {}", stats[0].tz, stats[0].bandwidth_q, governing_channel(&stats[0]).name());
                     }
                     Some(b) => {
-                        println!("  min_tension: each segment's tension is Gaussian; P(min below) lies between the largest");
-                        println!("  single-segment probability and the union bound (docs/uplift.md)");
+                        println!("  min_tension: each segment's tension is Gaussian; reported is the union bound of the segments'");
+                        println!("  estimates (conservative). The governing segment's own estimate is no lower bound: Rice-Poisson");
+                        println!("  overestimates a narrow-banded force's first passage (docs/uplift.md 3)");
                         let g = b.segments.iter().find(|e| e.name == b.governing_segment).expect("governing segment is listed");
                         println!("  governing segment {}", b.governing_segment);
-                        print_estimate(g);
-                        println!("  P lower bound (governing segment) {:.4e}", b.lower_bound);
-                        println!("  P upper bound (union over {} segments) {:.4e}   <- reported", b.segments.len(), b.upper_bound);
+                        print_estimate(g, "P(segment below)");
+                        println!("  {P_SPECTRAL:<23} {:>14.4e}   union bound over {} segments (reported)", b.upper_bound, b.segments.len());
                     }
                 }
                 if let Some(m) = &mc_result {
@@ -835,7 +838,7 @@ impl AnalysesCommand {
                     None => println!("  no sample below the threshold"),
                 }
                 println!("  Rice's expected count in the record (trace's own mean, m0, m2): {:.4e}", r.expected_in_record);
-                print_estimate(&r.estimate);
+                print_estimate(&r.estimate, P_SPECTRAL);
             }
             AnalysesCommand::Operability { reeving, set, rao, hs_range, tp_range, gamma, threshold, duration, output, acceptable, csv, plot } => {
                 check_outputs(&[("table (-o)", Some(&csv)), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", Some(&rao))])?;
@@ -971,7 +974,8 @@ impl AnalysesCommand {
                     return Ok(());
                 }
                 println!("sensitivity of {} ({output} and {}), each reduced by {} %", setup.label(), r.sheave, 100.0 * fraction);
-                println!("  base: std {output} {:.6e}, std {} {:.6e} rad", r.output_std, r.sheave, r.sheave_std);
+                let unit = OutputSel::parse(&setup.model(), &output)?.unit();
+                println!("  base: std {output} {:.6e} {unit}, std {} {:.6e} rad", r.output_std, r.sheave, r.sheave_std);
                 println!("  {:<4} {:<12} {:<9} {:>14} {:>14}", "rank", "name", "kind", "output std %", "sheave std %");
                 for (i, e) in r.ranking.iter().enumerate() {
                     println!("  {:<4} {:<12} {:<9} {:>14.4} {:>14.4}", i + 1, e.name, format!("{:?}", e.varied).to_lowercase(), 100.0 * e.output_change, 100.0 * e.sheave_change);
