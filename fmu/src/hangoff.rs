@@ -608,20 +608,25 @@ impl<S: VesselSpec> HangoffModel<S> {
 impl<S: VesselSpec> HangoffModel<S> {
     /// [`CoSimModel::do_step`] with the switching model: on failure (a defective state
     /// matrix, chattering, ...) the state is put back as it was before the step, so the
-    /// instance stays at its communication point.
+    /// instance stays at its communication point. A step too long to walk is a discard
+    /// (the instance is intact, and a master may restore a saved state and retry with
+    /// shorter steps); any other failure, which shorter steps would not cure, an error.
     fn hybrid_step(&mut self, slopes: [f64; N_INPUTS], h: f64) -> Result<(), ModelError> {
         let n = self.numerics.as_mut().ok_or_else(|| ModelError::error("the model is not initialised"))?;
         let hy = n.hybrid.as_mut().expect("switching numerics");
         let before = hy.propagator.state();
         if let Err(e) = hy.propagator.step(&self.u, &slopes, h) {
             hy.propagator.restore_state(&before, &self.u).expect("a state of this propagator restores");
-            return Err(ModelError::error(format!(
-                "the switching model (slack = {}, friction = {}) failed in the step of {h} s from the inputs {:?}: {}",
+            let retry = matches!(e, hangoff_linear::LinearError::StepTooLong(_));
+            let message = format!(
+                "the switching model (slack = {}, friction = {}) failed in the step of {} s from the inputs {:?}: {}",
                 self.switching.slack,
                 self.switching.friction,
+                hangoff_linear::Shown(h),
                 self.u,
                 linear_error(e)
-            )));
+            );
+            return Err(if retry { ModelError::discard(message) } else { ModelError::error(message) });
         }
         for (u, s) in self.u.iter_mut().zip(&slopes) {
             *u += s * h;
@@ -1534,6 +1539,32 @@ mod tests {
             lin.do_step(k as f64, 1.0).unwrap();
             hy.do_step(k as f64, 1.0).unwrap();
             assert!(hy.last_events().unwrap().is_empty());
+        }
+    }
+
+    /// A step far too long to walk (1e9 s, some 1e9 half-periods of the stinger) is
+    /// discarded with its reason and leaves the switching model where it was, so that a
+    /// shorter step from the same point runs and gives what a fresh instance gives; it used
+    /// to list every half-period in memory and abort the host for lack of it.
+    #[test]
+    fn a_step_too_long_to_walk_is_discarded_and_undone() {
+        for options in [[("slack", true), ("friction", false)], [("slack", true), ("friction", true)]] {
+            let mut m = started(&options, &[]);
+            m.set_real(var("heave_acc"), -3.0);
+            let before = m.switching_state();
+            let e = m.do_step(0.0, 1e9).unwrap_err();
+            assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
+            assert!(e.message.contains("step of 1000000000 s") && e.message.contains("take shorter steps"), "{}", e.message);
+            assert_eq!(m.switching_state(), before, "the state is the one before the step");
+            m.do_step(0.0, 1.0).unwrap();
+            let mut fresh = started(&options, &[]);
+            fresh.set_real(var("heave_acc"), -3.0);
+            fresh.do_step(0.0, 1.0).unwrap();
+            m.update_outputs().unwrap();
+            fresh.update_outputs().unwrap();
+            for i in outputs() {
+                assert_eq!(m.get_real(i).to_bits(), fresh.get_real(i).to_bits(), "{}", Fmu::variables()[i].name);
+            }
         }
     }
 

@@ -39,6 +39,10 @@ pub enum LinearError {
         /// Its (negative) tension [N].
         tension: f64,
     },
+    /// A step is too long for the method to walk (shorter steps from the same state will
+    /// do).
+    #[error("the step is too long: {0}")]
+    StepTooLong(String),
     /// A numerical routine did not converge or produced non-finite numbers.
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -515,3 +515,34 @@ fn with_friction_quasi_static_sheaves_agree_with_the_full_model() {
         }
     }
 }
+
+/// A step far longer than the stinger's period: the stinger, given a constant heave
+/// acceleration from rest, settles at the static equilibrium of that input over 1000 s
+/// (some 300 damped periods walked), and a step of 1e9 s is refused with a reason instead
+/// of walking its half-periods one by one (until 2026-12-23 they were first listed in
+/// memory, and such a step aborted the FMU's host for lack of it).
+#[test]
+fn a_step_of_hours_settles_and_one_of_decades_is_refused() {
+    let model = chain(4, 0.02);
+    let mut u = [0.0; 9];
+    u[7] = -3.0;
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let settled = static_equilibrium(&model, &DVector::from_column_slice(&u)).unwrap();
+    assert!((settled[0] - q0[0]).abs() > 1e-4, "the input moves the equilibrium: {} vs {}", settled[0], q0[0]);
+    for slack in [true, false] {
+        let options = HybridOptions { slack, friction: !slack, ..Default::default() };
+        let mut p = propagator(&model, options.clone());
+        p.set_state(&q0, &DVector::zeros(q0.len()), &u).unwrap();
+        p.step(&u, &[0.0; 9], 1000.0).unwrap();
+        let (phi, rate) = p.phi();
+        if slack {
+            // No friction: the sheaves are free and the equilibrium is the linear model's.
+            assert!((phi - settled[0]).abs() < 1e-9 * settled[0].abs().max(1e-3), "phi {phi} against the static {}", settled[0]);
+        }
+        assert!(rate.abs() < 1e-9, "at rest after 1000 s: {rate}");
+        let mut p = propagator(&model, options);
+        p.set_state(&q0, &DVector::zeros(q0.len()), &u).unwrap();
+        let e = p.step(&u, &[0.0; 9], 1e9).unwrap_err().to_string();
+        assert!(e.contains("half-periods of the stinger's oscillation") && e.contains("take shorter steps"), "{e}");
+    }
+}

@@ -144,21 +144,10 @@ impl Oscillator {
         }
     }
 
-    /// The zeros of the homogeneous part's second derivative in (0, t_end), ascending:
-    /// between consecutive ones (and the ends) x' is monotone.
-    pub fn inflections(&self, t_end: f64, out: &mut Vec<f64>) {
-        out.clear();
-        if let Some((mut t, period)) = self.inflection_series() {
-            while t < t_end {
-                out.push(t);
-                t += period;
-            }
-        }
-    }
-
     /// The first positive zero of the homogeneous part's second derivative and the
-    /// spacing of the next ones (infinite when there are no more).
-    fn inflection_series(&self) -> Option<(f64, f64)> {
+    /// spacing of the next ones (infinite when there are no more): between consecutive
+    /// ones (and the ends of an interval) x' is monotone.
+    pub fn inflection_series(&self) -> Option<(f64, f64)> {
         match self.y {
             Homogeneous::Oscillating { sigma, omega, a, b } => {
                 let (mut a2, mut b2) = (a, b);
@@ -278,8 +267,8 @@ mod tests {
     #[test]
     fn x_prime_is_monotone_between_inflections() {
         let o = Oscillator::new(1.0, 0.2, 100.0, 0.0, 0.0, 1.0, 0.0).unwrap();
-        let mut inf = Vec::new();
-        o.inflections(3.0, &mut inf);
+        let (first, spacing) = o.inflection_series().unwrap();
+        let inf: Vec<f64> = std::iter::successors(Some(first), |t| Some(t + spacing)).take_while(|&t| t < 3.0).collect();
         // w = sqrt(100 - 0.01) ~ 9.9995: x'' = 0 every pi/w, 9 or 10 times in 3 s.
         let period = PI / (100.0f64 - 0.01).sqrt();
         assert!(inf[0] < period && inf.windows(2).all(|p| (p[1] - p[0] - period).abs() < 1e-12), "{inf:?}");

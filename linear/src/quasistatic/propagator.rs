@@ -65,7 +65,6 @@ pub struct QuasiStaticPropagator {
     peak: (f64, usize),
     /// When `peak` was reached, from the last step's start [s].
     peak_time: f64,
-    inflections: Vec<f64>,
     /// The stinger equation for `ropes`; `None` after any of them changed.
     coefficients: Option<Coefficients>,
 }
@@ -83,7 +82,7 @@ impl QuasiStaticPropagator {
                 r.state(false, vec![b; n], vec![0.0; n], options.friction)
             })
             .collect::<Result<_, _>>()?;
-        Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), peak_time: 0.0, inflections: Vec::new(), coefficients: None })
+        Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), peak_time: 0.0, coefficients: None })
     }
 
     /// Set the state from a full (q, qd) for input `u`: a rope whose total elongation is
@@ -326,7 +325,6 @@ impl QuasiStaticPropagator {
         }
         let tol = self.options.time_tolerance;
         let mut t = 0.0;
-        let mut peaks = Vec::new();
         loop {
             let u_t: [f64; N_U] = std::array::from_fn(|c| u0[c] + t * du[c]);
             let rest = h - t;
@@ -388,8 +386,10 @@ impl QuasiStaticPropagator {
             if stop.is_none() {
                 // psi is monotone between the zeros of psi', and psi' between the inflections
                 // of the homogeneous motion, so each zero is bracketed between two of them.
-                // Walk the pieces in order and stop at the first switch.
-                osc.inflections(rest, &mut self.inflections);
+                // Walk the pieces in order and stop at the first switch. The inflections are
+                // taken one at a time: a long step may hold very many, of which the walk
+                // usually needs the first few.
+                let (mut next, spacing) = osc.inflection_series().unwrap_or((f64::INFINITY, f64::INFINITY));
                 let level_on = |start: f64, end: f64, psi_b: f64| -> Option<(f64, Stop)> {
                     // The direction from psi' inside the piece (over a very short piece the
                     // difference of the two ends is rounding), but from psi'' on the first
@@ -407,9 +407,10 @@ impl QuasiStaticPropagator {
                 // took it: not a turn to stop at again.
                 let fa0 = if near_turn { curvature0 * tol } else { psid(0.0) };
                 let (mut a, mut fa) = (0.0, fa0);
-                let n_inflections = self.inflections.len();
-                for k in 0..=n_inflections {
-                    let b = if k < n_inflections { self.inflections[k] } else { rest };
+                let mut pieces = 0usize;
+                loop {
+                    let last = !(next < rest);
+                    let b = if last { rest } else { next };
                     let fb = psid(b);
                     if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
                         let c = bracketed_root(psid, a, b, fa, fb, tol * TURN_TOLERANCE);
@@ -418,7 +419,7 @@ impl QuasiStaticPropagator {
                             stop = Some(found);
                             break;
                         }
-                        peaks.push((psi_c, t + c));
+                        self.track_peak(psi_c, t + c);
                         if slipping {
                             stop = Some((c, Stop::Reversal));
                             break;
@@ -430,14 +431,25 @@ impl QuasiStaticPropagator {
                         stop = Some(found);
                         break;
                     }
-                    peaks.push((psi_b, t + b));
+                    self.track_peak(psi_b, t + b);
+                    if last {
+                        break;
+                    }
                     start = b;
                     (a, fa) = (b, fb);
+                    pieces += 1;
+                    // A step far longer than the stinger's period (or a period below the
+                    // time's resolution, where `next` would stand still) is refused instead
+                    // of walked for minutes.
+                    next += spacing;
+                    if pieces >= MAX_PIECES_PER_STRETCH || !(next > b) {
+                        return Err(LinearError::StepTooLong(format!(
+                            "the stretch of {} s from {t} s into it spans more than {MAX_PIECES_PER_STRETCH} half-periods of the stinger's oscillation ({} s each) without a switch; take shorter steps",
+                            crate::Shown(rest),
+                            crate::Shown(spacing)
+                        )));
+                    }
                 }
-                for &(p, at) in &peaks {
-                    self.track_peak(p, at);
-                }
-                peaks.clear();
             }
             let t_end = stop.map_or(rest, |(te, _)| te);
             (self.phi, self.phi_rate) = at_end.unwrap_or_else(|| osc.eval01(t_end));
@@ -627,6 +639,10 @@ impl QuasiStaticPropagator {
 
 /// The fraction of the time tolerance to which turns of psi (zeros of psi') are located.
 const TURN_TOLERANCE: f64 = 1e-3;
+
+/// At most this many pieces between inflections are walked in one stretch between
+/// switches (some 3e5 s for Audacia's stiffest set, 1.7e6 s for its base set).
+const MAX_PIECES_PER_STRETCH: usize = 1_000_000;
 
 /// Whether psi is within the turn tolerance (`tol` times [`TURN_TOLERANCE`]) of a turn: its
 /// rate `rate` is smaller than its second derivative `accel` times that (a turn located to
