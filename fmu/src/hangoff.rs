@@ -312,7 +312,11 @@ impl<S: VesselSpec> HangoffModel<S> {
             .filter_map(|(p, v)| {
                 p.kind
                     .violation(*v)
-                    .map(|why| format!("parameter {} = {v} {}: {why}", p.name, p.unit))
+                    .map(|why| {
+                        // A dimensionless parameter's unit "1" would read as a second number.
+                        let unit = if p.unit == "1" || p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
+                        format!("parameter {} = {}{unit}: {why}", p.name, hangoff_linear::Shown(*v))
+                    })
             })
             .collect();
         if bad.is_empty() {
@@ -1412,24 +1416,19 @@ mod tests {
     #[test]
     fn bad_friction_and_buoyancy_values_are_refused_at_exit_initialization() {
         let hinge_z = crate::generated::HINGE[1];
-        for (name, value, why) in [
-            ("friction_coefficient", -0.0011, "must not be negative"),
-            ("bore_diameter", -0.25, "must not be negative"),
-            ("water_density", -1025.0, "must not be negative"),
-            ("water_level", hinge_z, "must lie below the stinger's hinge A"),
-            ("water_level", hinge_z + 20.0, "must lie below the stinger's hinge A"),
+        // The value with its unit, except a dimensionless one's "1".
+        for (name, value, says) in [
+            ("friction_coefficient", -0.0011, "parameter friction_coefficient = -0.0011: must not be negative".to_string()),
+            ("bore_diameter", -0.25, "parameter bore_diameter = -0.25 m: must not be negative".into()),
+            ("water_density", -1025.0, "parameter water_density = -1025 kg/m3: must not be negative".into()),
+            ("water_level", hinge_z, format!("parameter water_level = {hinge_z} m: must lie below the stinger's hinge A")),
+            ("water_level", hinge_z + 20.0, format!("parameter water_level = {} m: must lie below the stinger's hinge A", hinge_z + 20.0)),
         ] {
             let mut m = Fmu::new();
             m.enter_initialization(&Experiment::default()).unwrap();
             m.set_real(var(name), value);
             let e = m.exit_initialization().unwrap_err();
-            assert!(
-                e.message.starts_with("invalid parameter values: parameter ")
-                    && e.message.contains(&format!("parameter {name} = {value}"))
-                    && e.message.contains(why),
-                "{name} = {value}: {}",
-                e.message
-            );
+            assert!(e.message.starts_with("invalid parameter values: parameter ") && e.message.contains(&says), "{name} = {value}: {}", e.message);
             let good = Fmu::variables()[var(name)].start.unwrap();
             m.set_real(var(name), good);
             m.exit_initialization().unwrap();
