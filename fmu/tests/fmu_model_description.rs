@@ -161,6 +161,28 @@ fn variables_match_the_compiled_table() {
                 v.name
             );
         }
+        // The declared range is the parameter kind's (the selectors': their choices) and
+        // holds the start value, as FMI 2.0 requires.
+        let bound = |k: &str| ty.attrs.get(k).map(|x| x.parse::<f64>().unwrap());
+        let declared = (bound("min"), bound("max"));
+        let expected = match generated::PARAMETERS.iter().find(|p| p.name == v.name) {
+            Some(p) => p.kind.bounds(),
+            None => match v.name {
+                "damping_model" => (Some(0.0), Some((generated::DAMPING_MODELS.len() - 1) as f64)),
+                "integrator" => (Some(0.0), Some(2.0)),
+                "event_tolerance" => (Some(0.0), Some(0.01)),
+                "peak_tolerance" => (Some(0.0), None),
+                _ => (None, None),
+            },
+        };
+        assert_eq!(declared, expected, "{} min/max", v.name);
+        if let Some(s) = v.start {
+            assert!(declared.0.is_none_or(|lo| lo <= s) && declared.1.is_none_or(|hi| s <= hi), "{} start {s} outside {declared:?}", v.name);
+        }
+    }
+    let declared: Vec<&str> = xml_vars.iter().filter(|(_, ty)| ty.attrs.contains_key("min") || ty.attrs.contains_key("max")).map(|(sv, _)| sv.attrs["name"].as_str()).collect();
+    for name in ["K2", "m_sheave", "friction_coefficient", "bore_diameter", "water_level", "damping_model", "event_tolerance"] {
+        assert!(declared.contains(&name), "{name} declares its range: {declared:?}");
     }
     // The outputs are listed in ModelStructure, by 1-based index.
     let outputs: Vec<usize> = generated::VARIABLES

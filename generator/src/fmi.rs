@@ -52,6 +52,11 @@ pub struct FmiVariable {
     pub description: String,
     /// 1-based position in ModelVariables (for ModelStructure).
     pub index: usize,
+    /// The declared range (`min`/`max`, inclusive, as exact decimal literals) of a
+    /// parameter whose values are restricted ([`hangoff_linear::ParameterKind::bounds`]);
+    /// strict ends are refused by the FMU at the bound itself.
+    pub min: Option<String>,
+    pub max: Option<String>,
 }
 
 /// The variable table of a model with the given parameter start values and default
@@ -60,7 +65,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
     let mut v = Vec::new();
     let mut push = |name: String, vr, causality, variability, var_type, start: Option<String>, unit: &str, description: String| {
         let index = v.len() + 1;
-        v.push(FmiVariable { name, vr, causality, variability, var_type, start, unit: unit.into(), description, index });
+        v.push(FmiVariable { name, vr, causality, variability, var_type, start, unit: unit.into(), description, index, min: None, max: None });
     };
     for (i, name) in INPUT_NAMES.iter().enumerate() {
         push(name.to_string(), VR_INPUTS + i as u32, "input", "continuous", "Real", Some("0.0".into()), INPUT_UNITS[i], INPUT_DESCRIPTIONS[i].into());
@@ -172,5 +177,23 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         "",
         "with slack or friction on: false = quasi-static sheaves (in moment balance, only the stinger dynamic; fast), true = every sheave with its own inertia (the full switching model; slow, for small reevings and checks; docs/hybrid.md)".into(),
     );
+    // The declared ranges, so that an importer can check a value before the run.
+    let literal = |x: f64| Some(crate::poly::format_number(x));
+    for var in &mut v {
+        let (min, max) = if let Some(p) = model.parameters.iter().find(|p| p.name == var.name && var.causality == "parameter") {
+            p.kind.bounds()
+        } else {
+            match var.vr {
+                VR_DAMPING_MODEL => (Some(0.0), Some((names.len() - 1) as f64)),
+                VR_INTEGRATOR => (Some(0.0), Some(2.0)),
+                VR_EVENT_TOLERANCE => (Some(0.0), Some(hangoff_linear::hybrid::MAX_TIME_TOLERANCE)),
+                VR_PEAK_TOLERANCE => (Some(0.0), None),
+                _ => (None, None),
+            }
+        };
+        let integer = |x: f64| Some(format!("{}", x as i64));
+        let text = |x: f64| if var.var_type == "Integer" { integer(x) } else { literal(x) };
+        (var.min, var.max) = (min.and_then(text), max.and_then(text));
+    }
     v
 }

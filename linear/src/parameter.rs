@@ -47,6 +47,19 @@ impl ParameterKind {
         }
     }
 
+    /// The closed range `[min, max]` that holds every admissible value (either end `None`
+    /// when open), as modelDescription.xml declares it: FMI 2.0's `min` and `max` are
+    /// inclusive, so a strict end (a positive mass, a fraction below 1) is declared at the
+    /// bound and refused by [`ParameterKind::violation`] there.
+    pub fn bounds(self) -> (Option<f64>, Option<f64>) {
+        match self {
+            ParameterKind::Positive | ParameterKind::NonNegative => (Some(0.0), None),
+            ParameterKind::Fraction | ParameterKind::FrictionCoefficient => (Some(0.0), Some(1.0)),
+            ParameterKind::WaterLevel { hinge_z } => (None, Some(hinge_z)),
+            ParameterKind::BoreDiameter { sheave_diameter } => (Some(0.0), Some(sheave_diameter)),
+        }
+    }
+
     /// The stricter of two uses of one parameter (a fraction is also non-negative; a value
     /// used as a mass and as a damping value must be positive). A water level, a friction
     /// coefficient and a bore diameter are only ever themselves (reserved names the
@@ -62,6 +75,41 @@ impl ParameterKind {
             (Fraction, _) | (_, Fraction) => Fraction,
             (Positive, _) | (_, Positive) => Positive,
             _ => NonNegative,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ParameterKind::{self, *};
+
+    /// Every value outside the declared range is refused, the ends of the range are refused
+    /// exactly where the kind is strict, and a value inside is taken: the declaration never
+    /// hides an admissible value nor admits one the FMU refuses short of the strict ends.
+    #[test]
+    fn the_declared_range_holds_exactly_the_admissible_values() {
+        let kinds: [(ParameterKind, f64, [bool; 2]); 6] = [
+            // (kind, a value inside, [min admissible, max admissible])
+            (Positive, 3.0, [false, true]),
+            (NonNegative, 3.0, [true, true]),
+            (Fraction, 0.02, [true, false]),
+            (FrictionCoefficient, 0.0011, [true, false]),
+            (WaterLevel { hinge_z: 6.0 }, -30.0, [true, false]),
+            (BoreDiameter { sheave_diameter: 1.2 }, 0.3, [true, false]),
+        ];
+        for (kind, inside, at_ends) in kinds {
+            let (min, max) = kind.bounds();
+            assert_eq!(kind.violation(inside), None, "{kind:?} takes {inside}");
+            for (end, admissible, outward) in [(min, at_ends[0], -1.0), (max, at_ends[1], 1.0)] {
+                let Some(end) = end else {
+                    // An open end: arbitrarily far out is admissible.
+                    assert_eq!(kind.violation(outward * 1e300), None, "{kind:?}");
+                    continue;
+                };
+                assert_eq!(kind.violation(end).is_none(), admissible, "{kind:?} at its bound {end}");
+                let beyond = end + outward * (1e-9 * end.abs()).max(1e-12);
+                assert!(kind.violation(beyond).is_some(), "{kind:?} refuses {beyond}, beyond its declared bound {end}");
+            }
         }
     }
 }
