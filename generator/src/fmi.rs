@@ -101,8 +101,13 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
     );
     push("slack_segments".into(), vr + 4, "output", "discrete", "Integer", None, "", "number of slack rope segments now (0 unless slack is on)".into());
     push("any_slack".into(), vr + 5, "output", "discrete", "Boolean", None, "", "true when any rope segment is slack now".into());
+    let dry = model.buoyant_parts().is_empty();
     for (i, p) in model.parameters.iter().enumerate() {
-        let description = if p.description.is_empty() { format!("parameter {}", p.name) } else { p.description.clone() };
+        let mut description = if p.description.is_empty() { format!("parameter {}", p.name) } else { p.description.clone() };
+        if dry && [crate::validate::WATER_LEVEL, crate::validate::WATER_DENSITY].contains(&p.name.as_str()) {
+            // Said where an importer sees it: setting these changes nothing for this vessel.
+            description.push_str(" (no effect here: no part of this stinger declares a displaced volume)");
+        }
         push(p.name.clone(), VR_PARAMETERS + i as u32, "parameter", "fixed", "Real", Some(crate::poly::format_number(values[i])), &p.unit, description);
     }
     let names: Vec<String> =

@@ -155,6 +155,18 @@ fn audacia_is_unchanged_by_any_water_level() {
         assert_eq!(m.gravity_force, base.gravity_force);
         assert_eq!(statics(&m).1.to_bits(), f.to_bits());
     }
+    // And the FMU's descriptions of the two water parameters say so, where a buoyant
+    // stinger's do not.
+    let note = "(no effect here: no part of this stinger declares a displaced volume)";
+    for (reeving, dry) in [(&r, true), (&buoyant(), false)] {
+        let values = reeving.model.parameter_values(None);
+        let vars = hangoff_generator::fmi::variables(&reeving.model, &values, 0);
+        for name in ["water_level", "water_density"] {
+            let v = vars.iter().find(|v| v.name == name).unwrap();
+            assert_eq!(v.description.ends_with(note), dry, "{name}: {}", v.description);
+        }
+        assert!(vars.iter().filter(|v| v.description.contains(note)).count() == if dry { 2 } else { 0 });
+    }
 }
 
 #[test]
