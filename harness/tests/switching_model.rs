@@ -4,7 +4,7 @@
 //! `t_s = asin(g / (w v)) / w`, the mass flies freely for `2 v cos(w t_s) / g` (its one rope
 //! slack: nothing holds it), and the rope, taking load at the relative speed
 //! `v_r = v cos(w t_s)`, stretches to `g/w^2 + sqrt((g/w^2)^2 + (v_r/w)^2)` (energy balance),
-//! which is the snap-load peak. Also: chattering is an error naming the step, and an
+//! which is the snap-load peak. Also: too many switches in a step is an error naming it, and an
 //! output map that does not reproduce the model's output rows is refused.
 //!
 //! The mass is no stinger: its rope's elongation follows the heave, which the quasi-static
@@ -172,11 +172,13 @@ fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_las
 
 #[test]
 fn a_step_with_more_switches_than_allowed_is_an_error_naming_the_step() {
-    // One 0.5 s step holds a slack and a taut switch; one is allowed.
+    // One 0.5 s step holds a slack and a taut switch, at different times; one is allowed.
     let options = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, ..Default::default() };
     let e = model(&options).run(&drop_record(0.5, 1.0), 1, &|_, _| {}).unwrap_err().to_string();
     assert!(
-        e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s") && e.contains("(chattering)"),
+        e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s")
+            && e.contains("the step is too long: more than 1 switches in one step of 0.5 s, the last 2 spread over")
+            && e.contains("(not chattering at an instant)"),
         "{e}"
     );
 }

@@ -220,11 +220,7 @@ impl HybridPropagator {
             let Some((te, row)) = hit else { break };
             t += te;
             if self.events.len() >= self.options.max_events_per_step {
-                return Err(LinearError::Numerical(format!(
-                    "more than {} switches in one step of {h} s (chattering); the last was {:?}",
-                    self.options.max_events_per_step,
-                    self.events.last().map(|e| e.kind)
-                )));
+                return Err(super::too_many_switches(&self.events, t, h, &self.options));
             }
             let kind = self.switch(sys.rows[row].kind, &at(u0, du, t))?;
             self.events.push(Event { time: t, kind });

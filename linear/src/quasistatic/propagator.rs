@@ -8,7 +8,7 @@ use nalgebra::DVector;
 use super::oscillator::{bracketed_root, Oscillator};
 use super::rope::{Guard, RopeState};
 use super::{QuasiStaticModel, PITCH, PITCH_VEL};
-use crate::hybrid::{Bearing, Event, EventKind, HybridOptions};
+use crate::hybrid::{too_many_switches, Bearing, Event, EventKind, HybridOptions};
 use crate::LinearError;
 
 const N_U: usize = 9;
@@ -460,11 +460,7 @@ impl QuasiStaticPropagator {
             let Some((_, what)) = stop else { break };
             t += t_end;
             if self.events.len() >= self.options.max_events_per_step {
-                return Err(LinearError::Numerical(format!(
-                    "more than {} switches in one step of {h} s (chattering); the last was {:?} at {t} s",
-                    self.options.max_events_per_step,
-                    self.events.last().map(|e| e.kind)
-                )));
+                return Err(too_many_switches(&self.events, t, h, &self.options));
             }
             let psi_e = self.psi();
             self.track_peak(psi_e, t);
@@ -641,7 +637,9 @@ impl QuasiStaticPropagator {
 const TURN_TOLERANCE: f64 = 1e-3;
 
 /// At most this many pieces between inflections are walked in one stretch between
-/// switches (some 3e5 s for Audacia's stiffest set, 1.7e6 s for its base set).
+/// switches (some 3e5 s for Audacia's stiffest set, 1.7e6 s for its base set, where the
+/// stinger oscillates: without damping, or with modal damping; the base set's default
+/// viscous damping overdamps it, and an overdamped stretch has no half-periods to walk).
 const MAX_PIECES_PER_STRETCH: usize = 1_000_000;
 
 /// Whether psi is within the turn tolerance (`tol` times [`TURN_TOLERANCE`]) of a turn: its
