@@ -1567,6 +1567,71 @@ mod tests {
         }
     }
 
+    /// An undamped stinger ringing with friction on switches bearings at every swing, over
+    /// a hundred times a second: a step of 1000 s holds more than the 10 000 switches a
+    /// step may have, spread over it. That is a discard ("take shorter steps", the state
+    /// undone), not chattering (it was an error, and the instance lost); the same 100 s in
+    /// steps of 10 s and of 1 s run, to the same tensions (to the switches' time tolerance).
+    #[test]
+    fn a_step_with_too_many_switches_spread_over_it_is_discarded_not_called_chattering() {
+        let start = || {
+            let mut m = Fmu::new();
+            let none = crate::generated::DAMPING_MODELS.iter().position(|d| *d == "none").expect("a model without damping") as i32;
+            m.set_integer(var("damping_model"), none);
+            for name in ["slack", "friction"] {
+                m.check_boolean(var(name), true).unwrap();
+                m.set_boolean(var(name), true);
+            }
+            m.enter_initialization(&Experiment::default()).unwrap();
+            m.exit_initialization().unwrap();
+            m.set_real(var("heave_acc"), -3.0);
+            m
+        };
+        let mut m = start();
+        let before = m.switching_state();
+        let e = m.do_step(0.0, 1000.0).unwrap_err();
+        assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
+        assert!(e.message.contains("the step is too long: more than 10000 switches in one step of 1000 s, the last 1000 spread over") && e.message.contains("take shorter steps"), "{}", e.message);
+        assert!(!e.message.contains("(chattering)"), "{}", e.message);
+        assert_eq!(m.switching_state(), before, "the state is the one before the step");
+        let (mut coarse, mut fine) = (start(), start());
+        for k in 0..10 {
+            coarse.do_step(10.0 * k as f64, 10.0).unwrap();
+        }
+        for k in 0..100 {
+            fine.do_step(k as f64, 1.0).unwrap();
+        }
+        coarse.update_outputs().unwrap();
+        fine.update_outputs().unwrap();
+        let cell = var("load_cell_1");
+        let (a, b) = (coarse.get_real(cell), fine.get_real(cell));
+        assert!((a - b).abs() <= 1.0, "load_cell_1 after 100 s: {a} N in 10 s steps, {b} N in 1 s steps");
+    }
+
+    /// A linear step of 1e300 s: the modal integrator takes it exactly (every mode has
+    /// settled: the static equilibrium for the held inputs, as after 1e5 s); the direct
+    /// one's matrix exponential overflows, an error naming h in exponent form (it echoed
+    /// 301 digits).
+    #[test]
+    fn a_linear_step_of_1e300_s_settles_or_names_its_length() {
+        let mut settled = running(2);
+        settled.set_real(var("heave_acc"), -3.0);
+        settled.do_step(0.0, 1e300).unwrap();
+        let mut reference = running(2);
+        reference.set_real(var("heave_acc"), -3.0);
+        reference.do_step(0.0, 1e5).unwrap();
+        settled.update_outputs().unwrap();
+        reference.update_outputs().unwrap();
+        for i in outputs() {
+            let (x, y) = (settled.get_real(i), reference.get_real(i));
+            assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{}: {x} after 1e300 s, {y} after 1e5 s", Fmu::variables()[i].name);
+        }
+        let mut direct = running(1);
+        let e = direct.do_step(0.0, 1e300).unwrap_err();
+        assert_eq!(e.status, crate::fmi2::Status::Error, "{}", e.message);
+        assert!(e.message.contains("the matrix exponential for h = 1e300 s is not finite"), "{}", e.message);
+    }
+
     /// A snapshot whose model phase does not go with its propagator state (a running
     /// model's, relabelled as not yet initialised) is refused, and leaves the model as it
     /// was: it used to restore and then panic, or step with numerics for other values.

@@ -32,7 +32,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::kernel::{self, Blocked, Isa};
 use crate::modes::{classical_damping_ratios, modes, symmetric_part};
-use crate::{DampingModel, LinearError, LinearModel, OutputRow, INPUT_NAMES};
+use crate::{DampingModel, LinearError, LinearModel, OutputRow, Shown, INPUT_NAMES};
 
 /// Largest modal coupling (max off-diagonal of `Phi^T D Phi` relative to its max diagonal)
 /// that the modal integrator accepts for a `DampingModel::Matrix`.
@@ -968,7 +968,8 @@ fn m_disc(omega: &[f64], zeta: &[f64], h: f64) -> Result<ModalDisc, LinearError>
         ];
         if values.iter().any(|v| !v.is_finite()) {
             return Err(LinearError::Numerical(format!(
-                "modal discretisation for w = {w} rad/s, zeta = {z}, h = {h} s is not finite"
+                "modal discretisation for w = {w} rad/s, zeta = {z}, h = {} s is not finite",
+                Shown(h)
             )));
         }
         d.a11.push(flush(values[0]));
@@ -1222,7 +1223,8 @@ fn direct_disc(
     let ez = balanced_exp(z);
     if ez.iter().any(|v| !v.is_finite()) {
         return Err(LinearError::Numerical(format!(
-            "the matrix exponential for h = {h} s is not finite"
+            "the matrix exponential for h = {} s is not finite",
+            Shown(h)
         )));
     }
     // Undo the balancing: x = T x_hat with T = diag(I, omega_scale I); w_tilde = w / sigma,

@@ -35,6 +35,7 @@ use super::panics;
 use super::model::{CoSimModel, Experiment};
 use super::state::{self, MachineState, Mask};
 use super::types::*;
+use hangoff_linear::Shown;
 use crate::descriptors::{Causality, VarType, Variability, Variable};
 
 /// The instance behind `c`, if `c` is non-NULL and looks like one of ours.
@@ -389,11 +390,11 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
     unsafe {
         call::<M>(c, F, state::SETUP_EXPERIMENT, |inst| {
             if !start_time.is_finite() {
-                return inst.error(F, &format!("startTime = {start_time} is not finite"));
+                return inst.error(F, &format!("startTime = {} is not finite", Shown(start_time)));
             }
             let stop = if stop_time_defined != FMI2_FALSE {
                 if !stop_time.is_finite() || stop_time < start_time {
-                    return inst.error(F, &format!("stopTime = {stop_time} must be finite and not before startTime = {start_time}"));
+                    return inst.error(F, &format!("stopTime = {} must be finite and not before startTime = {}", Shown(stop_time), Shown(start_time)));
                 }
                 Some(stop_time)
             } else {
@@ -1319,15 +1320,16 @@ pub unsafe fn do_step<M: CoSimModel>(
             if !(h.is_finite() && h > 0.0) {
                 return inst.error(
                     F,
-                    &format!("communicationStepSize = {h}: must be positive and finite"),
+                    &format!("communicationStepSize = {}: must be positive and finite", Shown(h)),
                 );
             }
             if !t.is_finite() || (t - inst.time).abs() > time_slack(inst.time, h) {
                 return inst.error(
                     F,
                     &format!(
-                        "currentCommunicationPoint = {t} but the instance is at t = {} s",
-                        inst.time
+                        "currentCommunicationPoint = {} but the instance is at t = {} s",
+                        Shown(t),
+                        Shown(inst.time)
                     ),
                 );
             }
@@ -1337,7 +1339,7 @@ pub unsafe fn do_step<M: CoSimModel>(
                 if t + h > stop + time_slack(stop, h) {
                     return inst.error(
                         F,
-                        &format!("a step from t = {t} s by {h} s ends at {} s, past stopTime = {stop} s set by fmi2SetupExperiment", t + h),
+                        &format!("a step from t = {} s by {} s ends at {} s, past stopTime = {} s set by fmi2SetupExperiment", Shown(t), Shown(h), Shown(t + h), Shown(stop)),
                     );
                 }
             }
@@ -1354,7 +1356,7 @@ pub unsafe fn do_step<M: CoSimModel>(
                     inst.log(
                         e.status,
                         cat,
-                        &format!("{F}: step from t = {t} s by {h} s: {}", e.message),
+                        &format!("{F}: step from t = {} s by {} s: {}", Shown(t), Shown(h), e.message),
                     );
                     inst.state = next;
                     e.status
