@@ -19,6 +19,10 @@ fn run_on_the_bundled_sample_record_writes_a_complete_report() {
     let source = InputSource::detect(&logger, None, false).unwrap();
     let result = run(&root.join("vessels/audacia.toml"), Some("adjusted"), &source, &PreprocessOptions::default(), None).unwrap();
     write_run_report(&result, &report).unwrap();
+    // Upsampled 32x (a twentieth of the 1.5729 Hz first mode's period, ceil(20 x 1.5729 x
+    // 1 s)): fine enough, so no note of an interpolation error.
+    assert_eq!(result.upsample, 32);
+    assert!(!result.notes.iter().any(|n| n.contains("interpolation error")), "{:?}", result.notes);
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(report.join("summary.json")).unwrap()).unwrap();
     // The preprocessed motions have zero mean (the band-pass removes it), so the linear
     // model's mean force is its static value at rest: the total force at the static
@@ -127,6 +131,12 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     assert!(given.fl_model.starts_with(&format!("the FMU {} (GUID {{", adjusted.display())), "{}", given.fl_model);
     assert!(built.fl_model.starts_with("the FMU built for this file and set") && guid(&built).is_some() && guid(&built) == guid(&given), "{} / {}", built.fl_model, given.fl_model);
     assert_eq!(given.input, format!("motion record {}", motions.display()));
+    // A motion record runs on its own 1 s samples, which the adjusted set's first mode
+    // needs 32 times finer: the run says so, with the factor that would do.
+    for r in [&built, &given] {
+        let note = r.notes.iter().find(|n| n.contains("interpolation error")).unwrap_or_else(|| panic!("no note of the interpolation error: {:?}", r.notes));
+        assert!(note.contains("samples every 1 s") && note.contains("(0.636 s)") && note.contains("hangoff preprocess --upsample 32"), "{note}");
+    }
     let e = format!("{:#}", run_with(Some(&base), &SwitchingOptions::default()).unwrap_err());
     // The first parameter that differs, in alphabetical order (D1 before K1).
     assert!(e.contains(&format!("{}: parameter D1 is 1200 in the FMU but 42000 in {} (set adjusted); build the FMU for this set", base.display(), reeving.display())), "{e}");

@@ -239,7 +239,8 @@ pub enum PipelineCommand {
         predicted: PathBuf,
         #[arg(long)]
         measured: PathBuf,
-        /// Column to compare (the measured file may hold it as `measured_<column>`).
+        /// Column to compare (the predicted file may hold it as `fl_<column>`, as a run's
+        /// predictions.csv does; the measured file as `measured_<column>`).
         #[arg(long, default_value = "total_force")]
         column: String,
         #[command(flatten)]
@@ -285,6 +286,14 @@ fn run_shown(reeving: &Path, set: Option<&str>, source: &InputSource, options: &
 
 fn workspace_file(rel: &str) -> PathBuf {
     crate::package::default_workspace().join(rel)
+}
+
+/// The run's notes (also in its report) on stderr, where a warning such as an interpolation
+/// error is seen without opening the report.
+fn print_notes(notes: &[String]) {
+    for n in notes {
+        eprintln!("note: {n}");
+    }
 }
 
 /// One column of a CSV time table as a uniformly sampled trace.
@@ -333,6 +342,7 @@ impl PipelineCommand {
                 filter.check_for(&source, channels.as_deref(), skip_malformed)?;
                 let result = run_shown(&reeving, set.as_deref(), &source, &options)?;
                 let index = write_run_report(&result, &report)?;
+                print_notes(&result.notes);
                 println!("report: {}", index.display());
             }
             PipelineCommand::Review { predicted, measured, column, review: review_args, report } => {
@@ -342,7 +352,8 @@ impl PipelineCommand {
                 }
                 let p = TimeTable::read_csv(&predicted)?;
                 let m = TimeTable::read_csv(&measured)?;
-                let pt = trace_of(&p, &[column.clone()], &predicted)?;
+                // A run's predictions.csv holds the FL prediction as fl_<column>.
+                let pt = trace_of(&p, &[column.clone(), format!("fl_{column}")], &predicted)?;
                 let mt = trace_of(&m, &[format!("measured_{column}"), column.clone()], &measured)?;
                 let figures = review(&pt, &mt, &options)?;
                 match report {
@@ -361,6 +372,7 @@ impl PipelineCommand {
                 eprintln!("demo: {} with {} (synthetic, see data/README.md)", logger.display(), reeving.display());
                 let result = run_shown(&reeving, Some("adjusted"), &source, &RunOptions::default())?;
                 let index = write_run_report(&result, &report)?;
+                print_notes(&result.notes);
                 println!("report: {}", index.display());
             }
         }

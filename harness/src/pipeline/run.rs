@@ -176,6 +176,24 @@ pub fn automatic_upsampling(dt: f64, f1: f64) -> usize {
     ((SAMPLES_PER_FIRST_MODE_PERIOD * f1 * dt).ceil() as usize).clamp(1, 64)
 }
 
+/// The warning for an FL model (`what`: "FMU", "switching model") that ran on samples every
+/// `dt` seconds, too coarse for a first mode at `f1` Hz ([`SAMPLES_PER_FIRST_MODE_PERIOD`]):
+/// the straight lines between them excite that mode, and the prediction is wrong by more
+/// than the model is (at Audacia's 1 s samples the adjusted set's force std comes out 46 %
+/// low, docs/pipeline.md). `None` when the samples are fine enough.
+pub fn coarse_samples_note(dt: f64, f1: f64, what: &str) -> Option<String> {
+    let needed = automatic_upsampling(dt, f1);
+    (needed > 1).then(|| {
+        format!(
+            "The {what} ran on samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s): straight lines \
+             between them excite that mode, so the FL prediction carries an interpolation error (docs/pipeline.md). A logger \
+             export is upsampled for it unless --upsample says otherwise; a motion record can be written finer with \
+             `hangoff preprocess --upsample {needed}`.",
+            1.0 / f1
+        )
+    })
+}
+
 /// Predict the FL outputs by driving the vessel's FMU through the harness with the
 /// record's inputs (piecewise linear between samples), recording every `output_dt` seconds
 /// (a multiple of the record's step; the master splits the steps at the samples).
@@ -252,6 +270,7 @@ pub fn run_with_progress(
         .on()
         .then(|| SwitchingModel::for_cables(&model, &reeving.model.cables, switching).with_context(|| reeving_path.display().to_string()))
         .transpose()?;
+    let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
     let factor = match (*upsample, source) {
         // A motion record is used as it is: it was resampled when it was written.
         (None, InputSource::Motions(_)) => 1,
@@ -259,10 +278,7 @@ pub fn run_with_progress(
             bail!("{}: --upsample applies to logger exports; a motion record is used as it was written", p.display())
         }
         (Some(k), InputSource::Logger { .. }) => k,
-        (None, InputSource::Logger { .. }) => {
-            let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
-            automatic_upsampling(options.dt, f1)
-        }
+        (None, InputSource::Logger { .. }) => automatic_upsampling(options.dt, f1),
     };
     stage("reading and preprocessing the record");
     let (fine, note) = source.load(&PreprocessOptions { upsample: factor, ..options.clone() })?;
@@ -274,6 +290,9 @@ pub fn run_with_progress(
              that the linear interpolation between samples does not excite its first mode; results are shown every {} s.",
             record.dt
         ));
+    }
+    if let Some(note) = coarse_samples_note(fine.dt, f1, if switching_model.is_some() { "switching model" } else { "FMU" }) {
+        notes.push(note);
     }
     let (fl, switching_run, fl_model) = match &switching_model {
         None => {

@@ -193,12 +193,9 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
         }
     }
     let m1 = &frf.modes[0];
-    if run.upsample == 1 && automatic_upsampling(dt, m1.frequency_hz) > 1 {
-        report.note(format!(
-            "The {} ran on the record's own samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s): straight lines between them excite that mode, so the {fl_name} prediction carries an interpolation error (docs/pipeline.md; a logger export is upsampled for it). FL direct and FL modal use the band-limited hold of docs/analyses.md instead.",
-            if run.switching.is_some() { "switching model" } else { "FMU" },
-            1.0 / m1.frequency_hz
-        ));
+    // The run's own note (pipeline::run::coarse_samples_note) names the interpolation error.
+    if automatic_upsampling(run.fl_record.dt, m1.frequency_hz) > 1 {
+        report.note(format!("FL direct and FL modal are free of the {fl_name} prediction's interpolation error: they use the band-limited hold of docs/analyses.md."));
     }
     let q2 = FrequencyAnswer {
         first_mode_hz: m1.frequency_hz,
