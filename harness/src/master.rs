@@ -320,6 +320,18 @@ impl TimeTable {
         format!(" (inputs from {}, {})", self.origin, self.rows.span(first, end))
     }
 
+    /// The table without the columns `drop` picks (names, units and values together).
+    pub fn without_columns(mut self, drop: impl Fn(&str) -> bool) -> TimeTable {
+        let keep: Vec<bool> = self.names.iter().map(|n| !drop(n)).collect();
+        let mut k = keep.iter();
+        self.names.retain(|_| *k.next().expect("one flag per column"));
+        let mut k = keep.iter();
+        self.units.retain(|_| *k.next().expect("one flag per column"));
+        let mut k = keep.iter();
+        self.columns.retain(|_| *k.next().expect("one flag per column"));
+        self
+    }
+
     /// Sample times (inputs) or communication points (results), s.
     pub fn time(&self) -> &[f64] {
         &self.time

@@ -117,6 +117,25 @@ fn simulate_writes_the_result() {
     assert_eq!(text.lines().count(), 202, "DefaultExperiment's 0.01 s step from 0 to 2 s");
 }
 
+/// A motion record (`hangoff preprocess`) holds measured forces as `measured_<name>`
+/// beside the inputs: `simulate` leaves them out with a note, and runs as without them.
+#[test]
+fn simulate_leaves_a_records_measured_columns_out_and_says_so() {
+    let s = setup();
+    let plain = motions(&s);
+    let record = s.write("record.csv", "time,force,measured_load_cell_1\n0,0,5\n1,2,6\n2,0,7\n3,1,8\n");
+    let run = |input: &Path, output: &Path| {
+        let (ok, _, stderr) = s.run(&[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-i"), input.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--step"), OsStr::new("0.5")]);
+        assert!(ok, "{stderr}");
+        (std::fs::read_to_string(output).unwrap(), stderr)
+    };
+    let (expected, quiet) = run(&plain, &s.path("plain.csv"));
+    let (got, note) = run(&record, &s.path("from_record.csv"));
+    assert_eq!(got, expected);
+    assert!(!quiet.contains("not used"), "{quiet}");
+    assert!(note.contains(&format!("note: {}: measured_load_cell_1 not used (measurements, not inputs of the FMU)", record.display())), "{note}");
+}
+
 #[test]
 fn simulate_never_writes_its_result_over_the_fmu_or_the_input() {
     let s = setup();

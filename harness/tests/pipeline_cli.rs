@@ -194,6 +194,19 @@ fn review_reports_figures_it_cannot_compute_with_the_reason() {
     let (ok, out, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "m.csv"], dir.path());
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // A run's predictions.csv holds both, as measured_total_force and fl_total_force: it
+    // reviews against itself to the same figures.
+    let both: String = std::fs::read_to_string(dir.path().join("p.csv"))
+        .unwrap()
+        .lines()
+        .zip(std::fs::read_to_string(dir.path().join("m.csv")).unwrap().lines())
+        .enumerate()
+        .map(|(i, (p, m))| if i == 0 { "time,measured_total_force,fl_total_force\n".to_string() } else { format!("{},{}\n", m, p.split_once(',').unwrap().1) })
+        .collect();
+    std::fs::write(dir.path().join("predictions.csv"), both).unwrap();
+    let (ok, again, err) = hangoff(&["review", "--predicted", "predictions.csv", "--measured", "predictions.csv"], dir.path());
+    assert!(ok, "{err}");
+    assert_eq!(serde_json::from_str::<serde_json::Value>(&again).unwrap(), v);
     let reason = v["peak_amplitude_correlation"]["not_computed"]["reason"].as_str().or_else(|| v["peak_amplitude_correlation"]["reason"].as_str());
     assert!(reason.is_some(), "peak correlation should be 'not computed' with a reason: {}", v["peak_amplitude_correlation"]);
     assert!(v["standard_deviation"].to_string().contains("predicted"), "the other figures are computed");

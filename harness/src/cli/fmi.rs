@@ -56,6 +56,18 @@ pub enum FmiCommand {
     },
 }
 
+/// A motion record (`hangoff preprocess`) holds the measured load cells beside the inputs,
+/// as `measured_<name>`: those columns are left out (with a note) unless the FMU has a
+/// variable of that name. Any other column that is not an input stays an error.
+fn without_measurements(table: InputTable, md: &ModelDescription) -> InputTable {
+    let measured = |n: &str| n.starts_with("measured_") && md.variable(n).is_none();
+    let left_out: Vec<&str> = table.names().iter().map(String::as_str).filter(|n| measured(n)).collect();
+    if !left_out.is_empty() {
+        eprintln!("note: {}: {} not used (measurements, not inputs of the FMU)", table.origin(), left_out.join(", "));
+    }
+    table.without_columns(measured)
+}
+
 impl FmiCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
@@ -64,7 +76,7 @@ impl FmiCommand {
                 let fmu_file = fmu;
                 let fmu = Fmu::open(&fmu_file)?;
                 let inputs = match &input {
-                    Some(path) => InputTable::read_csv(path)?,
+                    Some(path) => without_measurements(InputTable::read_csv(path)?, fmu.model_description()),
                     None => InputTable::empty(),
                 };
                 let parameters = params
