@@ -180,7 +180,7 @@ pub fn operability(
 
 impl OperabilityTable {
     /// The CSV text: one row per sea state, `hs_m,tp_s,std_kN,tz_s,probability,
-    /// lower_bound,wave_energy_outside,acceptable` (acceptable: probability <= `acceptable`).
+    /// largest_segment,wave_energy_outside,acceptable` (acceptable: probability <= `acceptable`).
     pub fn to_csv(&self, acceptable: f64) -> String {
         let mut s = String::from("hs_m,tp_s,std_kN,tz_s,probability,largest_segment,wave_energy_outside,acceptable\n");
         for row in &self.cells {

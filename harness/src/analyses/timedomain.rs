@@ -398,7 +398,7 @@ impl Runner {
 
 /// Steps per period of the model's first natural mode that the band-limited hold's fine
 /// grid has at least (measured on Audacia's adjusted set, 1 s samples of the bundled
-/// record, docs/analyses.md: the force's standard deviation within 0.05 % from 4 on).
+/// record, docs/analyses.md: the force's standard deviation within 0.06 % from 4 on).
 pub const STEPS_PER_FIRST_MODE_PERIOD: f64 = 8.0;
 
 /// At most this many sub-steps per sample interval (a record that would need more is far

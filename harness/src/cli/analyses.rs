@@ -277,7 +277,7 @@ pub enum AnalysesCommand {
         /// (default, when any is missing: the thesis's 0.04:0.2), or `none` (unfiltered).
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as an FMU master holds them).
+        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as an FMU master holds them).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[command(flatten)]
@@ -311,7 +311,7 @@ pub enum AnalysesCommand {
         band: Option<String>,
         /// Input hold between samples of a motion record: `band-limited` (band-limited
         /// interpolation onto a grid with eight steps per period of the first mode; within
-        /// 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as
+        /// 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as
         /// an FMU master holds them) [default: band-limited].
         #[arg(long)]
         hold: Option<String>,
@@ -395,7 +395,7 @@ pub enum AnalysesCommand {
         band: String,
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
-        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-5 for band-limited motions) or `linear` (straight lines through the samples, as an FMU master holds them).
+        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as an FMU master holds them).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
         #[arg(long)]
