@@ -140,7 +140,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         "Boolean",
         Some("false".into()),
         "",
-        "slack ropes: false = off (linear model, ropes may push), true = on (a segment carries max(0, k du); switching model of docs/hybrid.md, with quasi-static sheaves unless sheave_inertia, which changes the outputs slightly even while every rope is taut)".into(),
+        "slack ropes: false = off (linear model, ropes may push), true = on (a segment carries max(0, k du); switching model of docs/hybrid.md; its sheaves are quasi-static unless sheave_inertia is on, and quasi-static sheaves change the outputs slightly even while every rope is taut)".into(),
     );
     push(
         "friction".into(),

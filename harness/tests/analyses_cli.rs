@@ -42,6 +42,10 @@ fn frf_writes_csv_plot_and_json() {
     assert!(ok, "{err}");
     assert!(out.contains("research question 2") && out.contains("research question 5"), "{out}");
     assert!(out.contains("mode  1    0.2930 Hz"), "{out}");
+    // The base set's stinger is overdamped (zeta 8.6): the amplification peaks at a sheave
+    // mode, which the answer names beside the first.
+    let answer = out.lines().find(|l| l.contains("answer: the system amplifies most at")).expect("an answer to question 2");
+    assert!(answer.contains("Hz (near mode ") && answer.contains("; mode 1 (phi) at 0.2930 Hz, damping ratio 8.613e0)"), "{answer}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "frequency_hz,output,input,magnitude,unit,phase_deg,real,imag");
@@ -64,6 +68,8 @@ fn uplift_prints_both_estimates_and_json() {
     let (ok, out, err) = hangoff(&["uplift", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "3", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "20", "--mc-method", "spectral"]);
     assert!(ok, "{err}");
     assert!(out.contains("P(uplift), spectral") && out.contains("P(uplift), Monte Carlo") && out.contains("Wilson"), "{out}");
+    // Named as the options name them, not by their Rust names.
+    assert!(out.contains("gamma 3.3 (scaled to m0 = Hs^2/16) with RAOs") && out.contains("of 20 realisations (spectral, dt "), "{out}");
     let (ok, out, err) = hangoff(&["uplift", &audacia(), "--set", "adjusted_modal", "--rao", &rao(), "--hs", "3", "--tp", "9", "--threshold", "17000", "--duration", "1", "--json"]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();

@@ -115,11 +115,16 @@ fn logger_options_with_a_motion_record_are_refused_not_ignored() {
     }
     std::fs::write(dir.path().join("m.csv"), text).unwrap();
     let reeving = root().join("vessels/audacia.toml");
-    for (flags, named) in [(&["--dt", "0.5"][..], "--dt"), (&["--band-high", "0.3", "--taper", "hann"][..], "--band-high, --taper"), (&["--skip-malformed"][..], "--skip-malformed")] {
+    for (flags, named) in [
+        (&["--dt", "0.5"][..], "--dt applies"),
+        (&["--band-high", "0.3", "--taper", "hann"][..], "--band-high, --taper apply"),
+        (&["--skip-malformed"][..], "--skip-malformed applies"),
+        (&["--upsample", "4", "--dt", "2"][..], "--upsample, --dt apply"),
+    ] {
         let mut args = vec!["run", reeving.to_str().unwrap(), "m.csv", "--report", "rep"];
         args.extend_from_slice(flags);
         let (ok, _, err) = hangoff(&args, dir.path());
-        assert!(!ok && err.contains(&format!("m.csv: a motion record is used as it was written; {named} apply to logger exports only")), "{flags:?}: {err}");
+        assert!(!ok && err.contains(&format!("m.csv: a motion record is used as it was written; {named} to logger exports only")), "{flags:?}: {err}");
         assert!(!dir.path().join("rep").exists());
     }
 }

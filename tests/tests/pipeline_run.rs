@@ -147,6 +147,16 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     std::fs::write(&moved, text.replace("A = [-110.0, 6.0]", "A = [-100.0, 9.0]")).unwrap();
     let e = format!("{:#}", run_with_progress(&moved, Some("adjusted"), &source, &options(Some(&adjusted), &SwitchingOptions::default()), &|_| {}).unwrap_err());
     assert!(e.contains(&format!("{}: built from another reeving file, or another version of {}", adjusted.display(), moved.display())) && e.contains("rebuild it"), "{e}");
+    // The file's own values are base's: an FMU built without a set agrees in every
+    // parameter, but its GUID names no set, and the message says which it was built for.
+    let own = dir.path().join("own.fmu");
+    build_fmu(&PackageOptions { reeving: reeving.clone(), set: None, output: own.clone(), workspace: None, verbose: false }).unwrap();
+    let e = format!("{:#}", run_with_progress(&reeving, Some("base"), &source, &options(Some(&own), &SwitchingOptions::default()), &|_| {}).unwrap_err());
+    assert!(
+        e.contains(&format!("{}: built from {} for the file's own values (no --set), not for set base (its GUID says so, although its parameters agree)", own.display(), reeving.display()))
+            && e.contains("rebuild it (hangoff build-fmu --set base)"),
+        "{e}"
+    );
     let slack = SwitchingOptions { slack: true, ..SwitchingOptions::default() };
     let e = format!("{:#}", run_with(Some(&adjusted), &slack).unwrap_err());
     assert!(e.contains("with --slack or --friction the FL prediction comes from the switching model"), "{e}");

@@ -87,6 +87,21 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
         }
     }
     if !same_file {
+        // The GUID holds the set's name too: an FMU of this very file for another set (or
+        // for the file's own values) whose numbers agree is still not this set's.
+        let model = &setup.reeving.model;
+        let built_for = std::iter::once(None).chain(model.sets.iter().map(|s| Some(s.name.as_str()))).find(|s| md.guid == hangoff_generator::codegen::guid(&model.sha256, *s));
+        if let Some(other) = built_for {
+            let name = |s: Option<&str>| s.map_or("the file's own values (no --set)".to_string(), |n| format!("set {n}"));
+            return Err(AnalysisError::Invalid(format!(
+                "{fmu_name}: built from {} for {}, not for {} (its GUID says so, although its parameters agree); use the FMU of {} or rebuild it (hangoff build-fmu{})",
+                setup.file(),
+                name(other),
+                name(setup.set.as_deref()),
+                name(setup.set.as_deref()),
+                setup.set.as_deref().map_or(String::new(), |n| format!(" --set {n}"))
+            )));
+        }
         return Err(AnalysisError::Invalid(format!(
             "{fmu_name}: built from another reeving file, or another version of {} (its GUID is {}; this file's bytes and set give {expected_guid}): its points, parts or reeving may differ although its parameters agree; rebuild it (hangoff build-fmu)",
             setup.file(),

@@ -65,7 +65,16 @@ pub enum McMethod {
 }
 
 impl McMethod {
-    /// Parse `spectral` or `propagator`.
+    /// Its name on the command line (`--mc-method`).
+    pub fn name(self) -> &'static str {
+        match self {
+            McMethod::Spectral => "spectral",
+            McMethod::Propagator => "propagator",
+            McMethod::Fmu => "fmu",
+        }
+    }
+
+    /// Parse `spectral`, `propagator` or `fmu`.
     pub fn parse(s: &str) -> Result<McMethod> {
         match s {
             "spectral" => Ok(McMethod::Spectral),

@@ -477,8 +477,9 @@ fn fmu_dt(model: &hangoff_linear::LinearModel) -> anyhow::Result<f64> {
 const P_SPECTRAL: &str = "P(uplift), spectral";
 
 /// `p_label`: what the probability is of (`P(uplift), spectral` for the output itself).
-fn print_estimate(e: &UpliftEstimate, p_label: &str) {
-    println!("  mean (static)           {:>14.3} kN", kn(e.mean));
+/// `mean_label`: what the mean is ("mean (static)" of the model, "mean (the trace's)").
+fn print_estimate(e: &UpliftEstimate, p_label: &str, mean_label: &str) {
+    println!("  {mean_label:<23} {:>14.3} kN", kn(e.mean));
     println!("  standard deviation      {:>14.3} kN", kn(e.std));
     println!("  threshold               {:>14.3} kN   beta = (mean - threshold)/std = {:.3}", kn(e.threshold), e.beta);
     println!("  zero-crossing rate      {:>14.4} 1/s   (mean period {:.2} s)", e.zero_crossing_rate, 1.0 / e.zero_crossing_rate);
@@ -585,9 +586,20 @@ impl AnalysesCommand {
                 }
                 let tf = amp.iter().filter(|a| a.output == "total_force").max_by(|a, b| a.peak_daf.total_cmp(&b.peak_daf));
                 if let Some(a) = tf {
+                    // The peak need not be at the first mode: an overdamped stinger (base) leaves
+                    // it to a sheave mode.
+                    let nearest = frf.modes.iter().enumerate().min_by(|(_, x), (_, y)| (x.frequency_hz - a.peak_daf_hz).abs().total_cmp(&(y.frequency_hz - a.peak_daf_hz).abs()));
+                    let mode = |i: usize| {
+                        let m = &frf.modes[i];
+                        format!("mode {} ({}) at {:.4} Hz, damping ratio {:.3e}", i + 1, m.dominant_dof, m.frequency_hz, m.damping_ratio)
+                    };
+                    let modes = match nearest {
+                        Some((i, _)) if i > 0 => format!("near {}; {}", mode(i), mode(0)),
+                        _ => mode(0),
+                    };
                     println!(
-                        "  answer: the system amplifies most at {:.3} Hz (mode 1 at {:.4} Hz, damping ratio {:.3e}): total_force DAF {:.2} there; over the wave band 0.04-0.2 Hz the DAF is at most {:.4}",
-                        a.peak_daf_hz, frf.modes[0].frequency_hz, frf.modes[0].damping_ratio, a.peak_daf, a.wave_band_daf
+                        "  answer: the system amplifies most at {:.3} Hz ({modes}): total_force DAF {:.2} there; over the wave band 0.04-0.2 Hz the DAF is at most {:.4}",
+                        a.peak_daf_hz, a.peak_daf, a.wave_band_daf
                     );
                 }
                 println!("\nresearch question 5: which motion governs (|H| x typical amplitude, largest over 0.04-0.2 Hz;");
@@ -777,7 +789,7 @@ impl AnalysesCommand {
                 println!("threshold {threshold} kN over {duration} h");
                 match &bounds {
                     None => {
-                        print_estimate(&estimates[0], P_SPECTRAL);
+                        print_estimate(&estimates[0], P_SPECTRAL, "mean (static)");
                         println!("  Tz {:.3} s, bandwidth q {:.3}, governing motion {}", stats[0].tz, stats[0].bandwidth_q, governing_channel(&stats[0]).name());
                     }
                     Some(b) => {
@@ -786,14 +798,14 @@ impl AnalysesCommand {
                         println!("  overestimates a narrow-banded force's first passage (docs/uplift.md 3)");
                         let g = b.segments.iter().find(|e| e.name == b.governing_segment).expect("governing segment is listed");
                         println!("  governing segment {}", b.governing_segment);
-                        print_estimate(g, "P(segment below)");
+                        print_estimate(g, "P(segment below)", "mean (static)");
                         println!("  {P_SPECTRAL:<23} {:>14.4e}   union bound over {} segments (reported)", b.upper_bound, b.segments.len());
                     }
                 }
                 if let Some(m) = &mc_result {
                     println!(
-                        "  P(uplift), Monte Carlo  {:>14.4e}   {} of {} realisations ({:?}, dt {:.3} s, {} components, seed {})",
-                        m.probability, m.hits, m.realisations, m.method, m.dt_s, m.components, m.seed
+                        "  P(uplift), Monte Carlo  {:>14.4e}   {} of {} realisations ({}, dt {:.3} s, {} components, seed {})",
+                        m.probability, m.hits, m.realisations, m.method.name(), m.dt_s, m.components, m.seed
                     );
                     println!(
                         "    95 % Wilson [{:.4e}, {:.4e}], Clopper-Pearson [{:.4e}, {:.4e}]; mean down-crossings per realisation {:.4e}",
@@ -838,7 +850,7 @@ impl AnalysesCommand {
                     None => println!("  no sample below the threshold"),
                 }
                 println!("  Rice's expected count in the record (trace's own mean, m0, m2): {:.4e}", r.expected_in_record);
-                print_estimate(&r.estimate, P_SPECTRAL);
+                print_estimate(&r.estimate, P_SPECTRAL, "mean (the trace's)");
             }
             AnalysesCommand::Operability { reeving, set, rao, hs_range, tp_range, gamma, threshold, duration, output, acceptable, csv, plot } => {
                 check_outputs(&[("table (-o)", Some(&csv)), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", Some(&rao))])?;

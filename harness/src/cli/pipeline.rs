@@ -54,6 +54,7 @@ impl FilterArgs {
         let d = <Defaults as clap::Parser>::parse_from(["defaults"]).filter;
         let mut out = Vec::new();
         for (flag, differs) in [
+            ("--upsample", self.upsample.is_some()),
             ("--dt", self.dt != d.dt),
             ("--resample", self.resample != d.resample),
             ("--band-low", self.band_low != d.band_low),
@@ -78,7 +79,8 @@ impl FilterArgs {
                 given.push("--skip-malformed");
             }
             if !given.is_empty() {
-                bail!("{}: a motion record is used as it was written; {} apply to logger exports only", path.display(), given.join(", "));
+                let verb = if given.len() == 1 { "applies" } else { "apply" };
+                bail!("{}: a motion record is used as it was written; {} {verb} to logger exports only", path.display(), given.join(", "));
             }
         }
         Ok(())

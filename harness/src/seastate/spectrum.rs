@@ -258,7 +258,11 @@ impl WaveSpectrum {
         match self {
             WaveSpectrum::PiersonMoskowitz { hs, tp } => format!("Pierson-Moskowitz Hs {hs} m, Tp {tp} s"),
             WaveSpectrum::Jonswap { hs, tp, gamma, normalisation, .. } => {
-                format!("JONSWAP Hs {hs} m, Tp {tp} s, gamma {gamma} ({normalisation:?} normalisation)")
+                let how = match normalisation {
+                    JonswapNormalisation::Exact => "scaled to m0 = Hs^2/16",
+                    JonswapNormalisation::Dnv => "DNV-RP-C205's scale 1 - 0.287 ln(gamma)",
+                };
+                format!("JONSWAP Hs {hs} m, Tp {tp} s, gamma {gamma} ({how})")
             }
             WaveSpectrum::Tabulated(t) => format!("tabulated spectrum {} ({} points)", t.source, t.omega.len()),
         }
