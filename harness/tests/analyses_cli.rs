@@ -97,7 +97,7 @@ fn a_threshold_above_the_mean_gives_probability_one_with_a_note() {
     let (ok, out, err) = hangoff(&["uplift", &audacia(), "--set", "base", "--rao", &rao(), "--hs", "2", "--tp", "9", "--threshold", "20000", "--duration", "3"]);
     assert!(ok, "{err}");
     assert!(out.contains("P(uplift), spectral           1.0000e0"), "{out}");
-    assert!(out.contains("note: the threshold 20000.000 kN is at or above the mean (static) value 18923.573 kN") && out.contains("probability 1"), "{out}");
+    assert!(out.contains("note: the threshold 20000.000 kN is at or above the mean 18923.573 kN") && out.contains("probability 1"), "{out}");
 }
 
 #[test]

@@ -82,7 +82,7 @@ fn rice_poisson_by_hand() {
     let e = rice_poisson("total_force", mean, std * std, (std * w).powi(2), mean + 1.0, 3600.0).unwrap();
     assert_eq!(e.probability, 1.0);
     let note = e.note.unwrap();
-    assert!(note.contains("at or above the mean (static) value 10000.000 kN of total_force") && note.contains("probability 1"), "{note}");
+    assert!(note.contains("at or above the mean 10000.000 kN of total_force") && note.contains("probability 1"), "{note}");
     // No dynamic response: zero, with a note.
     let e = rice_poisson("total_force", mean, 0.0, 0.0, mean - 1.0, 3600.0).unwrap();
     assert_eq!(e.probability, 0.0);

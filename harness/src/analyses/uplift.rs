@@ -111,7 +111,7 @@ pub fn rice_poisson(name: &str, mean: f64, m0: f64, m2: f64, threshold: f64, dur
             p_initial: if std > 0.0 { normal_cdf(-base.beta) } else { 1.0 },
             probability: 1.0,
             note: Some(format!(
-                "the threshold {:.3} kN is at or above the mean (static) value {:.3} kN of {name}: the force is below it at least half of the time, probability 1",
+                "the threshold {:.3} kN is at or above the mean {:.3} kN of {name}: the force is below it at least half of the time, probability 1",
                 threshold / 1e3,
                 mean / 1e3
             )),
