@@ -1592,7 +1592,7 @@ mod tests {
         let e = m.do_step(0.0, 1000.0).unwrap_err();
         assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
         assert!(e.message.contains("the step is too long: more than 10000 switches in one step of 1000 s, the last 1000 spread over") && e.message.contains("take shorter steps"), "{}", e.message);
-        assert!(!e.message.contains("(chattering)"), "{}", e.message);
+        assert!(!e.message.contains("chattering, or"), "{}", e.message);
         assert_eq!(m.switching_state(), before, "the state is the one before the step");
         let (mut coarse, mut fine) = (start(), start());
         for k in 0..10 {

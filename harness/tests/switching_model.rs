@@ -178,7 +178,7 @@ fn a_step_with_more_switches_than_allowed_is_an_error_naming_the_step() {
     assert!(
         e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s")
             && e.contains("the step is too long: more than 1 switches in one step of 0.5 s, the last 2 spread over")
-            && e.contains("(not chattering at an instant)"),
+            && e.contains("(not chattering); take shorter steps"),
         "{e}"
     );
 }

@@ -58,7 +58,8 @@ pub struct SwitchingOptions {
     pub event_tolerance: f64,
     /// Peak tensions are located to within this [N] (`--peak-tolerance`).
     pub peak_tolerance: f64,
-    /// A step with more switches than this is refused as chattering.
+    /// A step with more switches than this is refused: as chattering where they come
+    /// within a few time tolerances of each other, as too long otherwise.
     pub max_events_per_step: usize,
     /// The full switching model (every sheave's inertia, `--sheave-inertia`) instead of
     /// quasi-static sheaves (docs/hybrid.md).

@@ -78,7 +78,8 @@ pub struct HybridOptions {
     /// The largest tension between communication points is found to within this [N].
     pub peak_tolerance: f64,
     /// A step with more switches than this is refused: as chattering (Zeno behaviour) if
-    /// they crowd at an instant, as too long otherwise ([`LinearError::StepTooLong`]).
+    /// they come within a few time tolerances of each other, as too long otherwise
+    /// ([`LinearError::StepTooLong`]).
     pub max_events_per_step: usize,
 }
 
@@ -118,31 +119,38 @@ impl HybridOptions {
 
 /// The refusal of a step that reached [`HybridOptions::max_events_per_step`] switches
 /// (`events`, the step's so far, of length `h` [s]) with one more due `next` seconds into
-/// it. Where the last thousand crowd within one time tolerance, the model chatters at an
-/// instant (an error: shorter steps meet it again). Otherwise they are spread over the
-/// step, as a long step in a seaway with friction has them (a few hundred a second on
-/// Audacia's `adjusted` set): too many for one step, and shorter steps from the same state
+/// it. Where the last thousand come on average within ten time tolerances of each other,
+/// the model chatters (an error: shorter steps meet it again), or switches faster than its
+/// tolerance can tell apart: a switch that fires again at once, or one the root search
+/// places a fraction of a tolerance on each time. Otherwise they are spread over the step,
+/// as a long step in a seaway with friction has them (some 130-700 a second on Audacia's
+/// sets, milliseconds apart): too many for one step, and shorter steps from the same state
 /// will do.
 pub(crate) fn too_many_switches(events: &[Event], next: f64, h: f64, options: &HybridOptions) -> LinearError {
     let max = options.max_events_per_step;
     let recent = &events[events.len().saturating_sub(999)..];
     let since = recent.first().map_or(next, |e| e.time);
+    // The due switch counts: `count` switches, `count - 1` gaps over `span`.
     let (count, span) = (recent.len() + 1, next - since);
     let shown = |v: f64| if v >= 1e-3 { format!("{v:.3}") } else { format!("{v:.1e}") };
-    if span <= options.time_tolerance && count > 1 {
+    let gap = span / (count - 1).max(1) as f64;
+    if count > 1 && gap <= 10.0 * options.time_tolerance {
         LinearError::Numerical(format!(
-            "more than {max} switches in one step of {} s, the last {count} within {} s of {} s (chattering); the last was {:?}",
+            "more than {max} switches in one step of {} s, the last {count} within {} s of {} s, {} s apart on average, within ten time tolerances ({} s): chattering, or switches the tolerance cannot tell apart; the last was {:?}",
             crate::Shown(h),
             shown(span),
             shown(next),
+            shown(gap),
+            crate::Shown(options.time_tolerance),
             recent.last().map(|e| e.kind)
         ))
     } else {
         LinearError::StepTooLong(format!(
-            "more than {max} switches in one step of {} s, the last {count} spread over {} s up to {} s into it (not chattering at an instant); take shorter steps",
+            "more than {max} switches in one step of {} s, the last {count} spread over {} s up to {} s into it, {} s apart on average (not chattering); take shorter steps",
             crate::Shown(h),
             shown(span),
-            shown(next)
+            shown(next),
+            shown(gap)
         ))
     }
 }
@@ -301,25 +309,32 @@ pub(crate) const N_U: usize = INPUT_NAMES.len();
 mod tests {
     use super::*;
 
-    /// Switches at one instant (to the time tolerance) are chattering, an error; as many
-    /// spread over the step are a step too long, which shorter steps cure.
+    /// Switches within a few time tolerances of each other are chattering, an error; as
+    /// many spread over the step are a step too long, which shorter steps cure.
     #[test]
     fn too_many_switches_at_an_instant_chatter_and_spread_ones_make_the_step_too_long() {
         let options = HybridOptions { max_events_per_step: 3000, ..HybridOptions::default() };
         let at = |times: &mut dyn Iterator<Item = f64>| times.map(|time| Event { time, kind: EventKind::Stick(7) }).collect::<Vec<_>>();
-        // 2000 switches spread over 20 s, then 1000 within 1e-7 s at 20 s.
+        // 2000 switches spread over 20 s, then 1000 within 1e-7 s at 20 s (firing again at once).
         let mut crowded = at(&mut (0..2000).map(|k| 0.01 * k as f64));
         crowded.extend(at(&mut (0..1000).map(|k| 20.0 + 1e-10 * k as f64)));
         match too_many_switches(&crowded, 20.0 + 1e-7, 30.0, &options) {
-            LinearError::Numerical(m) => assert!(m.contains("more than 3000 switches in one step of 30 s, the last 1000 within 1.0e-7 s of") && m.contains("(chattering)") && m.contains("Stick(7)"), "{m}"),
+            LinearError::Numerical(m) => assert!(m.contains("more than 3000 switches in one step of 30 s, the last 1000 within 1.0e-7 s of") && m.contains("chattering, or switches the tolerance cannot tell apart") && m.contains("Stick(7)"), "{m}"),
             e => panic!("{e}"),
         }
+        // Placed 0.64 tolerance apart each (a root search's first probe): chattering too.
+        let searched = at(&mut (0..3000).map(|k| 5.0 + 0.64e-6 * k as f64));
+        assert!(matches!(too_many_switches(&searched, 5.0 + 0.64e-6 * 3000.0, 30.0, &options), LinearError::Numerical(_)));
         // The same number, one every 10 ms: the last thousand span 9.99 s.
         let spread = at(&mut (0..3000).map(|k| 0.01 * k as f64));
         match too_many_switches(&spread, 30.0, 30.0, &options) {
-            LinearError::StepTooLong(m) => assert!(m.contains("the last 1000 spread over 9.990 s up to 30.000 s into it (not chattering at an instant); take shorter steps"), "{m}"),
+            LinearError::StepTooLong(m) => assert!(m.contains("the last 1000 spread over 9.990 s up to 30.000 s into it, 0.010 s apart on average (not chattering); take shorter steps"), "{m}"),
             e => panic!("{e}"),
         }
+        // With the largest time tolerance (10 ms) switches 10 ms apart cannot be told from
+        // chattering.
+        let coarse = HybridOptions { time_tolerance: MAX_TIME_TOLERANCE, ..options };
+        assert!(matches!(too_many_switches(&spread, 30.0, 30.0, &coarse), LinearError::Numerical(_)));
         // One allowed, the second due later: not an instant.
         let one = at(&mut [0.2].into_iter());
         assert!(matches!(too_many_switches(&one, 0.4, 0.5, &HybridOptions { max_events_per_step: 1, ..HybridOptions::default() }), LinearError::StepTooLong(_)));
