@@ -135,7 +135,7 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     // needs 32 times finer: the run says so, with the factor that would do.
     for r in [&built, &given] {
         let note = r.notes.iter().find(|n| n.contains("interpolation error")).unwrap_or_else(|| panic!("no note of the interpolation error: {:?}", r.notes));
-        assert!(note.contains("samples every 1 s") && note.contains("(0.636 s)") && note.contains("hangoff preprocess --upsample 32"), "{note}");
+        assert!(note.contains("samples every 1 s") && note.contains("(0.636 s, so at most 0.0318 s)") && note.contains("hangoff preprocess --upsample 32` (at its default 1 s resampling)"), "{note}");
     }
     let e = format!("{:#}", run_with(Some(&base), &SwitchingOptions::default()).unwrap_err());
     // The first parameter that differs, in alphabetical order (D1 before K1).

@@ -170,28 +170,38 @@ pub fn measured_total(record: &MotionRecord, reeving: &Reeving) -> std::result::
 /// (docs/pipeline.md).
 pub const SAMPLES_PER_FIRST_MODE_PERIOD: f64 = 20.0;
 
+/// The largest upsampling [`automatic_upsampling`] chooses.
+pub const MAX_AUTOMATIC_UPSAMPLING: usize = 64;
+
 /// The upsampling factor for a record sampled every `dt` seconds and a model whose first
-/// natural frequency is `f1` Hz (at least 1, at most 64).
+/// natural frequency is `f1` Hz (at least 1, at most [`MAX_AUTOMATIC_UPSAMPLING`]).
 pub fn automatic_upsampling(dt: f64, f1: f64) -> usize {
-    ((SAMPLES_PER_FIRST_MODE_PERIOD * f1 * dt).ceil() as usize).clamp(1, 64)
+    needed_upsampling(dt, f1).min(MAX_AUTOMATIC_UPSAMPLING)
 }
 
 /// The warning for an FL model (`what`: "FMU", "switching model") that ran on samples every
 /// `dt` seconds, too coarse for a first mode at `f1` Hz ([`SAMPLES_PER_FIRST_MODE_PERIOD`]):
 /// the straight lines between them excite that mode, and the prediction is wrong by more
 /// than the model is (at Audacia's 1 s samples the adjusted set's force std comes out 46 %
-/// low, docs/pipeline.md). `None` when the samples are fine enough.
-pub fn coarse_samples_note(dt: f64, f1: f64, what: &str) -> Option<String> {
-    let needed = automatic_upsampling(dt, f1);
-    (needed > 1).then(|| {
+/// low, docs/pipeline.md). `remedy` says what would make the samples fine enough. `None`
+/// when they are.
+pub fn coarse_samples_note(dt: f64, f1: f64, what: &str, remedy: &str) -> Option<String> {
+    (automatic_upsampling(dt, f1) > 1).then(|| {
         format!(
-            "The {what} ran on samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s): straight lines \
-             between them excite that mode, so the FL prediction carries an interpolation error (docs/pipeline.md). A logger \
-             export is upsampled for it unless --upsample says otherwise; a motion record can be written finer with \
-             `hangoff preprocess --upsample {needed}`.",
-            1.0 / f1
+            "The {what} ran on samples every {dt} s, coarser than a twentieth of the first mode's period ({:.3} s, so at most \
+             {:.4} s): straight lines between them excite that mode, so the FL prediction carries an interpolation error, the \
+             larger the coarser the samples (docs/pipeline.md: Audacia's adjusted force std 46 % low at 1 s, 2 % at 0.1 s). \
+             {remedy}",
+            1.0 / f1,
+            1.0 / (SAMPLES_PER_FIRST_MODE_PERIOD * f1)
         )
     })
+}
+
+/// The upsampling of samples every `dt` seconds that a first mode at `f1` Hz needs, without
+/// [`automatic_upsampling`]'s cap.
+fn needed_upsampling(dt: f64, f1: f64) -> usize {
+    (SAMPLES_PER_FIRST_MODE_PERIOD * f1 * dt).ceil().max(1.0) as usize
 }
 
 /// Predict the FL outputs by driving the vessel's FMU through the harness with the
@@ -284,16 +294,33 @@ pub fn run_with_progress(
     let (fine, note) = source.load(&PreprocessOptions { upsample: factor, ..options.clone() })?;
     let record = fine.decimate(factor);
     let mut notes: Vec<String> = note.into_iter().collect();
+    let what = if switching_model.is_some() { "switching model" } else { "FMU" };
+    let remedy = match (source, *upsample) {
+        (InputSource::Motions(_), _) => {
+            let d = PreprocessOptions::default().dt;
+            format!(
+                "A motion record is used as written: write it from the logger export with `hangoff preprocess --upsample {}` \
+                 (at its default {d} s resampling), or run on the export itself, which is upsampled for it.",
+                needed_upsampling(d, f1)
+            )
+        }
+        (_, Some(_)) => format!("Run without --upsample, which chooses {}x here.", automatic_upsampling(options.dt, f1)),
+        (_, None) => format!(
+            "The automatic upsampling stops at {}x, and --dt {} s would need {}x: resample the export finer (a smaller --dt).",
+            MAX_AUTOMATIC_UPSAMPLING,
+            options.dt,
+            needed_upsampling(options.dt, f1)
+        ),
+    };
+    let coarse = coarse_samples_note(fine.dt, f1, what, &remedy);
     if factor > 1 {
         notes.push(format!(
-            "The FL model ran on inputs upsampled {factor}x (cubic spline, before filtering and differentiation) so \
-             that the linear interpolation between samples does not excite its first mode; results are shown every {} s.",
+            "The FL model ran on inputs upsampled {factor}x (cubic spline, before filtering and differentiation){}; results are shown every {} s.",
+            if coarse.is_none() { " so that the linear interpolation between samples does not excite its first mode" } else { "" },
             record.dt
         ));
     }
-    if let Some(note) = coarse_samples_note(fine.dt, f1, if switching_model.is_some() { "switching model" } else { "FMU" }) {
-        notes.push(note);
-    }
+    notes.extend(coarse);
     let (fl, switching_run, fl_model) = match &switching_model {
         None => {
             let (fmu, _dir, whose) = match (given_fmu, fmu) {
