@@ -212,6 +212,9 @@ fn review_reports_figures_it_cannot_compute_with_the_reason() {
     let (ok, again, err) = hangoff(&["review", "--predicted", "predictions.csv", "--measured", "predictions.csv"], dir.path());
     assert!(ok, "{err}");
     assert_eq!(serde_json::from_str::<serde_json::Value>(&again).unwrap(), v);
+    // A column the file has but not as measured_<column>: both sides would read it.
+    let (ok, _, err) = hangoff(&["review", "--predicted", "predictions.csv", "--measured", "./predictions.csv", "--column", "fl_total_force"], dir.path());
+    assert!(!ok && err.contains("predictions.csv: --predicted and --measured both read its column 'fl_total_force'"), "{err}");
     let reason = v["peak_amplitude_correlation"]["not_computed"]["reason"].as_str().or_else(|| v["peak_amplitude_correlation"]["reason"].as_str());
     assert!(reason.is_some(), "peak correlation should be 'not computed' with a reason: {}", v["peak_amplitude_correlation"]);
     assert!(v["standard_deviation"].to_string().contains("predicted"), "the other figures are computed");

@@ -298,8 +298,9 @@ fn print_notes(notes: &[String]) {
     }
 }
 
-/// One column of a CSV time table as a uniformly sampled trace.
-fn trace_of(table: &TimeTable, names: &[String], file: &Path) -> Result<Trace> {
+/// The first of `names` that is a column of the CSV time table, and it as a uniformly
+/// sampled trace.
+fn trace_of<'a>(table: &TimeTable, names: &'a [String], file: &Path) -> Result<(&'a str, Trace)> {
     let name = names.iter().find(|n| table.column(n).is_some()).with_context(|| {
         format!("{}: no column {} (it has: {})", file.display(), names.join(" or "), table.names().join(", "))
     })?;
@@ -312,7 +313,7 @@ fn trace_of(table: &TimeTable, names: &[String], file: &Path) -> Result<Trace> {
         bail!("{}: time is not uniformly sampled; resample it first", file.display());
     }
     // The reviewing methods compare forces in N (the peak threshold is given in kN).
-    Ok(Trace::new(t[0], dt, table.column_in(name, "N")?.expect("found").to_vec()))
+    Ok((name, Trace::new(t[0], dt, table.column_in(name, "N")?.expect("found").to_vec())))
 }
 
 impl PipelineCommand {
@@ -355,8 +356,15 @@ impl PipelineCommand {
                 let p = TimeTable::read_csv(&predicted)?;
                 let m = TimeTable::read_csv(&measured)?;
                 // A run's predictions.csv holds the FL prediction as fl_<column>.
-                let pt = trace_of(&p, &[column.clone(), format!("fl_{column}")], &predicted)?;
-                let mt = trace_of(&m, &[format!("measured_{column}"), column.clone()], &measured)?;
+                let (p_names, m_names) = ([column.clone(), format!("fl_{column}")], [format!("measured_{column}"), column.clone()]);
+                let (p_name, pt) = trace_of(&p, &p_names, &predicted)?;
+                let (m_name, mt) = trace_of(&m, &m_names, &measured)?;
+                // One file on both sides (a run's predictions.csv) must give two columns: the
+                // same one twice reviews perfectly and says nothing.
+                let same_file = predicted == measured || matches!((predicted.canonicalize(), measured.canonicalize()), (Ok(a), Ok(b)) if a == b);
+                if same_file && p_name == m_name {
+                    bail!("{}: --predicted and --measured both read its column '{p_name}'; a file holding both has the measured one as measured_{column}", predicted.display());
+                }
                 let figures = review(&pt, &mt, &options)?;
                 match report {
                     Some(dir) => {
