@@ -87,6 +87,14 @@ fn rice_poisson_by_hand() {
     let e = rice_poisson("total_force", mean, 0.0, 0.0, mean - 1.0, 3600.0).unwrap();
     assert_eq!(e.probability, 0.0);
     assert!(e.note.unwrap().contains("no dynamic response"));
+    // A std of half the mean: the linear force is below zero Phi(-2) = 2.275 % of the time
+    // (tables), which ropes cannot carry: the estimate says so. At std = mean / 3.5
+    // (Phi(-3.5) = 2.3e-4) it does not.
+    let e = rice_poisson("total_force", mean, (0.5 * mean).powi(2), (0.5 * mean * w).powi(2), 0.2 * mean, 3600.0).unwrap();
+    let note = e.note.expect("a note on the force going below zero");
+    assert!(note.contains("the linear model's total_force is below zero 2.28 % of the time in this sea state (mean 10000.000 kN, std 5000.000 kN)"), "{note}");
+    let e = rice_poisson("total_force", mean, (mean / 3.5).powi(2), (mean / 3.5 * w).powi(2), 0.2 * mean, 3600.0).unwrap();
+    assert!(e.note.is_none(), "{:?}", e.note);
     // Bad values are named.
     assert!(rice_poisson("f", mean, -1.0, 0.0, 0.0, 1.0).unwrap_err().to_string().contains("m0 = -1"));
     assert!(rice_poisson("f", mean, 1.0, 1.0, 0.0, 0.0).unwrap_err().to_string().contains("duration = 0"));

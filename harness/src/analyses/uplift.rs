@@ -130,7 +130,19 @@ pub fn rice_poisson(name: &str, mean: f64, m0: f64, m2: f64, threshold: f64, dur
     let expected = rate * duration_s;
     // 1 - (1 - p0) e^{-x} = (1 - e^{-x}) + p0 e^{-x}, without cancellation when small.
     let probability = (-(-expected).exp_m1() + p_initial * (-expected).exp()).clamp(0.0, 1.0);
-    Ok(UpliftEstimate { rate, expected_crossings: expected, p_initial, probability, ..base })
+    // A force the linear model takes below zero now and then is one whose ropes would be
+    // slack then: past that the model (ropes that push) describes a sea the real system does
+    // not live through linearly (docs/uplift.md 1).
+    let below_zero = normal_cdf(-mean / std);
+    let note = (below_zero > 1e-3).then(|| {
+        format!(
+            "the linear model's {name} is below zero {:.2} % of the time in this sea state (mean {:.3} kN, std {:.3} kN): ropes it lets push would be slack then, so near such levels the force is neither linear nor Gaussian and this is the linear model's estimate, not the real system's (docs/uplift.md 1; `run --slack` follows the ropes through it)",
+            100.0 * below_zero,
+            mean / 1e3,
+            std / 1e3
+        )
+    });
+    Ok(UpliftEstimate { rate, expected_crossings: expected, p_initial, probability, note, ..base })
 }
 
 /// The spectral estimate for `min_tension` from the per-segment estimates.
