@@ -177,7 +177,13 @@ fn bad_inputs_are_named() {
     // used to end in an out-of-memory abort).
     fails_with(&["frf", &a, "--points", "100000001"], "--points = 100000001: at most 100000");
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:5000", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 5000: at most 1000 per axis");
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:1", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range: one point from 1 to 4: give start = end for a single value, or more points");
     assert!(!Path::new(&csv).exists(), "no table is written");
+    // Every sea state of the grid acceptable (a threshold 8 MN below the mean): the limit
+    // lies above the grid, which the answer says instead of naming the top Hs as the limit.
+    let (ok, out, err) = hangoff(&["operability", &a, "--rao", &r, "--hs-range", "1:2:2", "--tp-range", "8:9:2", "--threshold", "11000", "--duration", "3", "-o", &csv]);
+    assert!(ok, "{err}");
+    assert!(out.contains("Tp   8.00 s: 2.000 m or more (the top of the grid)") && out.contains("Tp   9.00 s: 2.000 m or more (the top of the grid)"), "{out}");
     // A check record shorter than its start-up and five minutes: its statistics would come
     // from a handful of samples.
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "8", "--check-hours", "0.05"], "--check-hours 0.05: the check leaves out 267 s of start-up (10 periods of the slowest wave component, 0.2356 rad/s) and needs 300 s after it: give at least 0.157 h");

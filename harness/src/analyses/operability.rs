@@ -54,9 +54,12 @@ impl GridRange {
         for v in [self.start, self.end] {
             super::positive(option, v)?;
         }
-        if self.end < self.start || (self.n == 1 && self.end != self.start) {
+        if self.end < self.start {
+            return Err(AnalysisError::Invalid(format!("{option}: start {} must not exceed end {}", self.start, self.end)));
+        }
+        if self.n == 1 && self.end != self.start {
             return Err(AnalysisError::Invalid(format!(
-                "{option}: start {} must not exceed end {}, and a single point needs start = end",
+                "{option}: one point from {} to {}: give start = end for a single value, or more points",
                 self.start, self.end
             )));
         }

@@ -891,8 +891,15 @@ impl AnalysesCommand {
                     println!("  note: {n}");
                 }
                 println!("  largest Hs with P <= {acceptable}:");
+                // The grid's top Hs acceptable says only that the limit lies above the grid.
+                let top = hs.values().last().copied().unwrap_or(f64::NAN);
                 for (tp, h) in table.limiting_hs(acceptable) {
-                    println!("    Tp {tp:>6.2} s: {}", h.map_or("none on the grid".to_string(), |h| format!("{h:.3} m")));
+                    let shown = match h {
+                        None => "none on the grid".to_string(),
+                        Some(h) if h >= top => format!("{h:.3} m or more (the top of the grid)"),
+                        Some(h) => format!("{h:.3} m"),
+                    };
+                    println!("    Tp {tp:>6.2} s: {shown}");
                 }
             }
             AnalysesCommand::Calibrate { reeving, data, set, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, review, json } => {
