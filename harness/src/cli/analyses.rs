@@ -470,8 +470,7 @@ fn default_dt(stats: &[ResponseStatistics], rao: &RaoTable) -> f64 {
 /// within 1 % of the smooth-input answer: a twentieth of the first mode's period
 /// ([`crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD`], docs/pipeline.md) [s].
 fn fmu_dt(model: &hangoff_linear::LinearModel) -> anyhow::Result<f64> {
-    let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
-    Ok(1.0 / (crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD * f1))
+    Ok(1.0 / (crate::pipeline::run::SAMPLES_PER_FIRST_MODE_PERIOD * first_mode_hz(model)?))
 }
 
 const P_SPECTRAL: &str = "P(uplift), spectral";

@@ -327,7 +327,7 @@ impl SwitchingModel {
         }
         // Built once, here, so that a reeving the model cannot take is refused before any run.
         let fresh = SwitchingPropagator::new(model, options.hybrid(), options.sheave_model()).map_err(|e| anyhow::anyhow!("cannot build the switching model ({}): {e}", options.describe()))?;
-        let f1 = hangoff_linear::modes(&model.mass, &model.stiffness).context("the natural modes (for the snap-load window)")?.frequencies_hz()[0];
+        let f1 = crate::analyses::timedomain::first_mode_hz(model).context("the natural modes (for the snap-load window)")?;
         let load_cell_of = (0..model.segments.len())
             .map(|j| outputs.rows.iter().find(|(n, p)| n.starts_with("load_cell_") && p.len() == 1 && p[0].0 == j).map(|(n, _)| n.clone()))
             .collect();

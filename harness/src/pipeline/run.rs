@@ -280,7 +280,7 @@ pub fn run_with_progress(
         .on()
         .then(|| SwitchingModel::for_cables(&model, &reeving.model.cables, switching).with_context(|| reeving_path.display().to_string()))
         .transpose()?;
-    let f1 = hangoff_linear::modes(&model.mass, &model.stiffness)?.frequencies_hz()[0];
+    let f1 = crate::analyses::timedomain::first_mode_hz(&model)?;
     let factor = match (*upsample, source) {
         // A motion record is used as it is: it was resampled when it was written.
         (None, InputSource::Motions(_)) => 1,
