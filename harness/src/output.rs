@@ -40,7 +40,11 @@ impl Staged {
             .prefix(".hangoff-")
             .suffix(&suffix)
             .tempfile_in(dir)
-            .with_context(|| format!("{}: cannot create a file beside it", target.display()))?;
+            .map_err(|e| {
+                // tempfile's error names the temporary file, which the user never asked for.
+                let why = if dir.is_dir() { std::io::Error::from(e.kind()).to_string() } else { format!("the folder {} does not exist", dir.display()) };
+                anyhow!("{}: cannot be written: {why}", target.display())
+            })?;
         let path = file.into_temp_path();
         let staged = path.to_path_buf();
         self.files.push((path, target.to_path_buf()));

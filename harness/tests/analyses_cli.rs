@@ -377,10 +377,10 @@ fn a_command_that_fails_on_one_output_leaves_none_of_them() {
     let missing = dir.path().join("no-such-dir");
     let at = |name: &str| dir.path().join(name).display().to_string();
     // frf: the table, then a figure whose directory does not exist.
-    fails_with(&["frf", &a, "-o", &at("f.csv"), "--plot", &missing.join("f.svg").display().to_string()], "no-such-dir/f.svg: cannot create a file beside it");
+    fails_with(&["frf", &a, "-o", &at("f.csv"), "--plot", &missing.join("f.svg").display().to_string()], "no-such-dir/f.svg: cannot be written: the folder ");
     // synth: the logger export and its channel map, then a truth file that cannot be made.
     let truth = missing.join("truth.csv").display().to_string();
-    fails_with(&["synth", &a, "--rao", &r, "--hs", "1.5", "--tp", "11", "--duration", "60", "-o", &at("l.csv"), "--truth", &truth], "truth.csv: cannot create a file beside it");
+    fails_with(&["synth", &a, "--rao", &r, "--hs", "1.5", "--tp", "11", "--duration", "60", "-o", &at("l.csv"), "--truth", &truth], "truth.csv: cannot be written: the folder ");
     let left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(left.is_empty(), "nothing written, no temporary left: {left:?}");
     // A target that exists and is not a regular file is refused, not replaced.

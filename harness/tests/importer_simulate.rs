@@ -200,7 +200,7 @@ fn csv_inputs_and_results_round_trip() {
     let e = format!("{:#}", result.write_csv(&out_dir).unwrap_err());
     assert!(e.contains("exists and is not a regular file"), "{e}");
     let e = format!("{:#}", result.write_csv(&dir.path().join("missing").join("r.csv")).unwrap_err());
-    assert!(e.contains("missing/r.csv: cannot create a file beside it"), "{e}");
+    assert!(e.contains("missing/r.csv: cannot be written: the folder ") && e.ends_with("missing does not exist") && !e.contains(".hangoff-"), "{e}");
     let files: Vec<_> = std::fs::read_dir(&out_dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(files, ["result.csv"]);
 }
