@@ -119,4 +119,9 @@ fn fit_lists_are_checked() {
     assert!(msg("K2=2:1").contains("factor bounds [2, 1] must satisfy 0 < low <= high"));
     assert!(msg("K2=a:1").contains("'a' is not a number"));
     assert!(msg(" , ").contains("no parameter to fit"));
+    // Gravity is not the vessel's to fit, alone or in a group that holds it.
+    for item in ["g", "g_scale", "*"] {
+        let m = msg(item);
+        assert!(m.contains(&format!("--fit item '{item}': g is the gravitational acceleration, a constant")), "{m}");
+    }
 }

@@ -76,6 +76,16 @@ pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> 
         } else {
             vec![setup.parameter_index(base, "--fit")?]
         };
+        // Gravity is a constant of nature, not a property of the vessel: "fitted", it soaks
+        // up the error of the masses (every static force scales with g), and what the fit
+        // then says of the masses and stiffnesses means nothing.
+        let gravity = hangoff_generator::validate::GRAVITY;
+        if let Some(&i) = indices.iter().find(|&&i| names[i] == gravity) {
+            return Err(AnalysisError::Invalid(format!(
+                "--fit item '{item}': {} is the gravitational acceleration, a constant, not a property of the vessel; fit masses, stiffnesses or damping instead",
+                names[i]
+            )));
+        }
         // A parameter the set's model does not use (a modal damping ratio with viscous
         // damping) would be "fitted" to any value: refused, as sensitivity lists it unused.
         let mut scaled = setup.values.clone();
