@@ -68,3 +68,33 @@ fn main() -> std::process::ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    /// Every argument of every command says in `--help` what it takes: an engineer reading
+    /// `hangoff uplift --help` should not have to guess what `--set` or `--seed` is.
+    #[test]
+    fn every_argument_of_every_command_has_help_text() {
+        let mut cli = super::Cli::command();
+        cli.build();
+        let mut bare = Vec::new();
+        let mut seen = 0;
+        for sub in cli.get_subcommands() {
+            for arg in sub.get_arguments() {
+                if matches!(arg.get_id().as_str(), "help" | "version") {
+                    continue;
+                }
+                seen += 1;
+                if arg.get_help().is_none_or(|h| h.to_string().trim().is_empty()) {
+                    let name = arg.get_long().map_or_else(|| format!("<{}>", arg.get_id()), |l| format!("--{l}"));
+                    bare.push(format!("{} {name}", sub.get_name()));
+                }
+            }
+        }
+        // The walk reached the commands' arguments (not only the top level's).
+        assert!(seen > 100, "only {seen} arguments found");
+        assert!(bare.is_empty(), "arguments without help text: {}", bare.join(", "));
+    }
+}

@@ -32,6 +32,16 @@ pub enum Varied {
     Motion,
 }
 
+impl Varied {
+    /// As the ranking's text shows it (JSON keeps the variant names).
+    pub fn name(self) -> &'static str {
+        match self {
+            Varied::Parameter => "parameter",
+            Varied::Motion => "motion",
+        }
+    }
+}
+
 /// One line of the ranking.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SensitivityEntry {

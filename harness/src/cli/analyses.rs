@@ -28,6 +28,7 @@ use crate::analyses::timedomain::{band_limited_substeps, first_mode_hz, simulate
 use crate::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use crate::analyses::uplift::{min_tension_bounds, rice_poisson, trace_uplift, UpliftEstimate};
 use crate::analyses::study::{study, SeaStudy, StudyInputs};
+use crate::cli::VesselArgs;
 use crate::cli::pipeline::{with_spinner, FilterArgs, ReviewArgs, SwitchingArgs};
 use crate::pipeline::{InputSource, RunOptions};
 use crate::analyses::{load_cell_sheave, ModelSetup, OutputSel};
@@ -92,9 +93,8 @@ pub enum AnalysesCommand {
     /// Frequency response from surge, heave and pitch to every output, natural frequencies,
     /// dynamic amplification (research question 2) and the governing motion (question 5).
     Frf {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// Lowest frequency [Hz].
         #[arg(long, default_value_t = 0.005)]
         fmin: f64,
@@ -122,15 +122,15 @@ pub enum AnalysesCommand {
         /// With a sea state, question 5 also gives each motion's share of the force variance.
         #[command(flatten)]
         sea: SeaStateArgs,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
     /// Force response spectrum of a sea state: m0, m2, m4, standard deviation, Tz, per-motion
     /// contributions; with --check-hours, a synthesised record through the exact propagator or the FMU.
     ForceSpectrum {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
         #[command(flatten)]
         sea: SeaStateArgs,
         /// total_force, load_cell_<name>, phi or alpha_<id>.
@@ -152,15 +152,15 @@ pub enum AnalysesCommand {
         /// The FMU of the reeving file and set for `--check-method fmu`.
         #[arg(long)]
         fmu: Option<PathBuf>,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
     /// Probability that a force falls below a threshold at least once in a duration, from the
     /// spectral moments (Rice + Poisson) and optionally from Monte Carlo realisations.
     Uplift {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
         #[command(flatten)]
         sea: SeaStateArgs,
         /// Threshold [kN].
@@ -175,7 +175,8 @@ pub enum AnalysesCommand {
         /// Number of seeded time-domain realisations.
         #[arg(long)]
         monte_carlo: Option<usize>,
-        #[arg(long, default_value_t = 1)]
+        /// Seed of the realisations' random phases (with --monte-carlo).
+        #[arg(long, default_value_t = 1, requires = "monte_carlo")]
         seed: u64,
         /// `propagator` (inputs through the exact propagator), `fmu` (inputs through the
         /// vessel's FMU, built unless --fmu is given) or `spectral` (the force directly).
@@ -187,6 +188,7 @@ pub enum AnalysesCommand {
         /// Sample interval of the realisations [s] (default Tz/40 of the force, within 0.02-0.5 s; for `fmu` at most a twentieth of the first mode's period).
         #[arg(long, requires = "monte_carlo")]
         dt: Option<f64>,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
@@ -195,6 +197,7 @@ pub enum AnalysesCommand {
     UpliftTrace {
         /// CSV with a `time` column [s] (uniform) and the force column [N].
         trace: PathBuf,
+        /// The force column; its values in N (a unit in its header, `total_force [N]`, must be N).
         #[arg(long, default_value = "total_force")]
         column: String,
         /// Threshold [kN].
@@ -211,14 +214,15 @@ pub enum AnalysesCommand {
         /// filtered values (eq. 5.2), and noise outside the band inflates the estimate.
         #[arg(long, default_value = "0.04:0.2")]
         band: String,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
     /// Uplift probability over an Hs x Tp grid (JONSWAP), as CSV and an SVG heat map.
     Operability {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
+        /// RAO table of surge, heave and pitch at the ship's CoG (docs/rao-format.md).
         #[arg(long)]
         rao: PathBuf,
         /// Hs grid `start:end:points` [m].
@@ -227,6 +231,7 @@ pub enum AnalysesCommand {
         /// Tp grid `start:end:points` [s].
         #[arg(long)]
         tp_range: String,
+        /// JONSWAP peak enhancement factor of every sea state (1: Pierson-Moskowitz).
         #[arg(long, default_value_t = 3.3)]
         gamma: f64,
         /// Threshold [kN].
@@ -235,23 +240,26 @@ pub enum AnalysesCommand {
         /// Duration [h].
         #[arg(long)]
         duration: f64,
+        /// total_force, load_cell_<name> or min_tension.
         #[arg(long, default_value = "total_force")]
         output: String,
         /// Largest acceptable probability (drawn as the iso-line).
         #[arg(long, default_value_t = 0.01)]
         acceptable: f64,
+        /// Write the grid as CSV: per sea state Hs, Tp, the force std and Tz, the probability
+        /// and whether it is acceptable.
         #[arg(short = 'o', long = "output-csv")]
         csv: PathBuf,
+        /// Draw the grid as an SVG heat map with the acceptable probability's iso-line.
         #[arg(long)]
         plot: Option<PathBuf>,
     },
     /// Fit scale factors on named parameters to a measured record (motions + measured column).
     Calibrate {
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// CSV: time [s], surge [m], heave [m], pitch [rad] (optionally the _vel/_acc columns) and the measured column [N].
         data: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
         /// Comma-separated: NAME, NAME_scale or PREFIX* (a group), each optionally =low:high.
         #[arg(long)]
         fit: String,
@@ -271,6 +279,8 @@ pub enum AnalysesCommand {
         /// Seconds at the start left out (start-up).
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
+        /// Most evaluations of the objective (each a simulation of the record); the best
+        /// point so far is reported, as not converged, when they run out.
         #[arg(long, default_value_t = 400)]
         max_evaluations: usize,
         /// How missing velocities/accelerations are derived: band-passed in `low:high` Hz
@@ -282,21 +292,23 @@ pub enum AnalysesCommand {
         hold: String,
         #[command(flatten)]
         review: ReviewArgs,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
     /// Reduce each named parameter and each motion by a fraction and rank the relative change of
     /// the force standard deviation and of a sheave's rotation (thesis 7.11).
     Sensitivity {
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// A motion record (CSV) instead of a sea state.
         motions: Option<PathBuf>,
-        #[arg(long)]
-        set: Option<String>,
         #[command(flatten)]
         sea: SeaStateArgs,
+        /// Fraction by which each parameter and motion is reduced.
         #[arg(long, default_value_t = 0.02)]
         fraction: f64,
+        /// The output whose standard deviation is ranked: total_force, load_cell_<name> or phi.
         #[arg(long, default_value = "total_force")]
         output: String,
         /// Sheave id (default: the sheave next to the first load cell; Audacia: 6).
@@ -315,6 +327,7 @@ pub enum AnalysesCommand {
         /// an FMU master holds them) [default: band-limited].
         #[arg(long)]
         hold: Option<String>,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
@@ -323,17 +336,14 @@ pub enum AnalysesCommand {
     /// review, sensitivity and uncertainty; with --rao/--hs/--tp and --threshold also the
     /// sea state's uplift probability and operability map.
     Study {
-        /// The vessel's reeving file (TOML).
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// A logger export (thesis appendix A format) or a motion record (`hangoff preprocess` output).
         input: PathBuf,
         /// The report directory (index.html, figures.json, summary.json, record.csv, and
         /// slack_events.csv with --slack or --friction).
         #[arg(long)]
         report: PathBuf,
-        /// Parameter set of the reeving file (default: the file's own values).
-        #[arg(long)]
-        set: Option<String>,
         /// Parameter set of the modal-integrator prediction (default: <set>_modal if the file
         /// has it, else the set with modal damping).
         #[arg(long)]
@@ -377,11 +387,11 @@ pub enum AnalysesCommand {
     /// Propagate the measurement errors of thesis table 5.1 to bands on the predicted and
     /// measured standard deviations (thesis tables 7.19, 7.20).
     Uncertainty {
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// CSV: time, surge, heave, pitch (SI) and optionally the measured column.
         data: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        /// The predicted force the errors are propagated to: total_force or load_cell_<name>.
         #[arg(long, default_value = "total_force")]
         output: String,
         /// The measured column of the same file.
@@ -393,11 +403,13 @@ pub enum AnalysesCommand {
         /// Band in which velocities and accelerations are derived, low:high [Hz].
         #[arg(long, default_value = "0.04:0.2")]
         band: String,
+        /// Seconds at the start left out (start-up).
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
         /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as an FMU master holds them).
         #[arg(long, default_value = DEFAULT_HOLD)]
         hold: String,
+        /// Print the results as JSON instead of text.
         #[arg(long)]
         json: bool,
     },
@@ -494,7 +506,7 @@ fn print_estimate(e: &UpliftEstimate, p_label: &str, mean_label: &str) {
 impl AnalysesCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
-            AnalysesCommand::Frf { reeving, set, fmin, fmax, points, log, csv, plot, plot_output, amplitudes, sea, json } => {
+            AnalysesCommand::Frf { vessel: VesselArgs { reeving, set }, fmin, fmax, points, log, csv, plot, plot_output, amplitudes, sea, json } => {
                 check_outputs(&[("table (-o)", csv.as_deref()), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", sea.rao.as_deref()), ("wave spectrum", sea.spectrum.as_deref())])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
@@ -633,7 +645,7 @@ impl AnalysesCommand {
                     }
                 }
             }
-            AnalysesCommand::ForceSpectrum { reeving, set, sea, output, csv, check_hours, seed, check_method, fmu, json } => {
+            AnalysesCommand::ForceSpectrum { vessel: VesselArgs { reeving, set }, sea, output, csv, check_hours, seed, check_method, fmu, json } => {
                 check_outputs(&[("table (-o)", csv.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", sea.rao.as_deref()), ("wave spectrum", sea.spectrum.as_deref()), ("FMU", fmu.as_deref())])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
@@ -734,7 +746,7 @@ impl AnalysesCommand {
                     );
                 }
             }
-            AnalysesCommand::Uplift { reeving, set, sea, threshold, duration, output, monte_carlo: mc, seed, mc_method, fmu, dt, json } => {
+            AnalysesCommand::Uplift { vessel: VesselArgs { reeving, set }, sea, threshold, duration, output, monte_carlo: mc, seed, mc_method, fmu, dt, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
                 let sel = OutputSel::parse(&model, &output)?;
@@ -851,7 +863,7 @@ impl AnalysesCommand {
                 println!("  Rice's expected count in the record (trace's own mean, m0, m2): {:.4e}", r.expected_in_record);
                 print_estimate(&r.estimate, P_SPECTRAL, "mean (the trace's)");
             }
-            AnalysesCommand::Operability { reeving, set, rao, hs_range, tp_range, gamma, threshold, duration, output, acceptable, csv, plot } => {
+            AnalysesCommand::Operability { vessel: VesselArgs { reeving, set }, rao, hs_range, tp_range, gamma, threshold, duration, output, acceptable, csv, plot } => {
                 check_outputs(&[("table (-o)", Some(&csv)), ("plot", plot.as_deref())], &[("reeving file", Some(&reeving)), ("RAO table", Some(&rao))])?;
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let model = setup.model();
@@ -901,7 +913,7 @@ impl AnalysesCommand {
                     println!("    Tp {tp:>6.2} s: {shown}");
                 }
             }
-            AnalysesCommand::Calibrate { reeving, data, set, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, review, json } => {
+            AnalysesCommand::Calibrate { vessel: VesselArgs { reeving, set }, data, fit, output, measured, bounds, objective, skip, max_evaluations, band, hold, review, json } => {
                 if max_evaluations == 0 {
                     bail!("--max-evaluations 0: the fit needs at least one evaluation");
                 }
@@ -957,7 +969,7 @@ impl AnalysesCommand {
                 println!("  review before: {}", f(&r.review_before));
                 println!("  review after:  {}", f(&r.review_after));
             }
-            AnalysesCommand::Sensitivity { reeving, motions, set, sea, fraction, output, sheave, skip, band, hold, json } => {
+            AnalysesCommand::Sensitivity { vessel: VesselArgs { reeving, set }, motions, sea, fraction, output, sheave, skip, band, hold, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let sheave = match sheave {
                     Some(s) => s,
@@ -996,13 +1008,13 @@ impl AnalysesCommand {
                 println!("  base: std {output} {:.6e} {unit}, std {} {:.6e} rad", r.output_std, r.sheave, r.sheave_std);
                 println!("  {:<4} {:<12} {:<9} {:>14} {:>14}", "rank", "name", "kind", "output std %", "sheave std %");
                 for (i, e) in r.ranking.iter().enumerate() {
-                    println!("  {:<4} {:<12} {:<9} {:>14.4} {:>14.4}", i + 1, e.name, format!("{:?}", e.varied).to_lowercase(), 100.0 * e.output_change, 100.0 * e.sheave_change);
+                    println!("  {:<4} {:<12} {:<9} {:>14.4} {:>14.4}", i + 1, e.name, e.varied.name(), 100.0 * e.output_change, 100.0 * e.sheave_change);
                 }
                 if !r.unused.is_empty() {
                     println!("  not used with this set's damping model: {}", r.unused.join(", "));
                 }
             }
-            AnalysesCommand::Study { reeving, input, report, set, modal_set, fmu, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
+            AnalysesCommand::Study { vessel: VesselArgs { reeving, set }, input, report, modal_set, fmu, channels, skip_malformed, filter, switching, fraction, skip, sea, threshold, duration, overwrite, png } => {
                 if report.exists() && !overwrite {
                     bail!("{}: the report directory exists (give --overwrite to replace it)", report.display());
                 }
@@ -1046,7 +1058,7 @@ impl AnalysesCommand {
                     println!("  {n}");
                 }
             }
-            AnalysesCommand::Uncertainty { reeving, data, set, output, measured, temperature, band, skip, hold, json } => {
+            AnalysesCommand::Uncertainty { vessel: VesselArgs { reeving, set }, data, output, measured, temperature, band, skip, hold, json } => {
                 let setup = ModelSetup::load(&reeving, set.as_deref())?;
                 let table = InputTable::read_csv(&data)?;
                 // Table 5.1's load-cell error grows 0.01 % a degree; outside a load cell's

@@ -8,6 +8,19 @@ pub mod package;
 pub mod synth;
 pub mod pipeline;
 
+use std::path::PathBuf;
+
+/// The vessel a command models: its reeving file and which of the file's parameter sets.
+#[derive(clap::Args, Debug, Clone)]
+pub struct VesselArgs {
+    /// The vessel's reeving file (TOML), e.g. vessels/audacia.toml.
+    pub reeving: PathBuf,
+    /// A parameter set of the reeving file, e.g. `base` or `adjusted` (default: the file's
+    /// own values).
+    #[arg(long, value_name = "NAME")]
+    pub set: Option<String>,
+}
+
 /// An error and its causes as one line, joined by ": " (as anyhow's `{:#}`), leaving out a
 /// cause the text before it already ends with: an error that prints its source in its own
 /// message and also returns it as `source()` would otherwise say the same thing twice.

@@ -1,7 +1,7 @@
 //! Commands that look at the model a reeving file describes: `matrices`, `modes`,
 //! `equations`, `static`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Context;
 use clap::Subcommand;
@@ -10,37 +10,34 @@ use hangoff_linear::{LinearModel, INPUT_NAMES};
 use nalgebra::{DMatrix, DVector};
 use serde_json::{json, Map, Value};
 
+use crate::cli::VesselArgs;
+
 #[derive(Subcommand)]
 pub enum ModelCommand {
     /// Print the linearised model as JSON: M, D, K, f_gravity, B and the output rows (SI).
     Matrices {
-        /// The vessel's reeving file (TOML).
-        reeving: PathBuf,
-        /// A parameter set of the file (e.g. `base`, `adjusted`).
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
     },
     /// Natural frequencies [Hz] and, per mode, the DOF with the largest share of its kinetic energy.
     Modes {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
     /// Print the equations of motion in readable form, one line per DOF.
     Equations {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
     },
     /// The static equilibrium under gravity (thesis eq. 7.66): stinger angle, load-cell
     /// tensions and the total hang-off force.
     Static {
-        reeving: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
+        /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
     },
@@ -102,11 +99,11 @@ pub fn static_state(model: &LinearModel) -> anyhow::Result<StaticState> {
 impl ModelCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
-            ModelCommand::Matrices { reeving, set } => {
+            ModelCommand::Matrices { vessel: VesselArgs { reeving, set } } => {
                 let (_, model) = load_model(&reeving, set.as_deref())?;
                 println!("{}", serde_json::to_string_pretty(&matrices_json(&model)?)?);
             }
-            ModelCommand::Modes { reeving, set, json } => {
+            ModelCommand::Modes { vessel: VesselArgs { reeving, set }, json } => {
                 let (_, model) = load_model(&reeving, set.as_deref())?;
                 let modes = hangoff_linear::modes::modes_faer(&model.mass, &model.stiffness)
                     .with_context(|| format!("{}: eigenproblem K x = w^2 M x", reeving.display()))?;
@@ -132,12 +129,12 @@ impl ModelCommand {
                     }
                 }
             }
-            ModelCommand::Equations { reeving, set } => {
+            ModelCommand::Equations { vessel: VesselArgs { reeving, set } } => {
                 let r = Reeving::load(&reeving)?;
                 let s = r.set(set.as_deref())?;
                 print!("{}", hangoff_generator::equations::render(&r, s));
             }
-            ModelCommand::Static { reeving, set, json } => {
+            ModelCommand::Static { vessel: VesselArgs { reeving, set }, json } => {
                 let (_, model) = load_model(&reeving, set.as_deref())?;
                 // load_model refused an equilibrium the linear model cannot describe.
                 let st = static_state(&model)?;

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use crate::cli::VesselArgs;
 use crate::package::{build_fmu, PackageOptions};
 
 #[derive(clap::Subcommand)]
@@ -12,11 +13,8 @@ pub enum PackageCommand {
     /// target/fmu/<model_identifier>) and zips modelDescription.xml, binaries/linux64/ and
     /// documentation/ into the .fmu. Needs the hangoff source workspace and cargo.
     BuildFmu {
-        /// The reeving file, e.g. vessels/audacia.toml.
-        reeving: PathBuf,
-        /// A parameter set of the file [default: the file's own values].
-        #[arg(long, value_name = "NAME")]
-        set: Option<String>,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// The .fmu to write.
         #[arg(long = "output", short = 'o', value_name = "FILE.fmu")]
         output: PathBuf,
@@ -34,8 +32,7 @@ impl PackageCommand {
     pub fn run(self) -> anyhow::Result<()> {
         match self {
             PackageCommand::BuildFmu {
-                reeving,
-                set,
+                vessel: VesselArgs { reeving, set },
                 output,
                 workspace,
                 verbose,

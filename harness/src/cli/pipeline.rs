@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 
+use crate::cli::VesselArgs;
 use crate::logger::{read_logger_file, ChannelMap, ReadOptions};
 use crate::master::TimeTable;
 use crate::models::switching::SwitchingOptions;
@@ -197,6 +198,7 @@ pub enum PipelineCommand {
         /// <stem>.channels.toml beside the export, as for `run`).
         #[arg(long)]
         channels: Option<PathBuf>,
+        /// The motion record to write (CSV: time, the nine inputs, measured_<load cell>).
         #[arg(short, long)]
         output: PathBuf,
         /// Skip malformed lines (and say how many) instead of failing.
@@ -208,14 +210,15 @@ pub enum PipelineCommand {
     /// The whole path: preprocess, FL prediction through the FMU, RL prediction, review of
     /// both against the measured load cells, report.
     Run {
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// A logger export or a motion record (`hangoff preprocess` output).
         input: PathBuf,
-        #[arg(long)]
-        set: Option<String>,
         /// Channel map of a logger export (default: <stem>.channels.toml beside it).
         #[arg(long)]
         channels: Option<PathBuf>,
+        /// Skip malformed lines of a logger export (the report says how many) instead of
+        /// failing.
         #[arg(long)]
         skip_malformed: bool,
         /// The FMU of the reeving file and set for the FL prediction (`hangoff build-fmu`),
@@ -237,8 +240,11 @@ pub enum PipelineCommand {
     },
     /// Review a predicted force trace against a measured one with the thesis's seven methods.
     Review {
+        /// CSV with a `time` column [s] and the predicted force [N] (e.g. a run's
+        /// predictions.csv or `hangoff simulate` output).
         #[arg(long)]
         predicted: PathBuf,
+        /// CSV with a `time` column [s] and the measured force [N] (e.g. a motion record).
         #[arg(long)]
         measured: PathBuf,
         /// Column to compare (the predicted file may hold it as `fl_<column>`, as a run's
@@ -331,7 +337,7 @@ impl PipelineCommand {
                 record.write_csv(&output)?;
                 println!("wrote {} ({} samples at {} s)", output.display(), record.len(), record.dt);
             }
-            PipelineCommand::Run { reeving, input, set, channels, skip_malformed, fmu, report, filter, switching, review } => {
+            PipelineCommand::Run { vessel: VesselArgs { reeving, set }, input, channels, skip_malformed, fmu, report, filter, switching, review } => {
                 let options = RunOptions {
                     preprocess: filter.options()?,
                     upsample: filter.upsample,

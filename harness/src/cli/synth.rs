@@ -37,6 +37,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
+use crate::cli::VesselArgs;
 use crate::logger::Timestamp;
 use crate::output::{check_outputs, write_atomic, Staged};
 use crate::seastate::rao::RaoTable;
@@ -65,8 +66,8 @@ pub enum SynthCommand {
     /// Write a synthetic logger export (thesis appendix A format) of ship motions and FL-model
     /// load-cell forces for a sea state, with a matching channel map.
     Synth {
-        /// The vessel's reeving file (TOML).
-        reeving: PathBuf,
+        #[command(flatten)]
+        vessel: VesselArgs,
         /// The vessel's RAO table (CSV, docs/rao-format.md).
         #[arg(long, value_name = "CSV")]
         rao: PathBuf,
@@ -88,9 +89,6 @@ pub enum SynthCommand {
         /// Seed of the random phases, jitter and noise.
         #[arg(long, value_name = "N", default_value_t = 1)]
         seed: u64,
-        /// A parameter set of the reeving file (e.g. `base`); default: the file's own values.
-        #[arg(long, value_name = "NAME")]
-        set: Option<String>,
         /// Logger time of the record's start, `YYYY-MM-DD HH:MM:SS`.
         #[arg(long, value_name = "TIME", default_value = "2015-01-05 00:00:00")]
         start: String,
@@ -392,7 +390,7 @@ pub struct SynthPlan {
 impl SynthCommand {
     /// The plan of a `synth` command (`None` for `rao-example`). Errors: no sea state given.
     pub fn plan(&self) -> anyhow::Result<Option<SynthPlan>> {
-        let SynthCommand::Synth { reeving, rao, hs, tp, gamma, spectrum, duration, seed, set, start, components, no_noise, channel_map, truth, output } =
+        let SynthCommand::Synth { vessel: VesselArgs { reeving, set }, rao, hs, tp, gamma, spectrum, duration, seed, start, components, no_noise, channel_map, truth, output } =
             self
         else {
             return Ok(None);
