@@ -88,6 +88,13 @@ impl SeaStateArgs {
 /// `--hold` when not given.
 const DEFAULT_HOLD: &str = "band-limited";
 
+/// The choices of `--hold` (`calibrate`, `sensitivity`, `uncertainty`), a literal for `concat!`.
+macro_rules! hold_help {
+    () => {
+        ": `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions), `linear` (the quasi-static split, straight lines through the samples) or `fmu` (the model's own coordinates, straight lines: what an FMU driven by a master computes, far off for stiff ropes). docs/analyses.md compares them"
+    };
+}
+
 #[derive(Subcommand)]
 pub enum AnalysesCommand {
     /// Frequency response from surge, heave and pitch to every output, natural frequencies,
@@ -287,8 +294,7 @@ pub enum AnalysesCommand {
         /// (default, when any is missing: the thesis's 0.04:0.2), or `none` (unfiltered).
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as an FMU master holds them).
-        #[arg(long, default_value = DEFAULT_HOLD)]
+        #[arg(long, default_value = DEFAULT_HOLD, help = concat!("Input hold between samples", hold_help!()))]
         hold: String,
         #[command(flatten)]
         review: ReviewArgs,
@@ -321,11 +327,7 @@ pub enum AnalysesCommand {
         /// `calibrate --band`.
         #[arg(long)]
         band: Option<String>,
-        /// Input hold between samples of a motion record: `band-limited` (band-limited
-        /// interpolation onto a grid with eight steps per period of the first mode; within
-        /// 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as
-        /// an FMU master holds them) [default: band-limited].
-        #[arg(long)]
+        #[arg(long, help = concat!("Input hold between the samples of a motion record", hold_help!(), " [default: band-limited]"))]
         hold: Option<String>,
         /// Print the results as JSON instead of text.
         #[arg(long)]
@@ -406,8 +408,7 @@ pub enum AnalysesCommand {
         /// Seconds at the start left out (start-up).
         #[arg(long, default_value_t = 0.0)]
         skip: f64,
-        /// Input hold between samples: `band-limited` (band-limited interpolation onto a grid with eight steps per period of the first mode; within 1e-4 for band-limited motions, docs/analyses.md) or `linear` (straight lines through the samples, as an FMU master holds them).
-        #[arg(long, default_value = DEFAULT_HOLD)]
+        #[arg(long, default_value = DEFAULT_HOLD, help = concat!("Input hold between samples", hold_help!()))]
         hold: String,
         /// Print the results as JSON instead of text.
         #[arg(long)]
