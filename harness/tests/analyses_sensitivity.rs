@@ -110,6 +110,15 @@ fn sensitivity_inputs_are_checked() {
     assert!(msg("load_cell_7", 6, 0.02).contains("unknown output 'load_cell_7'; the model's outputs are: load_cell_1, load_cell_2, load_cell_3, load_cell_4, total_force, phi, min_tension"));
     assert!(msg("min_tension", 6, 0.02).contains("min_tension is not a linear output"));
     assert!(msg("total_force", 99, 0.02).contains("the model has no sheave 99 (DOF alpha_99)"));
+    // A record's start-up skip: a number of seconds, 0 or more, that leaves samples (an
+    // infinite one overflowed the sample index and panicked).
+    let synth = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed: 3, components: 100, ..SynthesisOptions::default() }).unwrap();
+    let record = MotionRecord::from_synthesis(&synth, 1.0, 200.0).unwrap();
+    for (skip, expected) in [(f64::INFINITY, "--skip = inf: must be a number of seconds, 0 or more"), (f64::NAN, "--skip = NaN: must be"), (-1.0, "--skip = -1: must be"), (1e300, "too few samples after skipping 1e300 s"), (195.0, "too few samples after skipping 195 s")] {
+        let ex = Excitation::Record { motions: &record, skip_s: skip, hold: InputHold::BandLimited };
+        let m = sensitivity(&setup, "total_force", 6, 0.02, &ex).unwrap_err().to_string();
+        assert!(m.contains(expected), "skip {skip:e}: {m}");
+    }
 }
 
 /// Thesis eq. 7.71-7.73 and table 5.1, and tables 7.19-7.20 on a synthetic record.

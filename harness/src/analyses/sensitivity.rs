@@ -80,14 +80,16 @@ fn stds(model: &LinearModel, output: OutputSel, sheave: usize, excitation: &Exci
         }
         Excitation::Record { motions, skip_s, hold } => {
             let dt = motions.dt()?;
-            let skip = (skip_s / dt).round() as usize;
-            if motions.len() < skip + 8 {
-                return Err(AnalysisError::Invalid(format!("{}: too few samples after skipping {skip_s} s", motions.source)));
+            // In samples, compared as a float first: an enormous skip saturates the cast.
+            let skip_samples = (skip_s / dt).round();
+            if skip_samples + 8.0 > motions.len() as f64 {
+                return Err(AnalysisError::Invalid(format!("{}: too few samples after skipping {} s", motions.source, hangoff_linear::Shown(*skip_s))));
             }
             let mut rows = output.rows(model);
             rows.extend(OutputSel::Dof(sheave).rows(model));
             let scaled = motions.scaled(factors);
             let series = simulate(model, &scaled, &rows, &Start::QuasiStatic, *hold)?;
+            let skip = skip_samples as usize;
             let std = |v: &[f64]| {
                 let v = &v[skip..];
                 let m = v.iter().sum::<f64>() / v.len() as f64;
@@ -115,6 +117,11 @@ pub(crate) fn same_model(a: &LinearModel, b: &LinearModel) -> bool {
 pub fn sensitivity(setup: &ModelSetup, output: &str, sheave_id: u32, fraction: f64, excitation: &Excitation) -> Result<SensitivityResult> {
     if !(fraction.is_finite() && fraction > 0.0 && fraction < 1.0) {
         return Err(AnalysisError::InvalidValue { name: "--fraction".into(), value: fraction, reason: "must lie strictly between 0 and 1".into() });
+    }
+    if let Excitation::Record { skip_s, .. } = excitation {
+        if !(skip_s.is_finite() && *skip_s >= 0.0) {
+            return Err(AnalysisError::InvalidValue { name: "--skip".into(), value: *skip_s, reason: "must be a number of seconds, 0 or more".into() });
+        }
     }
     let base_model = setup.model();
     let sel = OutputSel::parse(&base_model, output)?;
