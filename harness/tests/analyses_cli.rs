@@ -123,6 +123,17 @@ fn bad_inputs_are_named() {
     let prefixed = write(dir.path(), "prefixed.csv", "time,surge,heave,pitch,measured_total_force\n0,0,0,0,1\n1,0,0.1,0.001,2\n2,0,0,0,1\n3,0,-0.1,-0.001,0\n");
     let (_, _, err) = hangoff(&["calibrate", &a, &prefixed, "--fit", "K2_scale", "--band", "none"]);
     assert!(!err.contains("no measured column"), "measured_total_force is taken: {err}");
+    // A motion or the time is not a measured force (metres read as newtons).
+    fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--band", "none", "--measured", "surge"], "m.csv: column 'surge' is a ship motion (an input of the model), not a measured force");
+    fails_with(&["uncertainty", &a, &data, "--measured", "time"], "m.csv: column 'time' is the time, not a measured force");
+    // A record too short for the derivatives' band names its file and column.
+    fails_with(&["uncertainty", &a, &data], "m.csv: column surge: trace of 4 s (4 samples) is shorter than one period of the lower band edge");
+    // A start-up skip far beyond the record is refused, not wrapped round to a small index
+    // (the slice after it panicked).
+    let rows: String = (0..100).map(|i| format!("{i},0,{},{}\n", 0.1 * (0.6 * i as f64).sin(), 1e-3 * (0.6 * i as f64).sin())).collect();
+    let long = write(dir.path(), "long.csv", &format!("time,surge,heave,pitch,total_force\n{}", rows.replace("\n", ",1e6\n")));
+    fails_with(&["uncertainty", &a, &long, "--skip", "1e300"], "long.csv: too few samples after skipping 1e300 s");
+    fails_with(&["calibrate", &a, &long, "--fit", "K2_scale", "--skip", "1e300"], "long.csv: 100 samples leave fewer than 8 after skipping 1e300 s");
     // Options that mean nothing without the one they go with are refused, not ignored.
     fails_with(&["frf", &a, "--plot-output", "phi"], "the following required arguments were not provided");
     fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--dt", "0.1"], "--monte-carlo");

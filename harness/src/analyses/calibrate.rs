@@ -242,15 +242,14 @@ pub fn calibrate(setup: &ModelSetup, record: &MeasuredRecord, items: &[FitItem],
     if !(options.skip_s >= 0.0 && options.skip_s.is_finite()) {
         return Err(AnalysisError::InvalidValue { name: "--skip".into(), value: options.skip_s, reason: "must be finite and >= 0 s".into() });
     }
-    let skip = (options.skip_s / dt).round() as usize;
-    if record.measured.len() < skip + 8 {
+    let Some(skip) = super::skipped_samples(options.skip_s, dt, record.measured.len(), 8) else {
         return Err(AnalysisError::Invalid(format!(
             "{}: {} samples leave fewer than 8 after skipping {} s",
             record.motions.source,
             record.measured.len(),
-            options.skip_s
+            hangoff_linear::Shown(options.skip_s)
         )));
-    }
+    };
     let measured = &record.measured[skip..];
     let objective = |ln: &[f64]| -> Result<f64> {
         let p = predict(setup, &values_for(setup, items, ln), record, options.hold)?;

@@ -92,6 +92,28 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// The number of samples a start-up skip of `skip_s` [s] leaves out at interval `dt`, if
+/// at least `keep` of the `len` samples remain. Compared in floating point: a huge skip
+/// saturates the cast to usize, and `skip + keep` then wrapped round to a small number.
+pub(crate) fn skipped_samples(skip_s: f64, dt: f64, len: usize, keep: usize) -> Option<usize> {
+    let n = (skip_s / dt).round();
+    (n >= 0.0 && n + keep as f64 <= len as f64).then_some(n as usize)
+}
+
+/// Refuse a "measured" column of `file` that is the time or one of the model's inputs (a
+/// ship motion): taken for a force, its metres or radians would be read as newtons and
+/// every figure computed from them would look plausible.
+pub fn check_measured_column(file: &std::path::Path, column: &str) -> Result<()> {
+    let what = if column == "time" {
+        "the time"
+    } else if hangoff_linear::INPUT_NAMES.contains(&column) {
+        "a ship motion (an input of the model)"
+    } else {
+        return Ok(());
+    };
+    Err(AnalysisError::File { path: file.into(), message: format!("column '{column}' is {what}, not a measured force") })
+}
+
 /// A response quantity the analyses can look at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputSel {

@@ -80,16 +80,13 @@ fn stds(model: &LinearModel, output: OutputSel, sheave: usize, excitation: &Exci
         }
         Excitation::Record { motions, skip_s, hold } => {
             let dt = motions.dt()?;
-            // In samples, compared as a float first: an enormous skip saturates the cast.
-            let skip_samples = (skip_s / dt).round();
-            if skip_samples + 8.0 > motions.len() as f64 {
+            let Some(skip) = super::skipped_samples(*skip_s, dt, motions.len(), 8) else {
                 return Err(AnalysisError::Invalid(format!("{}: too few samples after skipping {} s", motions.source, hangoff_linear::Shown(*skip_s))));
-            }
+            };
             let mut rows = output.rows(model);
             rows.extend(OutputSel::Dof(sheave).rows(model));
             let scaled = motions.scaled(factors);
             let series = simulate(model, &scaled, &rows, &Start::QuasiStatic, *hold)?;
-            let skip = skip_samples as usize;
             let std = |v: &[f64]| {
                 let v = &v[skip..];
                 let m = v.iter().sum::<f64>() / v.len() as f64;

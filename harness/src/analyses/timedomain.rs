@@ -129,19 +129,22 @@ impl MotionRecord {
         if missing || band.is_some() {
             let dt = uniform_interval(&time, &origin)?;
             for c in 0..3 {
+                // A record too short for the band (or sampled too coarsely for it) is the
+                // file's fault: say which file and column.
+                let in_file = |e: crate::signal::SignalError| AnalysisError::File { path: origin.clone().into(), message: format!("column {}: {e}", hangoff_linear::INPUT_NAMES[c]) };
                 let disp = Trace::new(time[0], dt, cols[c].clone().expect("checked above"));
                 if let Some(b) = band {
                     let options = FilterOptions { band: b, keep_mean: true, ..FilterOptions::default() };
-                    cols[c] = Some(band_pass(&disp, &options)?.values);
+                    cols[c] = Some(band_pass(&disp, &options).map_err(in_file)?.values);
                     let options = FilterOptions { band: b, ..FilterOptions::default() };
-                    cols[c + 3] = Some(band_pass_derivative(&disp, &options, 1)?.values);
-                    cols[c + 6] = Some(band_pass_derivative(&disp, &options, 2)?.values);
+                    cols[c + 3] = Some(band_pass_derivative(&disp, &options, 1).map_err(in_file)?.values);
+                    cols[c + 6] = Some(band_pass_derivative(&disp, &options, 2).map_err(in_file)?.values);
                 } else {
                     if cols[c + 3].is_none() {
-                        cols[c + 3] = Some(differentiate(&disp, 1)?.values);
+                        cols[c + 3] = Some(differentiate(&disp, 1).map_err(in_file)?.values);
                     }
                     if cols[c + 6].is_none() {
-                        cols[c + 6] = Some(differentiate(&disp, 2)?.values);
+                        cols[c + 6] = Some(differentiate(&disp, 2).map_err(in_file)?.values);
                     }
                 }
             }

@@ -153,13 +153,15 @@ pub fn uncertainty(
     if sel.unit() != "N" {
         return Err(AnalysisError::Invalid(format!("uncertainty: {output} is not a force; the measurement errors of table 5.1 are propagated to a load cell or total_force")));
     }
+    if let Some(col) = measured {
+        super::check_measured_column(std::path::Path::new(table.origin()), col)?;
+    }
     let rows = sel.rows(&model);
     let base = MotionRecord::from_table(table, Derivatives::BandPassed(band))?;
     let dt = base.dt()?;
-    let skip = (skip_s / dt).round() as usize;
-    if base.len() < skip + 8 {
-        return Err(AnalysisError::Invalid(format!("{}: too few samples after skipping {skip_s} s", table.origin())));
-    }
+    let Some(skip) = super::skipped_samples(skip_s, dt, base.len(), 8) else {
+        return Err(AnalysisError::Invalid(format!("{}: too few samples after skipping {} s", table.origin(), hangoff_linear::Shown(skip_s))));
+    };
     let perturbed = |sign: f64| -> Result<MotionRecord> {
         let time = table.time().to_vec();
         let mut cols: Vec<(String, Vec<f64>)> = Vec::new();

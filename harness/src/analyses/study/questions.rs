@@ -70,10 +70,9 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
     let model = setup.model();
     let (t0, dt) = (run.record.t0, run.record.dt);
     let rec = MotionRecord::from_pipeline(&run.record, "the study's record");
-    let skip = (inputs.skip_s / dt).round() as usize;
-    if rec.len() < skip + 64 {
-        anyhow::bail!("the record has {} samples; at least 64 are needed after the {} s left out (--skip)", rec.len(), inputs.skip_s);
-    }
+    let Some(skip) = crate::analyses::skipped_samples(inputs.skip_s, dt, rec.len(), 64) else {
+        anyhow::bail!("the record has {} samples; at least 64 are needed after the {} s left out (--skip)", rec.len(), hangoff_linear::Shown(inputs.skip_s));
+    };
     let cut = |v: &[f64]| Trace::new(t0 + skip as f64 * dt, dt, v[skip..].to_vec());
     let rows = OutputSel::parse(&model, "total_force")?.rows(&model);
     let hold = InputHold::BandLimited;
