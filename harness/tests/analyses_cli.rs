@@ -189,6 +189,7 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--points", "100000001"], "--points = 100000001: at most 100000");
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:5000", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range points = 5000: at most 1000 per axis");
     fails_with(&["operability", &a, "--rao", &r, "--hs-range", "1:4:1", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range: one point from 1 to 4: give start = end for a single value, or more points");
+    fails_with(&["operability", &a, "--rao", &r, "--hs-range", "2:2:3", "--tp-range", "6:12:4", "--threshold", "17000", "--duration", "3", "-o", &csv], "--hs-range: 3 points from 2 to the same value: give 1 point");
     assert!(!Path::new(&csv).exists(), "no table is written");
     // Every sea state of the grid acceptable (a threshold 8 MN below the mean): the limit
     // lies above the grid, which the answer says instead of naming the top Hs as the limit.

@@ -247,6 +247,23 @@ fn bad_parameters_fail_clearly() {
     assert!(stderr.contains("parameter 'x': it is of causality output with a calculated value, so it cannot be set"), "{stderr}");
     let stderr = s.simulate_fails(fmu, &["-i", input, "--record", "y"]);
     assert!(stderr.contains("output 'y': FMU 'msd' has no such variable (its outputs: x, v, impulse)"), "{stderr}");
+    // The last of two values would win without a word.
+    let stderr = s.simulate_fails(fmu, &["-i", input, "--param", "m=2", "--param", "c=0.5", "--param", "m=3"]);
+    assert!(stderr.contains("--param m is given twice (2 and 3); give each parameter once"), "{stderr}");
+}
+
+/// An input the table has no column for keeps its start value, and the run says so.
+#[test]
+fn simulate_names_the_inputs_a_table_leaves_out() {
+    let s = setup();
+    let times = s.write("times.csv", "time\n0\n1\n2\n");
+    let output = s.path("out.csv");
+    let (ok, _, stderr) = s.run(&[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-i"), times.as_os_str(), OsStr::new("-o"), output.as_os_str()]);
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("times.csv: no column for input force; it keeps its start value"), "{stderr}");
+    // With every input given, no such note.
+    let (ok, _, stderr) = s.run(&[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-i"), motions(&s).as_os_str(), OsStr::new("-o"), output.as_os_str()]);
+    assert!(ok && !stderr.contains("no column for input"), "{stderr}");
 }
 
 #[test]

@@ -24,7 +24,7 @@ pub struct GridRange {
 }
 
 impl GridRange {
-    /// Parse `a:b:n` (`n` >= 1; `n = 1` needs `a = b`). `option` names the option in errors.
+    /// Parse `a:b:n` (`n` >= 1; `n = 1` exactly when `a = b`). `option` names the option in errors.
     pub fn parse(text: &str, option: &str) -> Result<GridRange> {
         let parts: Vec<&str> = text.split(':').collect();
         let bad = |reason: &str| AnalysisError::Invalid(format!("{option} '{text}': {reason} (expected start:end:points, e.g. 0.5:4:8)"));
@@ -39,7 +39,7 @@ impl GridRange {
         Ok(range)
     }
 
-    /// Check: finite positive ends, start <= end, n >= 1 (n = 1 only for start = end).
+    /// Check: finite positive ends, start <= end, n >= 1 (n = 1 exactly when start = end).
     pub fn check(&self, option: &str) -> Result<()> {
         if self.n == 0 {
             return Err(AnalysisError::InvalidValue { name: format!("{option} points"), value: 0.0, reason: "the grid needs at least one point".into() });
@@ -61,6 +61,13 @@ impl GridRange {
             return Err(AnalysisError::Invalid(format!(
                 "{option}: one point from {} to {}: give start = end for a single value, or more points",
                 self.start, self.end
+            )));
+        }
+        // Every point the same value: each sea state would be computed and listed n times.
+        if self.n > 1 && self.end == self.start {
+            return Err(AnalysisError::Invalid(format!(
+                "{option}: {} points from {} to the same value: give 1 point for a single value, or an end above the start",
+                self.n, self.start
             )));
         }
         Ok(())

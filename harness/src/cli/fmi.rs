@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 
 use crate::fmi::{Fmu, FmuArchive, ModelDescription};
 use crate::master::{parse_parameter, simulate, InputTable, SimulationOptions};
@@ -56,6 +56,16 @@ pub enum FmiCommand {
     },
 }
 
+/// An input table that leaves out some of the FMU's inputs is allowed (they keep their
+/// start values), but said: a table without `pitch` beside `pitch_vel` drives the FMU with
+/// the pitch held at its start value and its rates applied.
+fn note_inputs_not_given(table: &InputTable, md: &ModelDescription) {
+    let missing: Vec<&str> = md.inputs().map(|v| v.name.as_str()).filter(|n| !table.names().iter().any(|c| c == n)).collect();
+    if !missing.is_empty() {
+        eprintln!("note: {}: no column for input {}; {} its start value", table.origin(), missing.join(", "), if missing.len() == 1 { "it keeps" } else { "they keep" });
+    }
+}
+
 /// A motion record (`hangoff preprocess`) holds the measured load cells beside the inputs,
 /// as `measured_<name>`: those columns are left out (with a note) unless the FMU has a
 /// variable of that name. Any other column that is not an input stays an error.
@@ -75,15 +85,25 @@ impl FmiCommand {
                 crate::output::check_outputs(&[("result table (-o)", Some(&output))], &[("FMU", Some(&fmu)), ("input table", input.as_deref())])?;
                 let fmu_file = fmu;
                 let fmu = Fmu::open(&fmu_file)?;
-                let inputs = match &input {
-                    Some(path) => without_measurements(InputTable::read_csv(path)?, fmu.model_description()),
-                    None => InputTable::empty(),
-                };
                 let parameters = params
                     .iter()
                     .map(|text| parse_parameter(fmu.model_description(), text))
                     .collect::<Result<Vec<_>, _>>()
                     .context("in --param")?;
+                // The last of two values would win without a word.
+                for (i, (name, value)) in parameters.iter().enumerate() {
+                    if let Some((_, other)) = parameters[..i].iter().find(|(n, _)| n == name) {
+                        bail!("--param {name} is given twice ({other} and {value}); give each parameter once");
+                    }
+                }
+                let inputs = match &input {
+                    Some(path) => {
+                        let table = without_measurements(InputTable::read_csv(path)?, fmu.model_description());
+                        note_inputs_not_given(&table, fmu.model_description());
+                        table
+                    }
+                    None => InputTable::empty(),
+                };
                 let options = SimulationOptions {
                     start,
                     stop,
