@@ -14,7 +14,7 @@ pub enum GeneratorError {
     #[error("{}: {field}: {reason}", file.display())]
     Invalid { file: PathBuf, field: String, reason: String },
     /// An unknown parameter set was requested.
-    #[error("{}: no parameter set named '{name}' (the file has: {available})", file.display())]
+    #[error("{}: no parameter set named '{name}' ({available})", file.display())]
     UnknownSet { file: PathBuf, name: String, available: String },
     #[error("code generation failed: {0}")]
     Template(String),

@@ -99,7 +99,11 @@ impl Reeving {
             Some(n) => self.model.set(n).map(Some).ok_or_else(|| GeneratorError::UnknownSet {
                 file: self.model.file.clone(),
                 name: n.to_string(),
-                available: self.model.sets.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
+                available: if self.model.sets.is_empty() {
+                    "the file defines no [sets]; leave --set out to use its own values".into()
+                } else {
+                    format!("the file has: {}", self.model.sets.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "))
+                },
             }),
         }
     }

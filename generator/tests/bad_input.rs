@@ -302,6 +302,12 @@ fn unknown_set_is_an_error() {
     let r = load_with("name = \"paper\"", "name = \"paper\"").unwrap();
     let m = r.set(Some("nope")).unwrap_err().to_string();
     assert!(m.contains("no parameter set named 'nope'"), "{m}");
+    // The small reeving has no sets: that is said, not an empty list.
+    assert!(r.model.sets.is_empty());
+    assert!(m.ends_with("(the file defines no [sets]; leave --set out to use its own values)"), "{m}");
+    let audacia = Reeving::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../vessels/audacia.toml")).unwrap();
+    let m = audacia.set(Some("nope")).unwrap_err().to_string();
+    assert!(m.ends_with("no parameter set named 'nope' (the file has: adjusted, adjusted_modal, base, base_modal)"), "{m}");
 }
 
 #[test]

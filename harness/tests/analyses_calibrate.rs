@@ -118,6 +118,9 @@ fn fit_lists_are_checked() {
     assert!(msg("K3_*, K3_2").contains("parameter K3_2 is in both 'K3_*' and 'K3_2'"));
     assert!(msg("K2=2:1").contains("factor bounds [2, 1] must satisfy 0 < low <= high"));
     assert!(msg("K2=a:1").contains("'a' is not a number"));
+    // Default bounds that cannot be used are --bounds' fault, whichever item takes them.
+    let m = parse_fit(&setup, "K2", (0.0, 10.0)).unwrap_err().to_string();
+    assert!(m.contains("--bounds 0:10: factor bounds must satisfy 0 < low <= high"), "{m}");
     assert!(msg(" , ").contains("no parameter to fit"));
     // Gravity is not the vessel's to fit, alone or in a group that holds it.
     for item in ["g", "g_scale", "*"] {

@@ -215,6 +215,11 @@ fn review_reports_figures_it_cannot_compute_with_the_reason() {
     // A column the file has but not as measured_<column>: both sides would read it.
     let (ok, _, err) = hangoff(&["review", "--predicted", "predictions.csv", "--measured", "./predictions.csv", "--column", "fl_total_force"], dir.path());
     assert!(!ok && err.contains("predictions.csv: --predicted and --measured both read its column 'fl_total_force'"), "{err}");
+    // Traces on different time bases: the message names both files and which is which.
+    let late: String = std::fs::read_to_string(dir.path().join("m.csv")).unwrap().lines().enumerate().map(|(i, l)| if i == 0 { format!("{l}\n") } else { let (t, f) = l.split_once(',').unwrap(); format!("{},{f}\n", t.parse::<f64>().unwrap() + 0.5) }).collect();
+    std::fs::write(dir.path().join("late.csv"), late).unwrap();
+    let (ok, _, err) = hangoff(&["review", "--predicted", "p.csv", "--measured", "late.csv"], dir.path());
+    assert!(!ok && err.contains("reviewing p.csv ('total_force') against late.csv ('total_force'): the traces are not on the same time base: start times 0 s (predicted) and 0.5 s (measured) differ"), "{err}");
     let reason = v["peak_amplitude_correlation"]["not_computed"]["reason"].as_str().or_else(|| v["peak_amplitude_correlation"]["reason"].as_str());
     assert!(reason.is_some(), "peak correlation should be 'not computed' with a reason: {}", v["peak_amplitude_correlation"]);
     assert!(v["standard_deviation"].to_string().contains("predicted"), "the other figures are computed");

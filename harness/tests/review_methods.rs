@@ -216,8 +216,8 @@ fn review_input_errors() {
     let other_t0 = Trace::new(1.0, 1.0, vec![1.0, 2.0, 3.0]);
     let o = ReviewOptions::default();
     assert_eq!(review(&a, &short, &o).unwrap_err().to_string(), "the traces are not on the same time base: 3 predicted samples but 2 measured");
-    assert_eq!(review(&a, &other_dt, &o).unwrap_err().to_string(), "the traces are not on the same time base: sample intervals 1 s and 0.5 s differ");
-    assert_eq!(review(&a, &other_t0, &o).unwrap_err().to_string(), "the traces are not on the same time base: start times 0 s and 1 s differ");
+    assert_eq!(review(&a, &other_dt, &o).unwrap_err().to_string(), "the traces are not on the same time base: sample intervals 1 s (predicted) and 0.5 s (measured) differ");
+    assert_eq!(review(&a, &other_t0, &o).unwrap_err().to_string(), "the traces are not on the same time base: start times 0 s (predicted) and 1 s (measured) differ");
     let nan = Trace::new(0.0, 1.0, vec![1.0, f64::NAN, 3.0]);
     let e = review(&a, &nan, &o).unwrap_err();
     assert!(matches!(e, ReviewError::InvalidTrace { which: "measured", .. }));

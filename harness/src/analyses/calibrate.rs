@@ -45,6 +45,13 @@ pub struct FitItem {
 pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> Result<Vec<FitItem>> {
     let names = setup.parameter_names();
     let base_model = setup.model();
+    let usable = |(lo, hi): (f64, f64)| lo > 0.0 && hi >= lo && hi.is_finite();
+    if !usable(default_bounds) {
+        return Err(AnalysisError::Invalid(format!(
+            "--bounds {}:{}: factor bounds must satisfy 0 < low <= high",
+            default_bounds.0, default_bounds.1
+        )));
+    }
     let mut items = Vec::new();
     for raw in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (item, bounds) = match raw.split_once('=') {
@@ -55,7 +62,7 @@ pub fn parse_fit(setup: &ModelSetup, spec: &str, default_bounds: (f64, f64)) -> 
             }
             None => (raw, default_bounds),
         };
-        if !(bounds.0 > 0.0 && bounds.1 >= bounds.0 && bounds.1.is_finite()) {
+        if !usable(bounds) {
             return Err(AnalysisError::Invalid(format!(
                 "--fit item '{raw}': factor bounds [{}, {}] must satisfy 0 < low <= high",
                 bounds.0, bounds.1

@@ -226,7 +226,7 @@ pub fn check_static_equilibrium(model: &LinearModel, what: &str) -> Result<()> {
     if !(q[0].abs() <= MAX_STATIC_ROTATION_RAD) {
         return Err(AnalysisError::Invalid(format!(
             "{what}: the static rotation phi = {:.4} rad ({:.1} deg) is far outside the few degrees about the reference geometry \
-             in which the linearised model holds: check the stiffnesses and the points",
+             in which the linearised model holds: check the masses, the stiffnesses and the points",
             q[0],
             q[0].to_degrees()
         )));

@@ -371,7 +371,7 @@ impl PipelineCommand {
                 if same_file && p_name == m_name {
                     bail!("{}: --predicted and --measured both read its column '{p_name}'; a file holding both has the measured one as measured_{column}", predicted.display());
                 }
-                let figures = review(&pt, &mt, &options)?;
+                let figures = review(&pt, &mt, &options).with_context(|| format!("reviewing {} ('{p_name}') against {} ('{m_name}')", predicted.display(), measured.display()))?;
                 match report {
                     Some(dir) => {
                         let index = write_review_report(&figures, &pt, &mt, &column, &dir)?;

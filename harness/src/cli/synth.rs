@@ -177,7 +177,7 @@ pub const TAG_PREFIX: &str = "AU-413L6-SER-001.ROOT";
 /// Make the synthetic record; see the module documentation.
 pub fn synthesize(cfg: &SynthConfig) -> anyhow::Result<SynthOutput> {
     if !(cfg.duration.is_finite() && cfg.duration >= 1.0) {
-        bail!("--duration {} s: the record must last at least one second", cfg.duration);
+        bail!("--duration {} s: the record must last a finite number of seconds, at least one", cfg.duration);
     }
     let start_s = parse_start(&cfg.start)?;
     let spectrum = match &cfg.sea {

@@ -51,9 +51,9 @@ pub fn check_time_base(predicted: &Trace, measured: &Trace) -> Result<(), Review
     let reason = if predicted.len() != measured.len() {
         Some(format!("{} predicted samples but {} measured", predicted.len(), measured.len()))
     } else if (predicted.dt - measured.dt).abs() > 1e-9 * measured.dt {
-        Some(format!("sample intervals {} s and {} s differ", predicted.dt, measured.dt))
+        Some(format!("sample intervals {} s (predicted) and {} s (measured) differ", predicted.dt, measured.dt))
     } else if (predicted.t0 - measured.t0).abs() > 1e-6 * measured.dt {
-        Some(format!("start times {} s and {} s differ", predicted.t0, measured.t0))
+        Some(format!("start times {} s (predicted) and {} s (measured) differ", predicted.t0, measured.t0))
     } else {
         None
     };
