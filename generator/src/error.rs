@@ -38,3 +38,59 @@ impl Invalid {
         GeneratorError::Invalid { file: file.to_path_buf(), field: self.field, reason: self.reason }
     }
 }
+
+/// A TOML parse error as an engineer reads it: serde names the Rust types a value should
+/// have had (`expected f64`, `as i128`); these say what to write instead. Line, column
+/// and the marked text stay as toml gives them.
+pub fn readable_toml_error(error: &toml::de::Error) -> String {
+    readable_serde_types(&error.to_string())
+}
+
+fn readable_serde_types(message: &str) -> String {
+    let mut text = message.replace(
+        " as i128, expected any valid TOML value",
+        " is too large for a TOML integer; write it with an exponent (e.g. 1e20)",
+    );
+    text = text.replace("expected fewer elements in array", "more entries than it takes");
+    for float in ["f64", "f32"] {
+        text = replace_word(&text, &format!("expected {float}"), "expected a number");
+    }
+    for int in ["i8", "i16", "i32", "i64", "u8", "u16", "u32", "u64", "usize", "isize"] {
+        text = replace_word(&text, &format!("expected {int}"), "expected a whole number");
+    }
+    text
+}
+
+/// `text` with every `from` that is not followed by a letter, digit or `_` replaced.
+fn replace_word(text: &str, from: &str, to: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(from) {
+        let after = &rest[at + from.len()..];
+        let whole = !after.starts_with(|c: char| c.is_alphanumeric() || c == '_');
+        out.push_str(&rest[..at]);
+        out.push_str(if whole { to } else { from });
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::readable_serde_types;
+
+    #[test]
+    fn serde_type_names_become_what_to_write() {
+        assert_eq!(readable_serde_types("invalid type: string \"4.4e5\", expected f64"), "invalid type: string \"4.4e5\", expected a number");
+        assert_eq!(readable_serde_types("invalid type: string \"x\", expected i64"), "invalid type: string \"x\", expected a whole number");
+        assert_eq!(readable_serde_types("invalid type: floating point `2.5`, expected usize"), "invalid type: floating point `2.5`, expected a whole number");
+        assert_eq!(
+            readable_serde_types("invalid type: integer `99999999999999999999` as i128, expected any valid TOML value"),
+            "invalid type: integer `99999999999999999999` is too large for a TOML integer; write it with an exponent (e.g. 1e20)"
+        );
+        assert_eq!(readable_serde_types("invalid length 3, expected fewer elements in array"), "invalid length 3, more entries than it takes");
+        // Words that only start like a type name are left alone.
+        assert_eq!(readable_serde_types("expected f64s or expected u8_x, expected u8"), "expected f64s or expected u8_x, expected a whole number");
+    }
+}

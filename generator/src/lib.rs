@@ -49,7 +49,7 @@ impl Reeving {
     /// As [`Reeving::load`], from text already read (`path` is used in messages).
     pub fn from_str(text: &str, path: &Path, bytes: &[u8]) -> Result<Self, GeneratorError> {
         let file: format::ReevingFile =
-            toml::from_str(text).map_err(|e| GeneratorError::Parse { file: path.to_path_buf(), message: e.to_string() })?;
+            toml::from_str(text).map_err(|e| GeneratorError::Parse { file: path.to_path_buf(), message: error::readable_toml_error(&e) })?;
         let sha256 = Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect::<String>();
         let built = validate::build(&file, path, sha256).map_err(|e| e.in_file(path))?;
         let mut model = built.model;

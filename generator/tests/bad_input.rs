@@ -234,7 +234,7 @@ fn fields_of_several_kinds_say_what_is_wrong_inside_the_one_given() {
     let m = message("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = \"heavy\"");
     assert_mentions(&m, &["expected a number or a table { value = ..., unit = \"...\", description = \"...\" }, found a string"]);
     let m = message("k1 = { value = 3.0e6", "k1 = { value = \"3e6\"");
-    assert_mentions(&m, &["invalid type: string \"3e6\", expected f64"]);
+    assert_mentions(&m, &["invalid type: string \"3e6\", expected a number"]);
     let m = message("sheaves = { alternate = [[1, 3], [2]] }", "sheaves = { alternat = [[1, 3], [2]] }");
     assert_mentions(&m, &["unknown field `alternat`, expected `alternate`"]);
     let m = message("sheaves = { alternate = [[1, 3], [2]] }", "sheaves = { alternate = [[1, 3], 2] }");

@@ -167,6 +167,8 @@ fn channel_map_errors_are_clear() {
         ("[[channel]]\nname = \"a\"\nrole = \"heave\"\ntag = \"T\"\nunit = \"furlong\"\n", "unknown variant `furlong`"),
         ("[[channel]]\nname = \"a\"\nrole = \"heave\"\ntag = \"T\"\nunit = \"m\"\nscael = 2.0\n", "unknown field `scael`"),
         ("accepted_status = [1]\n", "no channels are mapped"),
+        // Said as what to write, not as the Rust type serde wanted.
+        ("accepted_status = [\"ok\"]\n", "invalid type: string \"ok\", expected a whole number"),
     ];
     for (text, expected) in cases {
         let msg = ChannelMap::from_toml_str(text, p).unwrap_err().to_string();

@@ -236,7 +236,7 @@ pub struct ChannelMap {
 impl ChannelMap {
     /// Parses and validates a channel map from TOML text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self, LoggerError> {
-        let map: ChannelMap = toml::from_str(text).map_err(|e| LoggerError::Map { path: origin.to_path_buf(), reason: e.to_string() })?;
+        let map: ChannelMap = toml::from_str(text).map_err(|e| LoggerError::Map { path: origin.to_path_buf(), reason: hangoff_generator::error::readable_toml_error(&e) })?;
         map.validate().map_err(|reason| LoggerError::Map { path: origin.to_path_buf(), reason })?;
         Ok(map)
     }
