@@ -47,7 +47,7 @@ fn main() -> std::process::ExitCode {
         default_hook(info);
     }));
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|e| exit_with(e));
     let result: anyhow::Result<()> = match cli.command {
         Command::Model(c) => c.run(),
         Command::Pipeline(c) => c.run(),
@@ -67,6 +67,36 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// End with clap's error (or help), the reasons it borrows from Rust's number parsing said
+/// in words, and a negative value taken for a flag (`--dt -1`) explained: clap's tip for it,
+/// `-- -1`, does not work for an option's value.
+fn exit_with(e: clap::Error) -> ! {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    match e.kind() {
+        ErrorKind::ValueValidation => {
+            eprint!("{}", plain_number_reasons(&e.render().to_string()));
+            std::process::exit(e.exit_code())
+        }
+        ErrorKind::UnknownArgument => match e.get(ContextKind::InvalidArg) {
+            Some(ContextValue::String(arg)) if arg.parse::<f64>().is_ok() => {
+                eprintln!("error: unexpected argument '{arg}': a negative value must be joined to its option with '=' (--option={arg})\n\nFor more information, try '--help'.");
+                std::process::exit(e.exit_code())
+            }
+            _ => e.exit(),
+        },
+        _ => e.exit(),
+    }
+}
+
+/// Rust's reasons for a number that does not parse, in words.
+fn plain_number_reasons(text: &str) -> String {
+    text.replace("invalid digit found in string", "not a whole number (0 or more)")
+        .replace("invalid float literal", "not a number")
+        .replace("number too large to fit in target type", "too large")
+        .replace("cannot parse integer from empty string", "no value")
+        .replace("cannot parse float from empty string", "no value")
 }
 
 #[cfg(test)]
@@ -96,5 +126,15 @@ mod tests {
         // The walk reached the commands' arguments (not only the top level's).
         assert!(seen > 100, "only {seen} arguments found");
         assert!(bare.is_empty(), "arguments without help text: {}", bare.join(", "));
+    }
+
+    #[test]
+    fn number_parse_reasons_are_said_in_words() {
+        use clap::Parser;
+        let reason = |args: &[&str]| super::plain_number_reasons(&super::Cli::try_parse_from(args).err().expect("refused").render().to_string());
+        let m = reason(&["hangoff", "preprocess", "x.csv", "-o", "y.csv", "--upsample", "2.5"]);
+        assert!(m.contains("invalid value '2.5' for '--upsample <UPSAMPLE>': not a whole number (0 or more)"), "{m}");
+        let m = reason(&["hangoff", "preprocess", "x.csv", "-o", "y.csv", "--dt", "abc"]);
+        assert!(m.contains("invalid value 'abc' for '--dt <DT>': not a number"), "{m}");
     }
 }

@@ -147,6 +147,12 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--amplitudes", "surge=NaN"], "--amplitudes item 'surge=NaN': an amplitude must be a positive number");
     fails_with(&["frf", &a, "--amplitudes", "surge=-1"], "an amplitude must be a positive number");
     fails_with(&["frf", &a, "--amplitudes", "surge=1,surge=2"], "--amplitudes: 'surge' is given twice");
+    fails_with(&["frf", &a, "--amplitudes", "surge=1deg"], "--amplitudes item 'surge=1deg': 'deg' is not a unit of surge; give it in m");
+    fails_with(&["frf", &a, "--amplitudes", "pitch=2m"], "'m' is not a unit of pitch; give it in rad (the default) or deg");
+    fails_with(&["frf", &a, "--amplitudes", "roll=1"], "--amplitudes: unknown motion 'roll'");
+    // A negative value taken for an option: clap's tip (`-- -1`) does not work for a value.
+    fails_with(&["frf", &a, "--fmin", "-1"], "unexpected argument '-1': a negative value must be joined to its option with '=' (--option=-1)");
+    fails_with(&["frf", &a, "--points", "2.5"], "invalid value '2.5' for '--points <POINTS>': not a whole number (0 or more)");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--output", "tension"], "unknown output 'tension'");
     fails_with(&["frf", &a, "--plot", "/tmp/x.svg", "--plot-output", "min_tension"], "only the linear outputs can be plotted");

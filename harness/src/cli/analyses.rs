@@ -446,22 +446,27 @@ fn parse_amplitudes(text: &str) -> anyhow::Result<TypicalAmplitudes> {
     let mut seen = std::collections::HashSet::new();
     for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (k, v) = item.split_once('=').with_context(|| format!("--amplitudes item '{item}': expected name=value"))?;
-        let (v, deg) = match v.trim().strip_suffix("deg") {
-            Some(x) => (x, true),
-            None => (v.trim(), false),
-        };
-        let x: f64 = v.trim().parse().with_context(|| format!("--amplitudes item '{item}': '{v}' is not a number"))?;
+        // A value with its unit, `1`, `1m`, `0.5 deg`: the unit is the trailing letters
+        // (of a value that is not a number as a whole: `NaN` and `inf` are refused below).
+        let v = v.trim();
+        let (number, unit) = if v.parse::<f64>().is_ok() { (v, "") } else { v.split_at(v.trim_end_matches(|c: char| c.is_ascii_alphabetic()).len()) };
+        let x: f64 = number.trim().parse().with_context(|| format!("--amplitudes item '{item}': '{}' is not a number", number.trim()))?;
         if !(x.is_finite() && x > 0.0) {
             bail!("--amplitudes item '{item}': an amplitude must be a positive number");
         }
         if !seen.insert(k.trim().to_string()) {
             bail!("--amplitudes: '{}' is given twice", k.trim());
         }
-        match k.trim() {
-            "surge" if !deg => a.surge_m = x,
-            "heave" if !deg => a.heave_m = x,
-            "pitch" => a.pitch_rad = if deg { x.to_radians() } else { x },
-            other => bail!("--amplitudes: unknown motion '{other}' (surge [m], heave [m], pitch [rad or deg])"),
+        match (k.trim(), unit) {
+            ("surge", "" | "m") => a.surge_m = x,
+            ("heave", "" | "m") => a.heave_m = x,
+            ("pitch", "" | "rad") => a.pitch_rad = x,
+            ("pitch", "deg") => a.pitch_rad = x.to_radians(),
+            (motion @ ("surge" | "heave" | "pitch"), unit) => {
+                let units = if motion == "pitch" { "rad (the default) or deg" } else { "m" };
+                bail!("--amplitudes item '{item}': '{unit}' is not a unit of {motion}; give it in {units}")
+            }
+            (other, _) => bail!("--amplitudes: unknown motion '{other}' (surge [m], heave [m], pitch [rad or deg])"),
         }
     }
     Ok(a)
