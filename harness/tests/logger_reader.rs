@@ -294,6 +294,11 @@ fn channels_that_start_late_stop_early_or_read_what_no_hang_off_can_are_pointed_
     assert!(note.contains("1 samples of channel `heave` were left out for their status flag"), "{note}");
     let note = read(&(steady(0, 30) + &logged("PHOCT.Surge", 30.5, 1e300))).unwrap().note().unwrap();
     assert!(note.contains("surge channel `surge` reaches 1.0000e300 m, beyond any ship's motion"), "{note}");
+    // A logger's error value in a load cell (9999 t against 45 t): the filter would spread it.
+    let note = read(&(steady(0, 30) + &logged("SHS.LoadCell1", 30.5, 9999.0))).unwrap().note().unwrap();
+    assert!(note.contains("load cell `load_cell_1` reads more than 20 times its median (441.3 kN) in 1 of 31 samples (up to 9.8057e4 kN, first at 2015-01-05 00:00:30.500)"), "{note}");
+    // A snap load of 7 times the static tension is a load cell's reading, not an error.
+    assert_eq!(read(&(steady(0, 30) + &logged("SHS.LoadCell1", 30.5, 7.0 * 45.0))).unwrap().note(), None);
     assert_eq!(read(&steady(0, 30)).unwrap().note(), None, "a clean record has nothing to say");
 }
 
