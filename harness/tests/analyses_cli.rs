@@ -151,6 +151,10 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--amplitudes", "pitch=2m"], "'m' is not a unit of pitch; give it in rad (the default) or deg");
     fails_with(&["frf", &a, "--amplitudes", "roll=1"], "--amplitudes: unknown motion 'roll'");
     // A negative value taken for an option: clap's tip (`-- -1`) does not work for a value.
+    // Sizes that would run for hours without adding accuracy.
+    fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "100001"], "--monte-carlo 100001: at most 100000 realisations");
+    fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--duration", "60", "--components", "100001", "-o", &dir.path().join("never.csv").display().to_string()], "100001 components: at most 100000");
+    assert!(!dir.path().join("never.csv").exists());
     fails_with(&["frf", &a, "--fmin", "-1"], "unexpected argument '-1': a negative value must be joined to its option with '=' (--option=-1)");
     fails_with(&["frf", &a, "--points", "2.5"], "invalid value '2.5' for '--points <POINTS>': not a whole number (0 or more)");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");

@@ -56,6 +56,9 @@ use crate::fmi::Fmu;
 use super::{static_values, AnalysisError, OutputSel, Result};
 use crate::seastate::{RaoTable, WaveSpectrum};
 
+/// The most realisations one estimate may run.
+pub const MAX_REALISATIONS: usize = 100_000;
+
 /// How realisations are made (module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum McMethod {
@@ -459,6 +462,12 @@ pub fn monte_carlo_with(
 ) -> Result<McResult> {
     if options.realisations == 0 {
         return Err(AnalysisError::InvalidValue { name: "--monte-carlo".into(), value: 0.0, reason: "needs at least one realisation".into() });
+    }
+    if options.realisations > MAX_REALISATIONS {
+        return Err(AnalysisError::Invalid(format!(
+            "--monte-carlo {}: at most {MAX_REALISATIONS} realisations (they resolve a probability to within +-0.003 at 95 %; more only take longer)",
+            options.realisations
+        )));
     }
     let prepared = Prepared::new(model, output, rao, spectrum, duration_s, options.dt, options.method, fmu.is_some())?;
     let statistics = |series: Vec<Vec<f64>>| -> (bool, usize, f64) {

@@ -85,6 +85,9 @@ pub struct MotionSynthesis {
     pub rao_source: String,
 }
 
+/// The most harmonic components a synthesis may have.
+pub const MAX_COMPONENTS: usize = 100_000;
+
 impl MotionSynthesis {
     /// Draw the components. Errors: a bad option, an empty band, or a band (the RAO
     /// table's range) that leaves more than `max_dropped_fraction` of m0 out, naming the
@@ -92,6 +95,12 @@ impl MotionSynthesis {
     pub fn new(spectrum: &WaveSpectrum, rao: &RaoTable, options: SynthesisOptions) -> Result<Self, SeastateError> {
         if options.components == 0 {
             return Err(SeastateError::Invalid("the synthesis needs at least one component".into()));
+        }
+        if options.components > MAX_COMPONENTS {
+            return Err(SeastateError::Invalid(format!(
+                "{} components: at most {MAX_COMPONENTS} (each costs a sine per sample; beyond some thousands the spectrum is resolved and more add run time, not accuracy)",
+                options.components
+            )));
         }
         let wp = spectrum.peak_omega();
         let (r_lo, r_hi) = rao.omega_range();
