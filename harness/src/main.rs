@@ -46,7 +46,16 @@ fn main() -> std::process::ExitCode {
         }
         default_hook(info);
     }));
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // Log lines as the program's other messages read ("warning: ..."; an FMU's own messages
+    // "FMU error: <instance> ..."), not with a time stamp and a Rust module path.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format(|buf, record| {
+            use std::io::Write as _;
+            let level = record.level().as_str().to_lowercase();
+            let source = if record.target() == "hangoff::fmu" { "FMU " } else { "" };
+            writeln!(buf, "{source}{level}: {}", record.args())
+        })
+        .init();
     let cli = Cli::try_parse().unwrap_or_else(|e| exit_with(e));
     let result: anyhow::Result<()> = match cli.command {
         Command::Model(c) => c.run(),
