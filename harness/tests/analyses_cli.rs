@@ -126,6 +126,9 @@ fn bad_inputs_are_named() {
     // A motion or the time is not a measured force (metres read as newtons).
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--band", "none", "--measured", "surge"], "m.csv: column 'surge' is a ship motion (an input of the model), not a measured force");
     fails_with(&["uncertainty", &a, &data, "--measured", "time"], "m.csv: column 'time' is the time, not a measured force");
+    // A time column in milliseconds: samples 1000 "s" apart resolve no wave.
+    let ms = write(dir.path(), "ms.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1000,0,0.1,0.001,2\n2000,0,0,0,1\n3000,0,-0.1,-0.001,0\n");
+    fails_with(&["sensitivity", &a, &ms], "ms.csv: time[1] - time[0] = 1000 s: ship motions need samples at most 12.5 s apart (is the time column in seconds?)");
     // A record too short for the derivatives' band names its file and column.
     fails_with(&["uncertainty", &a, &data], "m.csv: column surge: trace of 4 s (4 samples) is shorter than one period of the lower band edge");
     // A start-up skip far beyond the record is refused, not wrapped round to a small index

@@ -82,6 +82,11 @@ pub enum Derivatives {
     BandPassed(Band),
 }
 
+/// The longest interval between the samples of a motion record [s]: half the period of
+/// the wave band's lower edge (0.04 Hz), beyond which not even the longest swell is
+/// resolved.
+pub const MAX_MOTION_INTERVAL_S: f64 = 12.5;
+
 impl MotionRecord {
     /// Sample the colleague's random-phase synthesis at `t = i dt`, `i = 0..=duration/dt`.
     pub fn from_synthesis(synthesis: &MotionSynthesis, dt: f64, duration_s: f64) -> Result<MotionRecord> {
@@ -105,6 +110,14 @@ impl MotionRecord {
     pub fn from_table(table: &InputTable, derivatives: Derivatives) -> Result<MotionRecord> {
         let origin = table.origin().to_string();
         let time = table.time().to_vec();
+        // Waves of 3-25 s are lost between samples this far apart; a time column in
+        // milliseconds reads as samples every 1000 s.
+        if let Some((i, h)) = time.windows(2).map(|w| w[1] - w[0]).enumerate().find(|(_, h)| *h > MAX_MOTION_INTERVAL_S) {
+            return Err(AnalysisError::File {
+                path: origin.into(),
+                message: format!("time[{}] - time[{i}] = {} s: ship motions need samples at most {MAX_MOTION_INTERVAL_S} s apart (is the time column in seconds?)", i + 1, hangoff_linear::Shown(h)),
+            });
+        }
         let mut cols: Vec<Option<Vec<f64>>> = Vec::with_capacity(9);
         for (name, unit) in hangoff_linear::INPUT_NAMES.iter().zip(hangoff_linear::INPUT_UNITS) {
             cols.push(table.column_in(name, unit)?.map(<[f64]>::to_vec));
