@@ -40,8 +40,8 @@ impl Invalid {
 }
 
 /// A TOML parse error as an engineer reads it: serde names the Rust types a value should
-/// have had (`expected f64`, `as i128`); these say what to write instead. Line, column
-/// and the marked text stay as toml gives them.
+/// have had (`expected f64`, `as i128`); these say what to write instead. Line and column
+/// stay as toml gives them.
 pub fn readable_toml_error(error: &toml::de::Error) -> String {
     readable_serde_types(&error.to_string())
 }
@@ -51,12 +51,17 @@ fn readable_serde_types(message: &str) -> String {
         " as i128, expected any valid TOML value",
         " is too large for a TOML integer; write it with an exponent (e.g. 1e20)",
     );
+    // An integer beyond i64 for a field of a smaller integer type.
+    text = text.replace(" as i128, expected", " (too large), expected");
     text = text.replace("expected fewer elements in array", "more entries than it takes");
     for float in ["f64", "f32"] {
         text = replace_word(&text, &format!("expected {float}"), "expected a number");
     }
-    for int in ["i8", "i16", "i32", "i64", "u8", "u16", "u32", "u64", "usize", "isize"] {
+    for int in ["i8", "i16", "i32", "i64", "isize"] {
         text = replace_word(&text, &format!("expected {int}"), "expected a whole number");
+    }
+    for count in ["u8", "u16", "u32", "u64", "usize"] {
+        text = replace_word(&text, &format!("expected {count}"), "expected a whole number, 0 or more");
     }
     text
 }
@@ -84,13 +89,16 @@ mod tests {
     fn serde_type_names_become_what_to_write() {
         assert_eq!(readable_serde_types("invalid type: string \"4.4e5\", expected f64"), "invalid type: string \"4.4e5\", expected a number");
         assert_eq!(readable_serde_types("invalid type: string \"x\", expected i64"), "invalid type: string \"x\", expected a whole number");
-        assert_eq!(readable_serde_types("invalid type: floating point `2.5`, expected usize"), "invalid type: floating point `2.5`, expected a whole number");
+        assert_eq!(readable_serde_types("invalid type: floating point `2.5`, expected usize"), "invalid type: floating point `2.5`, expected a whole number, 0 or more");
+        // A sheave id (u32) of -2 is a whole number, but not one of 0 or more.
+        assert_eq!(readable_serde_types("invalid value: integer `-2`, expected u32"), "invalid value: integer `-2`, expected a whole number, 0 or more");
+        assert_eq!(readable_serde_types("invalid value: integer `99999999999999999999` as i128, expected u32"), "invalid value: integer `99999999999999999999` (too large), expected a whole number, 0 or more");
         assert_eq!(
             readable_serde_types("invalid type: integer `99999999999999999999` as i128, expected any valid TOML value"),
             "invalid type: integer `99999999999999999999` is too large for a TOML integer; write it with an exponent (e.g. 1e20)"
         );
         assert_eq!(readable_serde_types("invalid length 3, expected fewer elements in array"), "invalid length 3, more entries than it takes");
         // Words that only start like a type name are left alone.
-        assert_eq!(readable_serde_types("expected f64s or expected u8_x, expected u8"), "expected f64s or expected u8_x, expected a whole number");
+        assert_eq!(readable_serde_types("expected f64s or expected u8_x, expected i8"), "expected f64s or expected u8_x, expected a whole number");
     }
 }

@@ -46,14 +46,23 @@ fn main() -> std::process::ExitCode {
         }
         default_hook(info);
     }));
-    // Log lines as the program's other messages read ("warning: ..."; an FMU's own messages
-    // "FMU error: <instance> ..."), not with a time stamp and a Rust module path.
+    // Log lines as the program's other messages read ("warning: ..."; an FMU's own messages,
+    // which carry their instance and status, "FMU: <instance> fmi2Error ..."), not with a
+    // time stamp and a Rust module path.
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
         .format(|buf, record| {
             use std::io::Write as _;
-            let level = record.level().as_str().to_lowercase();
-            let source = if record.target() == "hangoff::fmu" { "FMU " } else { "" };
-            writeln!(buf, "{source}{level}: {}", record.args())
+            if record.target() == "hangoff::fmu" {
+                return writeln!(buf, "FMU: {}", record.args());
+            }
+            let level = match record.level() {
+                log::Level::Error => "error",
+                log::Level::Warn => "warning",
+                log::Level::Info => "info",
+                log::Level::Debug => "debug",
+                log::Level::Trace => "trace",
+            };
+            writeln!(buf, "{level}: {}", record.args())
         })
         .init();
     let cli = Cli::try_parse().unwrap_or_else(|e| exit_with(e));
@@ -89,7 +98,9 @@ fn exit_with(e: clap::Error) -> ! {
             std::process::exit(e.exit_code())
         }
         ErrorKind::UnknownArgument => match e.get(ContextKind::InvalidArg) {
-            Some(ContextValue::String(arg)) if arg.parse::<f64>().is_ok() => {
+            // A stray positional number is an unknown argument too; only `-1` is a value
+            // taken for an option.
+            Some(ContextValue::String(arg)) if arg.starts_with('-') && arg.parse::<f64>().is_ok() => {
                 eprintln!("error: unexpected argument '{arg}': a negative value must be joined to its option with '=' (--option={arg})\n\nFor more information, try '--help'.");
                 std::process::exit(e.exit_code())
             }

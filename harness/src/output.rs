@@ -42,7 +42,13 @@ impl Staged {
             .tempfile_in(dir)
             .map_err(|e| {
                 // tempfile's error names the temporary file, which the user never asked for.
-                let why = if dir.is_dir() { std::io::Error::from(e.kind()).to_string() } else { format!("the folder {} does not exist", dir.display()) };
+                let why = if !dir.exists() {
+                    format!("the folder {} does not exist", dir.display())
+                } else if !dir.is_dir() {
+                    format!("{} is not a folder", dir.display())
+                } else {
+                    std::io::Error::from(e.kind()).to_string()
+                };
                 anyhow!("{}: cannot be written: {why}", target.display())
             })?;
         let path = file.into_temp_path();

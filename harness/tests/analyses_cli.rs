@@ -125,10 +125,11 @@ fn bad_inputs_are_named() {
     assert!(!err.contains("no measured column"), "measured_total_force is taken: {err}");
     // A motion or the time is not a measured force (metres read as newtons).
     fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--band", "none", "--measured", "surge"], "m.csv: column 'surge' is a ship motion (an input of the model), not a measured force");
+    fails_with(&["calibrate", &a, &data, "--fit", "K2_scale", "--band", "none", "--measured", "time"], "m.csv: column 'time' is the time, not a measured force");
     fails_with(&["uncertainty", &a, &data, "--measured", "time"], "m.csv: column 'time' is the time, not a measured force");
     // A time column in milliseconds: samples 1000 "s" apart resolve no wave.
     let ms = write(dir.path(), "ms.csv", "time,surge,heave,pitch,total_force\n0,0,0,0,1\n1000,0,0.1,0.001,2\n2000,0,0,0,1\n3000,0,-0.1,-0.001,0\n");
-    fails_with(&["sensitivity", &a, &ms], "ms.csv: time[1] - time[0] = 1000 s: ship motions need samples at most 12.5 s apart (is the time column in seconds?)");
+    fails_with(&["sensitivity", &a, &ms], "ms.csv: line 3: a time step of 1000 s; ship motions need samples at most 12.5 s apart (is the time column in seconds?)");
     // A record too short for the derivatives' band names its file and column.
     fails_with(&["uncertainty", &a, &data], "m.csv: column surge: trace of 4 s (4 samples) is shorter than one period of the lower band edge");
     // A start-up skip far beyond the record is refused, not wrapped round to a small index
@@ -153,11 +154,13 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--amplitudes", "surge=1deg"], "--amplitudes item 'surge=1deg': 'deg' is not a unit of surge; give it in m");
     fails_with(&["frf", &a, "--amplitudes", "pitch=2m"], "'m' is not a unit of pitch; give it in rad (the default) or deg");
     fails_with(&["frf", &a, "--amplitudes", "roll=1"], "--amplitudes: unknown motion 'roll'");
-    // A negative value taken for an option: clap's tip (`-- -1`) does not work for a value.
     // Sizes that would run for hours without adding accuracy.
     fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "100001"], "--monte-carlo 100001: at most 100000 realisations");
     fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--duration", "60", "--components", "100001", "-o", &dir.path().join("never.csv").display().to_string()], "100001 components: at most 100000");
     assert!(!dir.path().join("never.csv").exists());
+    // A negative value taken for an option: clap's tip (`-- -1`) does not work for a value;
+    // a stray positional number is not such a value.
+    fails_with(&["modes", &a, "3"], "unexpected argument '3' found");
     fails_with(&["frf", &a, "--fmin", "-1"], "unexpected argument '-1': a negative value must be joined to its option with '=' (--option=-1)");
     fails_with(&["frf", &a, "--points", "2.5"], "invalid value '2.5' for '--points <POINTS>': not a whole number (0 or more)");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");

@@ -296,9 +296,16 @@ fn channels_that_start_late_stop_early_or_read_what_no_hang_off_can_are_pointed_
     assert!(note.contains("surge channel `surge` reaches 1.0000e300 m, beyond any ship's motion"), "{note}");
     // A logger's error value in a load cell (9999 t against 45 t): the filter would spread it.
     let note = read(&(steady(0, 30) + &logged("SHS.LoadCell1", 30.5, 9999.0))).unwrap().note().unwrap();
-    assert!(note.contains("load cell `load_cell_1` reads more than 20 times its median (441.3 kN) in 1 of 31 samples (up to 9.8057e4 kN, first at 2015-01-05 00:00:30.500)"), "{note}");
+    assert!(note.contains("load cell `load_cell_1` reads more than 20 times its usual 441.3 kN (90 % of its samples read less) in 1 of 31 samples (up to 9.8057e4 kN, first at 2015-01-05 00:00:30.500)"), "{note}");
+    // ... and does not hide a tare offset that makes the cell read below zero.
+    let offset = steady(0, 30).replace(",45,1\n", ",-0.5,1\n").replacen(",-0.5,1\n", ",45,1\n", 5) + &logged("SHS.LoadCell1", 30.5, 9999.0);
+    let note = read(&offset).unwrap().note().unwrap();
+    assert!(note.contains("load cell `load_cell_1` reads below zero in 25 of 31 samples"), "{note}");
     // A snap load of 7 times the static tension is a load cell's reading, not an error.
     assert_eq!(read(&(steady(0, 30) + &logged("SHS.LoadCell1", 30.5, 7.0 * 45.0))).unwrap().note(), None);
+    // Nor is the tension of a rope that was slack (tare noise) for most of the record.
+    let slack_mostly: String = (0..30).map(|i| logged("PHOCT.Heave", i as f64, 0.0) + &logged("PHOCT.Pitch", i as f64 + 0.001, 0.5) + &logged("SHS.LoadCell1", i as f64 + 0.002, if i < 22 { 0.01 } else { 45.0 }) + &logged("PHOCT.Surge", i as f64 + 0.003, 0.0)).collect();
+    assert_eq!(read(&slack_mostly).unwrap().note(), None);
     assert_eq!(read(&steady(0, 30)).unwrap().note(), None, "a clean record has nothing to say");
 }
 

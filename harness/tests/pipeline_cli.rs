@@ -62,6 +62,11 @@ fn preprocess_finds_the_channel_map_beside_the_export_as_run_does() {
     std::fs::write(dir.path().join("second.csv"), lines.join("\n") + "\n").unwrap();
     let e = format!("{:#}", InputSource::detect(&dir.path().join("second.csv"), None, false).unwrap().load(&Default::default()).unwrap_err());
     assert!(e.contains("second.csv: line 3: time step 2 s differs from the record's, 1 s"), "{e}");
+    // Times in milliseconds: uniform, but 1000 "s" apart.
+    let ms: String = text.lines().enumerate().map(|(i, l)| if i == 0 { format!("{l}\n") } else { let (t, rest) = l.split_once(',').unwrap(); format!("{},{rest}\n", t.parse::<f64>().unwrap() * 1000.0) }).collect();
+    std::fs::write(dir.path().join("ms.csv"), ms).unwrap();
+    let e = format!("{:#}", InputSource::detect(&dir.path().join("ms.csv"), None, false).unwrap().load(&Default::default()).unwrap_err());
+    assert!(e.contains("ms.csv: line 3: a time step of 1000 s; ship motions need samples at most 12.5 s apart (is the time column in seconds?)"), "{e}");
 }
 
 #[test]

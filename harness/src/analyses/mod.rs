@@ -92,7 +92,7 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// The number of samples a start-up skip of `skip_s` [s] leaves out at interval `dt`, if
+/// The number of samples a start-up skip of `skip_s` [s] leaves out at interval `dt` [s], if
 /// at least `keep` of the `len` samples remain. Compared in floating point: a huge skip
 /// saturates the cast to usize, and `skip + keep` then wrapped round to a small number.
 pub(crate) fn skipped_samples(skip_s: f64, dt: f64, len: usize, keep: usize) -> Option<usize> {

@@ -87,6 +87,18 @@ pub enum Derivatives {
 /// resolved.
 pub const MAX_MOTION_INTERVAL_S: f64 = 12.5;
 
+/// Why a table's samples are too far apart for ship motions (the first such step, by its
+/// line), or `None`. Waves of 3-25 s are lost between samples farther apart than
+/// [`MAX_MOTION_INTERVAL_S`]; a time column in milliseconds reads as samples 1000 s apart.
+pub fn too_coarse_for_motions(table: &InputTable) -> Option<String> {
+    let (i, h) = table.time().windows(2).map(|w| w[1] - w[0]).enumerate().find(|(_, h)| *h > MAX_MOTION_INTERVAL_S)?;
+    Some(format!(
+        "{}: a time step of {} s; ship motions need samples at most {MAX_MOTION_INTERVAL_S} s apart (is the time column in seconds?)",
+        table.row_name(i + 1),
+        hangoff_linear::Shown(h)
+    ))
+}
+
 impl MotionRecord {
     /// Sample the colleague's random-phase synthesis at `t = i dt`, `i = 0..=duration/dt`.
     pub fn from_synthesis(synthesis: &MotionSynthesis, dt: f64, duration_s: f64) -> Result<MotionRecord> {
@@ -110,13 +122,8 @@ impl MotionRecord {
     pub fn from_table(table: &InputTable, derivatives: Derivatives) -> Result<MotionRecord> {
         let origin = table.origin().to_string();
         let time = table.time().to_vec();
-        // Waves of 3-25 s are lost between samples this far apart; a time column in
-        // milliseconds reads as samples every 1000 s.
-        if let Some((i, h)) = time.windows(2).map(|w| w[1] - w[0]).enumerate().find(|(_, h)| *h > MAX_MOTION_INTERVAL_S) {
-            return Err(AnalysisError::File {
-                path: origin.into(),
-                message: format!("time[{}] - time[{i}] = {} s: ship motions need samples at most {MAX_MOTION_INTERVAL_S} s apart (is the time column in seconds?)", i + 1, hangoff_linear::Shown(h)),
-            });
+        if let Some(message) = too_coarse_for_motions(table) {
+            return Err(AnalysisError::File { path: origin.into(), message });
         }
         let mut cols: Vec<Option<Vec<f64>>> = Vec::with_capacity(9);
         for (name, unit) in hangoff_linear::INPUT_NAMES.iter().zip(hangoff_linear::INPUT_UNITS) {

@@ -936,12 +936,14 @@ impl AnalysesCommand {
                     None => vec![output.clone(), format!("measured_{output}")],
                 };
                 let unit = OutputSel::parse(&setup.model(), &output)?.unit();
+                for name in &candidates {
+                    crate::analyses::check_measured_column(&data, name)?;
+                }
                 let measured = candidates
                     .iter()
                     .find(|name| table.column(name).is_some())
                     .with_context(|| format!("{}: no measured column {} (columns: {})", data.display(), candidates.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" or "), table.names().join(", ")))?
                     .clone();
-                crate::analyses::check_measured_column(&data, &measured)?;
                 let m = table.column_in(&measured, unit)?.expect("found").to_vec();
                 let record = MeasuredRecord { motions, output: output.clone(), measured: m };
                 let options = CalibrationOptions {

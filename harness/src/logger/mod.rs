@@ -168,10 +168,12 @@ pub const PLAUSIBLE_PITCH_DEG: f64 = 15.0;
 /// (millimetres mapped as metres), or the logger wrote nonsense.
 pub const PLAUSIBLE_MOTION_M: f64 = 30.0;
 
-/// The largest multiple of its median a load cell can plausibly read. A snap load after
-/// slack reaches some times the static tension (Audacia's `base` set in a violent sea:
-/// 7 times); far beyond, a sample is a logger's error value (9999 t) or a misplaced decimal,
-/// and the band-pass filter spreads it over the whole record.
+/// The largest multiple of its usual reading (the 90th percentile of its magnitudes, which
+/// is the loaded tension even when the rope was slack for up to 90 % of the record) a load cell
+/// can plausibly read. A snap load after slack reaches some times the static tension
+/// (Audacia's `base` set in a violent sea: 7 times); far beyond, a sample is a logger's
+/// error value (9999 t) or a misplaced decimal, and the band-pass filter spreads it over
+/// the whole record.
 pub const PLAUSIBLE_LOAD_CELL_PEAK: f64 = 20.0;
 
 /// The channels read from one or more logger files.
@@ -192,7 +194,7 @@ impl LoggerData {
     /// at the record's start and end (a channel that starts late cuts every channel's start,
     /// one that stops early is held to the end); samples left out for their status; and
     /// values no hang-off can have (a load cell below zero or beyond
-    /// [`PLAUSIBLE_LOAD_CELL_PEAK`] times its median, a pitch beyond
+    /// [`PLAUSIBLE_LOAD_CELL_PEAK`] times its usual reading, a pitch beyond
     /// [`PLAUSIBLE_PITCH_DEG`], a surge or heave beyond [`PLAUSIBLE_MOTION_M`]), which point
     /// at a channel's unit, scale or offset. `None`
     /// when there is nothing to say.
@@ -231,23 +233,25 @@ impl LoggerData {
             let implausible = match ch.spec.role {
                 // Below a percent of the largest reading, beyond a tare offset's noise.
                 Role::LoadCell => {
-                    let floor = -0.01 * ch.samples.iter().map(|s| s.value.abs()).fold(0.0, f64::max);
+                    // Against the usual reading, not the largest: one error value of 9999 t
+                    // would lower the floor below any tare offset.
+                    let mut sizes: Vec<f64> = ch.samples.iter().map(|s| s.value.abs()).collect();
+                    sizes.sort_by(f64::total_cmp);
+                    let usual = sizes[(sizes.len() - 1) * 9 / 10];
+                    let floor = -0.01 * usual;
                     let below = || ch.samples.iter().filter(move |s| s.value < floor);
                     let pushes = below().map(|s| s.value).reduce(f64::min).map(|v| {
                         let n = below().count();
                         format!("load cell `{}` reads below zero in {n} of {} samples (down to {:.1} kN): a rope cannot push; check the channel's unit, scale and offset", ch.spec.name, ch.samples.len(), v / 1e3)
                     });
-                    let mut sizes: Vec<f64> = ch.samples.iter().map(|s| s.value.abs()).collect();
-                    sizes.sort_by(f64::total_cmp);
-                    let median = sizes[sizes.len() / 2];
-                    let ceiling = PLAUSIBLE_LOAD_CELL_PEAK * median;
-                    let spikes = || ch.samples.iter().filter(move |s| median > 0.0 && s.value > ceiling);
+                    let ceiling = PLAUSIBLE_LOAD_CELL_PEAK * usual;
+                    let spikes = || ch.samples.iter().filter(move |s| usual > 0.0 && s.value > ceiling);
                     let spiked = spikes().next().map(|first| {
                         let (n, top) = (spikes().count(), spikes().map(|s| s.value).fold(f64::NEG_INFINITY, f64::max));
                         format!(
-                            "load cell `{}` reads more than {PLAUSIBLE_LOAD_CELL_PEAK} times its median ({:.1} kN) in {n} of {} samples (up to {:.4e} kN, first at {}): a logger error value or a misplaced decimal, which the band-pass filter spreads over the whole record; remove those lines",
+                            "load cell `{}` reads more than {PLAUSIBLE_LOAD_CELL_PEAK} times its usual {:.1} kN (90 % of its samples read less) in {n} of {} samples (up to {:.4e} kN, first at {}): a logger error value or a misplaced decimal, which the band-pass filter spreads over the whole record; remove those lines",
                             ch.spec.name,
-                            median / 1e3,
+                            usual / 1e3,
                             ch.samples.len(),
                             top / 1e3,
                             first.time

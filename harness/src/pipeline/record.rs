@@ -92,6 +92,9 @@ impl MotionRecord {
         if time.len() < 2 {
             bail!("{}: a motion record needs at least two rows", path.display());
         }
+        if let Some(why) = crate::analyses::timedomain::too_coarse_for_motions(&table) {
+            bail!("{}: {why}", path.display());
+        }
         // Each step against the record's usual one (the median of its first hundred), so
         // that a missing row is named where it is missing (against the mean step every
         // step would differ a little, against the first one a gap there blames the rest).
