@@ -160,7 +160,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         "Real",
         Some(crate::poly::format_number(DEFAULT_EVENT_TOLERANCE)),
         "s",
-        "time to which each switch (slack, taut, stick, slip) is located when slack or friction is on (positive, at most 0.01)".into(),
+        "time to which each switch (slack, taut, stick, slip) is located when slack or friction is on (from 1e-9 to 0.01)".into(),
     );
     push(
         "peak_tolerance".into(),
@@ -191,7 +191,7 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
             match var.vr {
                 VR_DAMPING_MODEL => (Some(0.0), Some((names.len() - 1) as f64)),
                 VR_INTEGRATOR => (Some(0.0), Some(2.0)),
-                VR_EVENT_TOLERANCE => (Some(0.0), Some(hangoff_linear::hybrid::MAX_TIME_TOLERANCE)),
+                VR_EVENT_TOLERANCE => (Some(hangoff_linear::hybrid::MIN_TIME_TOLERANCE), Some(hangoff_linear::hybrid::MAX_TIME_TOLERANCE)),
                 VR_PEAK_TOLERANCE => (Some(0.0), None),
                 _ => (None, None),
             }

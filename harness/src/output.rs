@@ -40,17 +40,7 @@ impl Staged {
             .prefix(".hangoff-")
             .suffix(&suffix)
             .tempfile_in(dir)
-            .map_err(|e| {
-                // tempfile's error names the temporary file, which the user never asked for.
-                let why = if !dir.exists() {
-                    format!("the folder {} does not exist", dir.display())
-                } else if !dir.is_dir() {
-                    format!("{} is not a folder", dir.display())
-                } else {
-                    std::io::Error::from(e.kind()).to_string()
-                };
-                anyhow!("{}: cannot be written: {why}", target.display())
-            })?;
+            .map_err(|e| anyhow!("{}: cannot be written: {}", target.display(), why_not_writable(dir, &e)))?;
         let path = file.into_temp_path();
         let staged = path.to_path_buf();
         self.files.push((path, target.to_path_buf()));
@@ -78,6 +68,20 @@ impl Staged {
             path.persist(&target).map_err(|e| anyhow!("{}: {}", target.display(), e.error))?;
         }
         Ok(())
+    }
+}
+
+/// Why a file could not be created in `dir`, said of the folder: the io error itself names
+/// the temporary file (which the user never asked for), or says "File exists" of a folder
+/// that a file is in the way of.
+pub fn why_not_writable(dir: &Path, error: &std::io::Error) -> String {
+    match dir.ancestors().find(|a| a.exists()) {
+        Some(a) if !a.is_dir() => format!("{} is a file, not a folder", a.display()),
+        Some(a) if a != dir => format!("the folder {} does not exist", dir.display()),
+        _ => match error.kind() {
+            std::io::ErrorKind::NotFound => format!("the folder {} takes no new files", dir.display()),
+            kind => std::io::Error::from(kind).to_string(),
+        },
     }
 }
 

@@ -205,12 +205,11 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".hangoff-fmu-")
-        .suffix(".tmp")
-        .tempfile_in(&out_dir)
-        .with_context(|| format!("creating a temporary file in {}", out_dir.display()))?;
+    // Both errors are said of the .fmu asked for: the io messages alone name a temporary file
+    // or say "File exists" of a folder that a file is in the way of.
+    let cannot = |e: std::io::Error| anyhow::anyhow!("{}: cannot be written: {}", opts.output.display(), crate::output::why_not_writable(&out_dir, &e));
+    std::fs::create_dir_all(&out_dir).map_err(cannot)?;
+    let tmp = tempfile::Builder::new().prefix(".hangoff-fmu-").suffix(".tmp").tempfile_in(&out_dir).map_err(cannot)?;
     {
         let mut zip = zip::ZipWriter::new(tmp.as_file());
         let deflated = zip::write::SimpleFileOptions::default()

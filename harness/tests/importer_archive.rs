@@ -118,6 +118,7 @@ fn invalid_or_unsupported_descriptions_name_line_and_reason() {
         (xml.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#), 2, "fmiVersion is \"3.0\""),
         (xml.replace("<CoSimulation", "<ModelExchange"), 2, "the FMU is a Model Exchange FMU: it has no <CoSimulation> element"),
         (xml.replace(r#"name="k" valueReference="11""#, r#"name="m" valueReference="11""#), line_of(r#"name="k""#), "variable 'm' is declared twice (first at line"),
+        (xml.replace(r#"name="k" valueReference="11""#, r#"name="" valueReference="11""#), line_of(r#"name="k""#), "a variable (valueReference 11) has an empty name"),
         (xml.replace(r#"declaredType="Force""#, r#"declaredType="Farce""#), line_of(r#"declaredType="Force""#), "declaredType \"Farce\", which TypeDefinitions does not define"),
         (xml.replace(r#"valueReference="11""#, r#"valueReference="-1""#), line_of(r#"name="k""#), "valueReference=\"-1\" of <ScalarVariable> is not an unsigned 32-bit integer"),
         (xml.replace(r#"causality="input""#, r#"causality="inbound""#), line_of(r#"name="force""#), "unknown causality \"inbound\""),

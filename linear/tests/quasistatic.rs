@@ -226,6 +226,31 @@ fn the_exact_peak_is_the_closed_form_snap_load() {
     assert!((at - PI / w).abs() < 2.0 * located, "peak at {at} s, half a period is {} s", PI / w);
 }
 
+/// A friction coefficient of zero with friction on is the frictionless model, step for step
+/// (it chattered at the first instant: every stick limit was zero).
+#[test]
+fn friction_on_with_a_zero_coefficient_is_friction_off() {
+    let mut model = chain(1, 0.02);
+    model.friction_coefficient = 0.0;
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let run = |friction: bool| {
+        let mut p = propagator(&model, HybridOptions { slack: true, friction, ..Default::default() });
+        p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+        let mut out = Vec::new();
+        // Pitch of 6 degrees at 7 s: more than the ropes' static tension unloads them.
+        let w = 2.0 * PI / 7.0;
+        for i in 0..60 {
+            let (u0, u1) = (pitch(0.105, w, i as f64 * 0.5), pitch(0.105, w, (i + 1) as f64 * 0.5));
+            p.step(&u0, &slope(&u0, &u1, 0.5), 0.5).unwrap();
+            out.push((p.phi(), p.last_peak_tension().0, p.last_events().len()));
+        }
+        out
+    };
+    let (on, off) = (run(true), run(false));
+    assert!(off.iter().any(|o| o.2 > 0), "the sea slackens the rope: switches to compare");
+    assert_eq!(on, off);
+}
+
 #[test]
 fn slipping_sheaves_hold_the_friction_ratio_and_stuck_ones_do_not_move() {
     // Friction large enough to see: fr 0.05 on a 0.25 m bore, kappa = 6.25 mm.

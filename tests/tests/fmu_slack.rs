@@ -385,6 +385,30 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() 
     }
 }
 
+/// A friction coefficient or bore diameter of 0 (both inside their declared ranges) with
+/// friction on is the frictionless model: it initialised with "no consistent switch state
+/// ... (chattering)" before.
+#[test]
+fn friction_with_a_zero_coefficient_or_bore_runs_as_without_friction() {
+    let mild = |t: f64| [0.0, 0.1 * (W * t).sin(), 0.0, 0.0, 0.1 * W * (W * t).cos(), 0.0, 0.0, -0.1 * W * W * (W * t).sin(), 0.0];
+    let run = |params: &[(&str, Value)]| {
+        let mut inst = started("zero friction", params);
+        (0..30)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                inst.set_reals(&INPUT_VRS, &mild(t)).unwrap();
+                inst.do_step(t, 0.1, true).unwrap_or_else(|e| panic!("{params:?}, t = {t}: {e}"));
+                read(&mut inst, t + 0.1).load_cell
+            })
+            .collect::<Vec<f64>>()
+    };
+    let off = run(&slack_on());
+    for zero in ["friction_coefficient", "bore_diameter"] {
+        let on = run(&[("slack", true.into()), ("friction", true.into()), (zero, 0.0.into())]);
+        assert_eq!(on, off, "{zero} = 0");
+    }
+}
+
 /// What the packaged modelDescription.xml declares for the options and the slack outputs
 /// (FMI 2.0: a parameter is fixed or tunable with initial exact and a start value; a
 /// discrete output is calculated and has none).
@@ -423,6 +447,7 @@ fn bad_option_values_are_refused_naming_the_variable() {
         ("event_tolerance", 0.0, "must be positive"),
         ("event_tolerance", -1e-6, "must be positive"),
         ("event_tolerance", 0.05, "must be at most 0.01 s"),
+        ("event_tolerance", 1e-20, "must be at least 1e-9 s"),
         ("peak_tolerance", -5.0, "must be positive"),
         ("peak_tolerance", 0.0, "must be positive"),
     ];

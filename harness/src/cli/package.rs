@@ -9,9 +9,9 @@ use crate::package::{build_fmu, PackageOptions};
 pub enum PackageCommand {
     /// Build the FMI 2.0 co-simulation FMU of a reeving file.
     ///
-    /// Generates the model, builds the shared library with cargo (in
-    /// target/fmu/<model_identifier>) and zips modelDescription.xml, binaries/linux64/ and
-    /// documentation/ into the .fmu. Needs the hangoff source workspace and cargo.
+    /// Generates the model, builds the shared library with cargo (in target/fmu, which all
+    /// vessels share) and zips modelDescription.xml, binaries/linux64/ and documentation/
+    /// into the .fmu. Needs the hangoff source workspace and cargo.
     BuildFmu {
         #[command(flatten)]
         vessel: VesselArgs,
@@ -38,6 +38,8 @@ impl PackageCommand {
                 verbose,
             } => {
                 crate::output::check_outputs(&[("FMU (-o)", Some(&output))], &[("reeving file", Some(&reeving))])?;
+                // A file that cannot be built is said before the note that a build starts.
+                crate::analyses::ModelSetup::load(&reeving, set.as_deref())?;
                 if !verbose {
                     eprintln!("building the FMU of {} with cargo (a first build takes a few minutes; -v shows progress)", reeving.display());
                 }

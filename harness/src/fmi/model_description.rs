@@ -676,6 +676,11 @@ fn read_model_description(root: &Element, ctx: &Ctx) -> Result<ModelDescription>
     let mut by_name = HashMap::new();
     for element in variables_element.children_named("ScalarVariable") {
         let variable = read_variable(element, &type_definitions, ctx)?;
+        // FMI 2.0 (2.2.7): the name is required and unique; an empty one heads a result
+        // column with nothing.
+        if variable.name.trim().is_empty() {
+            return Err(ctx.err(element.line, format!("a variable (valueReference {}) has an empty name", variable.value_reference)));
+        }
         if let Some(&earlier) = by_name.get(&variable.name) {
             let earlier: &ScalarVariable = &model_variables[earlier];
             return Err(ctx.err(element.line, format!("variable '{}' is declared twice (first at line {})", variable.name, earlier.line)));

@@ -37,7 +37,7 @@ use std::collections::BTreeSet;
 
 use anyhow::{bail, Context, Result};
 use hangoff_generator::model::Cable;
-use hangoff_linear::hybrid::{EventKind, HybridOptions, MAX_TIME_TOLERANCE};
+use hangoff_linear::hybrid::{EventKind, HybridOptions, MAX_TIME_TOLERANCE, MIN_TIME_TOLERANCE};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::LinearError;
 use hangoff_linear::{LinearModel, OutputRow};
@@ -97,6 +97,9 @@ impl SwitchingOptions {
         }
         if self.event_tolerance > MAX_TIME_TOLERANCE {
             bail!("--event-tolerance {}: must be at most {MAX_TIME_TOLERANCE} seconds", self.event_tolerance);
+        }
+        if self.event_tolerance < MIN_TIME_TOLERANCE {
+            bail!("--event-tolerance {}: must be at least {MIN_TIME_TOLERANCE:e} seconds", hangoff_linear::Shown(self.event_tolerance));
         }
         if self.max_events_per_step == 0 {
             bail!("the largest number of switches in one step must be at least 1");

@@ -72,7 +72,7 @@ pub struct HybridOptions {
     pub slack: bool,
     /// Coulomb bearing friction with sticking.
     pub friction: bool,
-    /// Switching instants are located to within this [s] (positive, at most
+    /// Switching instants are located to within this [s] (from [`MIN_TIME_TOLERANCE`] to
     /// [`MAX_TIME_TOLERANCE`]).
     pub time_tolerance: f64,
     /// The largest tension between communication points is found to within this [N].
@@ -89,6 +89,12 @@ pub struct HybridOptions {
 /// cascade: at 30 ms one of 144 half-hour runs across reevings, seas and frictions stopped
 /// as chattering, none at 10 ms (docs/hybrid.md).
 pub const MAX_TIME_TOLERANCE: f64 = 0.01;
+
+/// The smallest time tolerance [s] accepted: a thousandth of the default. Finer, the time
+/// within a step stops being resolvable (a step's times carry some 1e-16 of its length),
+/// the switch search bisects intervals that can no longer be halved, and a run with sheave
+/// inertia takes minutes a step long before that.
+pub const MIN_TIME_TOLERANCE: f64 = 1e-9;
 
 impl Default for HybridOptions {
     fn default() -> Self {
@@ -112,6 +118,9 @@ impl HybridOptions {
         }
         if self.time_tolerance > MAX_TIME_TOLERANCE {
             return Err(LinearError::InvalidValue { name: "time_tolerance".into(), value: self.time_tolerance, reason: format!("must be at most {MAX_TIME_TOLERANCE} s") });
+        }
+        if self.time_tolerance < MIN_TIME_TOLERANCE {
+            return Err(LinearError::InvalidValue { name: "time_tolerance".into(), value: self.time_tolerance, reason: format!("must be at least {MIN_TIME_TOLERANCE:e} s") });
         }
         Ok(())
     }
@@ -308,6 +317,16 @@ pub(crate) const N_U: usize = INPUT_NAMES.len();
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The time tolerance has a floor: below it the switch search halved intervals time
+    /// cannot resolve, without end (a stack overflow at 1e-20 s).
+    #[test]
+    fn time_tolerances_beyond_either_bound_are_refused() {
+        let with = |t: f64| HybridOptions { time_tolerance: t, ..Default::default() }.check();
+        assert!(with(MIN_TIME_TOLERANCE).is_ok() && with(MAX_TIME_TOLERANCE).is_ok());
+        assert!(with(1e-20).unwrap_err().to_string().contains("must be at least 1e-9 s"), "{:?}", with(1e-20));
+        assert!(with(0.05).unwrap_err().to_string().contains("must be at most 0.01 s"));
+    }
 
     /// Switches within a few time tolerances of each other are chattering, an error; as
     /// many spread over the step are a step too long, which shorter steps cure.

@@ -164,6 +164,11 @@ impl<'a> Interval<'a> {
             return None;
         }
         let mid = 0.5 * (ta + tb);
+        if !(mid > ta && mid < tb) {
+            // No time between the two: the interval is as short as time can resolve, and
+            // halving it again would recurse without end. A guard crossed at tb crossed here.
+            return (0..ng).find(|&i| self.crossed(i, vb[i])).map(|i| (tb, i));
+        }
         let mut zm = vec![Complex64::new(0.0, 0.0); za.len()];
         self.z_at(mid, &mut zm);
         let vm = self.values(0..ng, &zm, mid);

@@ -73,6 +73,11 @@ impl QuasiStaticPropagator {
     /// A propagator at phi = 0, at rest, every rope taut, every bearing stuck at 0.
     pub fn new(model: Arc<QuasiStaticModel>, options: HybridOptions) -> Result<Self, LinearError> {
         options.check()?;
+        // Without a friction moment anywhere (a coefficient or a bore of zero), friction on
+        // is friction off: every stick limit would be zero, and a sheave stuck at rest
+        // slipped and stuck again at the same instant without end ("chattering").
+        let frictionless = model.ropes.iter().all(|r| r.sheaves.iter().all(|s| s.kappa == 0.0));
+        let options = HybridOptions { friction: options.friction && !frictionless, ..options };
         let ropes = model
             .ropes
             .iter()
