@@ -170,7 +170,7 @@ fn variables_match_the_compiled_table() {
             None => match v.name {
                 "damping_model" => (Some(0.0), Some((generated::DAMPING_MODELS.len() - 1) as f64)),
                 "integrator" => (Some(0.0), Some(2.0)),
-                "event_tolerance" => (Some(0.0), Some(0.01)),
+                "event_tolerance" => (Some(1e-9), Some(0.01)),
                 "peak_tolerance" => (Some(0.0), None),
                 _ => (None, None),
             },

@@ -231,10 +231,10 @@ impl LoggerData {
                 parts.push(format!("{} samples of channel `{}` were left out for their status flag", ch.rejected_status, ch.spec.name));
             }
             let implausible = match ch.spec.role {
-                // Below a percent of the largest reading, beyond a tare offset's noise.
+                // Below a percent of the usual reading (beyond a tare offset's noise), or far
+                // above it. Against the usual reading, not the largest: one error value of
+                // 9999 t would lower the floor below any tare offset.
                 Role::LoadCell => {
-                    // Against the usual reading, not the largest: one error value of 9999 t
-                    // would lower the floor below any tare offset.
                     let mut sizes: Vec<f64> = ch.samples.iter().map(|s| s.value.abs()).collect();
                     sizes.sort_by(f64::total_cmp);
                     let usual = sizes[(sizes.len() - 1) * 9 / 10];
