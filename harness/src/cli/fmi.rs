@@ -62,7 +62,8 @@ pub enum FmiCommand {
 fn note_inputs_not_given(table: &InputTable, md: &ModelDescription) {
     let missing: Vec<&str> = md.inputs().map(|v| v.name.as_str()).filter(|n| !table.names().iter().any(|c| c == n)).collect();
     if !missing.is_empty() {
-        eprintln!("note: {}: no column for input {}; {} its start value", table.origin(), missing.join(", "), if missing.len() == 1 { "it keeps" } else { "they keep" });
+        let keep = if missing.len() == 1 { "it keeps its start value" } else { "they keep their start values" };
+        eprintln!("note: {}: no column for input {}; {keep}", table.origin(), missing.join(", "));
     }
 }
 
