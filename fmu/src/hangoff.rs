@@ -49,7 +49,7 @@
 use std::marker::PhantomData;
 use std::ops::Range;
 
-use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern, MAX_TIME_TOLERANCE, MIN_TIME_TOLERANCE};
+use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern};
 use hangoff_linear::quasistatic::QuasiStaticState;
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::propagate::{Integrator, Propagator};
@@ -161,20 +161,9 @@ impl Switching {
     /// The same checks as at fmi2SetReal (for a restored state).
     fn check(&self) -> Result<(), String> {
         let (e, p) = (self.event_tolerance, self.peak_tolerance);
-        check_event_tolerance(e).map_err(|why| format!("event_tolerance = {}: {why}", hangoff_linear::Shown(e)))?;
+        hangoff_linear::hybrid::check_time_tolerance(e).map_err(|why| format!("event_tolerance = {}: {why}", hangoff_linear::Shown(e)))?;
         check_tolerance(p).map_err(|why| format!("peak_tolerance = {p}: {why}"))
     }
-}
-
-fn check_event_tolerance(v: f64) -> Result<(), String> {
-    check_tolerance(v)?;
-    if v > MAX_TIME_TOLERANCE {
-        return Err(format!("must be at most {MAX_TIME_TOLERANCE} s"));
-    }
-    if v < MIN_TIME_TOLERANCE {
-        return Err(format!("must be at least {MIN_TIME_TOLERANCE:e} s"));
-    }
-    Ok(())
 }
 
 fn check_tolerance(v: f64) -> Result<(), String> {
@@ -960,7 +949,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
 
     fn check_real(&self, var: usize, value: f64) -> Result<(), String> {
         match self.roles.get(var) {
-            Some(Role::EventTolerance) => check_event_tolerance(value),
+            Some(Role::EventTolerance) => hangoff_linear::hybrid::check_time_tolerance(value),
             Some(Role::PeakTolerance) => check_tolerance(value),
             _ if value.is_finite() => Ok(()),
             _ => Err("must be finite".into()),

@@ -246,9 +246,7 @@ pub fn calibrate(setup: &ModelSetup, record: &MeasuredRecord, items: &[FitItem],
     if record.measured.len() != record.motions.len() {
         return Err(AnalysisError::Invalid(format!("{} measured values for {} motion samples", record.measured.len(), record.motions.len())));
     }
-    if !(options.skip_s >= 0.0 && options.skip_s.is_finite()) {
-        return Err(AnalysisError::InvalidValue { name: "--skip".into(), value: options.skip_s, reason: "must be finite and >= 0 s".into() });
-    }
+    super::check_skip(options.skip_s)?;
     let Some(skip) = super::skipped_samples(options.skip_s, dt, record.measured.len(), 8) else {
         return Err(AnalysisError::Invalid(format!(
             "{}: {} samples leave fewer than 8 after skipping {} s",

@@ -92,6 +92,15 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// Refuse a start-up skip that is not a number of seconds, 0 or more (`--skip`).
+pub(crate) fn check_skip(skip_s: f64) -> Result<()> {
+    if skip_s.is_finite() && skip_s >= 0.0 {
+        Ok(())
+    } else {
+        Err(AnalysisError::InvalidValue { name: "--skip".into(), value: skip_s, reason: "must be a number of seconds, 0 or more".into() })
+    }
+}
+
 /// The number of samples a start-up skip of `skip_s` [s] leaves out at interval `dt` [s], if
 /// at least `keep` of the `len` samples remain. Compared in floating point: a huge skip
 /// saturates the cast to usize, and `skip + keep` then wrapped round to a small number.

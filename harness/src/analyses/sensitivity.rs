@@ -116,9 +116,7 @@ pub fn sensitivity(setup: &ModelSetup, output: &str, sheave_id: u32, fraction: f
         return Err(AnalysisError::InvalidValue { name: "--fraction".into(), value: fraction, reason: "must lie strictly between 0 and 1".into() });
     }
     if let Excitation::Record { skip_s, .. } = excitation {
-        if !(skip_s.is_finite() && *skip_s >= 0.0) {
-            return Err(AnalysisError::InvalidValue { name: "--skip".into(), value: *skip_s, reason: "must be a number of seconds, 0 or more".into() });
-        }
+        super::check_skip(*skip_s)?;
     }
     let base_model = setup.model();
     let sel = OutputSel::parse(&base_model, output)?;

@@ -156,9 +156,7 @@ pub fn uncertainty(
     if let Some(col) = measured {
         super::check_measured_column(std::path::Path::new(table.origin()), col)?;
     }
-    if !(skip_s.is_finite() && skip_s >= 0.0) {
-        return Err(AnalysisError::InvalidValue { name: "--skip".into(), value: skip_s, reason: "must be a number of seconds, 0 or more".into() });
-    }
+    super::check_skip(skip_s)?;
     let rows = sel.rows(&model);
     let base = MotionRecord::from_table(table, Derivatives::BandPassed(band))?;
     let dt = base.dt()?;

@@ -108,21 +108,37 @@ impl Default for HybridOptions {
     }
 }
 
+/// Why `v` [s] is no time tolerance (not positive and finite, or outside
+/// [`MIN_TIME_TOLERANCE`]..=[`MAX_TIME_TOLERANCE`]): the one statement of its bounds, which
+/// the FMU's `event_tolerance` checks name their own variable around.
+pub fn check_time_tolerance(v: f64) -> Result<(), String> {
+    if !(v > 0.0 && v.is_finite()) {
+        return Err("must be positive and finite".into());
+    }
+    if v > MAX_TIME_TOLERANCE {
+        return Err(format!("must be at most {MAX_TIME_TOLERANCE} s"));
+    }
+    if v < MIN_TIME_TOLERANCE {
+        return Err(format!("must be at least {MIN_TIME_TOLERANCE:e} s"));
+    }
+    Ok(())
+}
+
 impl HybridOptions {
-    /// Check the tolerances.
+    /// Check the tolerances (a time tolerance that is not even positive is named before a
+    /// bad peak tolerance, one out of its bounds after).
     pub fn check(&self) -> Result<(), LinearError> {
-        for (name, v) in [("time_tolerance", self.time_tolerance), ("peak_tolerance", self.peak_tolerance)] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(LinearError::InvalidValue { name: name.into(), value: v, reason: "must be positive and finite".into() });
-            }
+        let (t, p) = (self.time_tolerance, self.peak_tolerance);
+        let invalid = |name: &str, value: f64, reason: String| LinearError::InvalidValue { name: name.into(), value, reason };
+        let positive = |v: f64| v > 0.0 && v.is_finite();
+        let time = check_time_tolerance(t);
+        if !positive(t) {
+            return time.map_err(|why| invalid("time_tolerance", t, why));
         }
-        if self.time_tolerance > MAX_TIME_TOLERANCE {
-            return Err(LinearError::InvalidValue { name: "time_tolerance".into(), value: self.time_tolerance, reason: format!("must be at most {MAX_TIME_TOLERANCE} s") });
+        if !positive(p) {
+            return Err(invalid("peak_tolerance", p, "must be positive and finite".into()));
         }
-        if self.time_tolerance < MIN_TIME_TOLERANCE {
-            return Err(LinearError::InvalidValue { name: "time_tolerance".into(), value: self.time_tolerance, reason: format!("must be at least {MIN_TIME_TOLERANCE:e} s") });
-        }
-        Ok(())
+        time.map_err(|why| invalid("time_tolerance", t, why))
     }
 }
 
