@@ -182,9 +182,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
     if !(inputs.fraction < 1.0) {
         anyhow::bail!("--fraction {}: must lie strictly between 0 and 1", inputs.fraction);
     }
-    if !(inputs.skip_s.is_finite() && inputs.skip_s >= 0.0) {
-        anyhow::bail!("--skip {}: must be a non-negative number of seconds", inputs.skip_s);
-    }
+    crate::analyses::check_skip(inputs.skip_s)?;
     let setup = ModelSetup::load(&inputs.reeving, inputs.set.as_deref())?;
     // The sea-state inputs are checked before the long part.
     let sea_transfer = match &inputs.sea {
