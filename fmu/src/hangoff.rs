@@ -798,6 +798,20 @@ impl<'a> Cursor<'a> {
 /// peak_tension. Version 2 (no `sheave_inertia`, the full model only) is refused.
 const SNAPSHOT_VERSION: u8 = 3;
 
+/// A saved model state, read and checked ([`HangoffModel::parse_snapshot`]).
+struct Snapshot {
+    phase: Phase,
+    params: Vec<f64>,
+    damping_model: i32,
+    integrator: i32,
+    switching: Switching,
+    u: [f64; N_INPUTS],
+    du: [f64; N_INPUTS],
+    value_set: [bool; N_INPUTS],
+    slope_set: [bool; N_INPUTS],
+    prop_state: Option<Saved>,
+}
+
 /// The propagator part of a saved state.
 enum Saved {
     Linear(Vec<f64>),
@@ -829,6 +843,123 @@ impl Numerics {
             }
             _ => Err("the saved state is of another propagator kind".into()),
         }
+    }
+}
+
+impl<S: VesselSpec> HangoffModel<S> {
+    /// A [`CoSimModel::snapshot`]'s bytes read and checked, without touching a model: the
+    /// layout (version, lengths, no bytes left over) and everything fmi2Set* would have
+    /// refused. What only the numerics can tell (a propagator state of the wrong size for
+    /// the vessel) is left to [`CoSimModel::restore`].
+    fn parse_snapshot(bytes: &[u8]) -> Result<Snapshot, String> {
+        let mut c = Cursor { b: bytes, at: 0 };
+        let version = c.take(1)?[0];
+        if version != SNAPSHOT_VERSION {
+            return Err(format!(
+                "model state version {version} is not {SNAPSHOT_VERSION}"
+            ));
+        }
+        let phase = match c.take(1)?[0] {
+            0 => Phase::Setup,
+            1 => Phase::Initialising,
+            2 => Phase::Running,
+            p => return Err(format!("invalid model phase {p}")),
+        };
+        let params = c.f64s()?;
+        if params.len() != Self::spec().parameters.len() {
+            return Err(format!(
+                "the state has {} parameters, this FMU {}",
+                params.len(),
+                Self::spec().parameters.len()
+            ));
+        }
+        let damping_model = c.i32()?;
+        let integrator = c.i32()?;
+        let switch = |name: &str, v: i32| match v {
+            0 => Ok(false),
+            1 => Ok(true),
+            v => Err(format!("{name} = {v} in the saved state: must be 0 (false) or 1 (true)")),
+        };
+        let slack = switch("slack", c.i32()?)?;
+        let friction = switch("friction", c.i32()?)?;
+        let sheave_inertia = switch("sheave_inertia", c.i32()?)?;
+        let tolerances = c.f64s()?;
+        let [event_tolerance, peak_tolerance] = tolerances[..] else {
+            return Err("the state's tolerances have the wrong length".into());
+        };
+        let switching = Switching { slack, friction, event_tolerance, peak_tolerance, sheave_inertia };
+        switching.check()?;
+        let u = c.f64s()?;
+        let du = c.f64s()?;
+        if u.len() != N_INPUTS || du.len() != N_INPUTS {
+            return Err("the state's inputs have the wrong length".into());
+        }
+        let value_set = c.flags::<N_INPUTS>()?;
+        let slope_set = c.flags::<N_INPUTS>()?;
+        let prop_state = match c.take(1)?[0] {
+            0 => None,
+            1 if !switching.on() => Some(Saved::Linear(c.f64s()?)),
+            k @ (2 | 3) if switching.on() && (k == 2) == sheave_inertia => {
+                let bearings = |c: &mut Cursor| -> Result<Vec<Bearing>, String> {
+                    let n_b = c.u32()? as usize;
+                    c.take(n_b)?
+                        .iter()
+                        .map(|&b| match b as i8 {
+                            0 => Ok(Bearing::Stuck),
+                            s @ (1 | -1) => Ok(Bearing::Slipping(s)),
+                            s => Err(format!("invalid bearing state {s}")),
+                        })
+                        .collect()
+                };
+                let state = if k == 2 {
+                    let q = DVector::from_vec(c.f64s()?);
+                    let qd = DVector::from_vec(c.f64s()?);
+                    let n_seg = c.u32()? as usize;
+                    let slack = c.take(n_seg)?.iter().map(|&b| b != 0).collect();
+                    SwitchingState::Full(q, qd, Pattern { slack, bearings: bearings(&mut c)? })
+                } else {
+                    let phi = c.f64s()?;
+                    let [phi, phi_rate] = phi[..] else {
+                        return Err("the state's stinger rotation has the wrong length".into());
+                    };
+                    let n_ropes = c.u32()? as usize;
+                    let rope_slack = c.take(n_ropes)?.iter().map(|&b| b != 0).collect();
+                    let bearings = bearings(&mut c)?;
+                    let alpha_fixed = c.f64s()?;
+                    SwitchingState::QuasiStatic(QuasiStaticState { phi, phi_rate, rope_slack, bearings, alpha_fixed })
+                };
+                let peak = c.f64s()?;
+                let [peak] = peak[..] else {
+                    return Err("the state's peak tension has the wrong length".into());
+                };
+                Some(Saved::Switching(state, peak))
+            }
+            k => return Err(format!("invalid propagator state kind {k} for slack = {slack}, friction = {friction}")),
+        };
+        if c.at != bytes.len() {
+            let extra = bytes.len() - c.at;
+            return Err(format!(
+                "{extra} unexpected byte{} at the end of the model state (it ends at byte {})",
+                if extra == 1 { "" } else { "s" },
+                c.at
+            ));
+        }
+        // What fmi2Set* would have refused, and a phase that does not go with the saved
+        // propagator state (a running model without one, or one before initialisation with
+        // one), are refused here too: they would panic or step with stale numerics later.
+        Self::check_integer_role(Role::DampingModel, damping_model).map_err(|why| format!("damping_model = {damping_model} in the saved state: {why}"))?;
+        Self::check_integer_role(Role::Integrator, integrator).map_err(|why| format!("integrator = {integrator} in the saved state: {why}"))?;
+        if let Some(i) = params.iter().position(|v| !v.is_finite()) {
+            return Err(format!("parameter {} = {} in the saved state is not finite", Self::spec().parameters[i].name, params[i]));
+        }
+        if u.iter().chain(&du).any(|v| !v.is_finite()) {
+            return Err("the saved state's inputs or their slopes are not finite".into());
+        }
+        if (phase == Phase::Running) != prop_state.is_some() {
+            return Err(format!("the saved model phase {phase:?} does not go with {} propagator state", if prop_state.is_some() { "a" } else { "no" }));
+        }
+        let (u, du) = (u.try_into().expect("length checked"), du.try_into().expect("length checked"));
+        Ok(Snapshot { phase, params, damping_model, integrator, switching, u, du, value_set, slope_set, prop_state })
     }
 }
 
@@ -1164,112 +1295,13 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         b.0
     }
 
+    fn check_snapshot(bytes: &[u8]) -> Result<(), String> {
+        Self::parse_snapshot(bytes).map(drop)
+    }
+
     fn restore(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let mut c = Cursor { b: bytes, at: 0 };
-        let version = c.take(1)?[0];
-        if version != SNAPSHOT_VERSION {
-            return Err(format!(
-                "model state version {version} is not {SNAPSHOT_VERSION}"
-            ));
-        }
-        let phase = match c.take(1)?[0] {
-            0 => Phase::Setup,
-            1 => Phase::Initialising,
-            2 => Phase::Running,
-            p => return Err(format!("invalid model phase {p}")),
-        };
-        let params = c.f64s()?;
-        if params.len() != Self::spec().parameters.len() {
-            return Err(format!(
-                "the state has {} parameters, this FMU {}",
-                params.len(),
-                Self::spec().parameters.len()
-            ));
-        }
-        let damping_model = c.i32()?;
-        let integrator = c.i32()?;
-        let switch = |name: &str, v: i32| match v {
-            0 => Ok(false),
-            1 => Ok(true),
-            v => Err(format!("{name} = {v} in the saved state: must be 0 (false) or 1 (true)")),
-        };
-        let slack = switch("slack", c.i32()?)?;
-        let friction = switch("friction", c.i32()?)?;
-        let sheave_inertia = switch("sheave_inertia", c.i32()?)?;
-        let tolerances = c.f64s()?;
-        let [event_tolerance, peak_tolerance] = tolerances[..] else {
-            return Err("the state's tolerances have the wrong length".into());
-        };
-        let switching = Switching { slack, friction, event_tolerance, peak_tolerance, sheave_inertia };
-        switching.check()?;
-        let u = c.f64s()?;
-        let du = c.f64s()?;
-        if u.len() != N_INPUTS || du.len() != N_INPUTS {
-            return Err("the state's inputs have the wrong length".into());
-        }
-        let value_set = c.flags::<N_INPUTS>()?;
-        let slope_set = c.flags::<N_INPUTS>()?;
-        let u_now: [f64; N_INPUTS] = u.clone().try_into().expect("length checked");
-        let prop_state = match c.take(1)?[0] {
-            0 => None,
-            1 if !switching.on() => Some(Saved::Linear(c.f64s()?)),
-            k @ (2 | 3) if switching.on() && (k == 2) == sheave_inertia => {
-                let bearings = |c: &mut Cursor| -> Result<Vec<Bearing>, String> {
-                    let n_b = c.u32()? as usize;
-                    c.take(n_b)?
-                        .iter()
-                        .map(|&b| match b as i8 {
-                            0 => Ok(Bearing::Stuck),
-                            s @ (1 | -1) => Ok(Bearing::Slipping(s)),
-                            s => Err(format!("invalid bearing state {s}")),
-                        })
-                        .collect()
-                };
-                let state = if k == 2 {
-                    let q = DVector::from_vec(c.f64s()?);
-                    let qd = DVector::from_vec(c.f64s()?);
-                    let n_seg = c.u32()? as usize;
-                    let slack = c.take(n_seg)?.iter().map(|&b| b != 0).collect();
-                    SwitchingState::Full(q, qd, Pattern { slack, bearings: bearings(&mut c)? })
-                } else {
-                    let phi = c.f64s()?;
-                    let [phi, phi_rate] = phi[..] else {
-                        return Err("the state's stinger rotation has the wrong length".into());
-                    };
-                    let n_ropes = c.u32()? as usize;
-                    let rope_slack = c.take(n_ropes)?.iter().map(|&b| b != 0).collect();
-                    let bearings = bearings(&mut c)?;
-                    let alpha_fixed = c.f64s()?;
-                    SwitchingState::QuasiStatic(QuasiStaticState { phi, phi_rate, rope_slack, bearings, alpha_fixed })
-                };
-                let peak = c.f64s()?;
-                let [peak] = peak[..] else {
-                    return Err("the state's peak tension has the wrong length".into());
-                };
-                Some(Saved::Switching(state, peak))
-            }
-            k => return Err(format!("invalid propagator state kind {k} for slack = {slack}, friction = {friction}")),
-        };
-        if c.at != bytes.len() {
-            return Err(format!(
-                "{} unexpected bytes at the end of the model state",
-                bytes.len() - c.at
-            ));
-        }
-        // What fmi2Set* would have refused, and a phase that does not go with the saved
-        // propagator state (a running model without one, or one before initialisation with
-        // one), are refused here too: they would panic or step with stale numerics later.
-        Self::check_integer_role(Role::DampingModel, damping_model).map_err(|why| format!("damping_model = {damping_model} in the saved state: {why}"))?;
-        Self::check_integer_role(Role::Integrator, integrator).map_err(|why| format!("integrator = {integrator} in the saved state: {why}"))?;
-        if let Some(i) = params.iter().position(|v| !v.is_finite()) {
-            return Err(format!("parameter {} = {} in the saved state is not finite", Self::spec().parameters[i].name, params[i]));
-        }
-        if u.iter().chain(&du).any(|v| !v.is_finite()) {
-            return Err("the saved state's inputs or their slopes are not finite".into());
-        }
-        if (phase == Phase::Running) != prop_state.is_some() {
-            return Err(format!("the saved model phase {phase:?} does not go with {} propagator state", if prop_state.is_some() { "a" } else { "no" }));
-        }
+        let Snapshot { phase, params, damping_model, integrator, switching, u, du, value_set, slope_set, prop_state } = Self::parse_snapshot(bytes)?;
+        let u_now: [f64; N_INPUTS] = u;
         // Restore the propagator first, so that a failure leaves `self` unchanged.
         if let Some(state) = prop_state {
             if self.numerics_match(&params, damping_model, integrator, &switching) {
@@ -1286,8 +1318,8 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         self.damping_model = damping_model;
         self.integrator = integrator;
         self.switching = switching;
-        self.u = u.try_into().expect("length checked");
-        self.du = du.try_into().expect("length checked");
+        self.u = u;
+        self.du = du;
         self.value_set = value_set;
         self.slope_set = slope_set;
         self.phase = phase;
@@ -1676,6 +1708,30 @@ mod tests {
             let e = Fmu::new().restore(&bad).unwrap_err();
             assert!(e.contains("friction = 2 in the saved state: must be 0 (false) or 1 (true)"), "{e}");
         }
+    }
+
+    /// The checks of a saved state that need no numerics are made without restoring it
+    /// (fmi2DeSerializeFMUstate's): the quasi-static model's state with friction passes;
+    /// one cut short anywhere, or with a byte more, is refused with where and why, as the
+    /// restore refuses it.
+    #[test]
+    fn a_saved_state_is_checked_without_restoring_it() {
+        let mut a = started(&[("slack", true), ("friction", true)], &[]);
+        for k in 0..3 {
+            drive(&mut a, k);
+        }
+        let snap = a.snapshot();
+        assert!(matches!(a.switching_state(), Some(SwitchingState::QuasiStatic(..))));
+        Fmu::check_snapshot(&snap).unwrap();
+        for cut in [1, 2, 20, snap.len() / 2, snap.len() - 8, snap.len() - 1] {
+            let e = Fmu::check_snapshot(&snap[..cut]).unwrap_err();
+            assert!(e.contains("truncated"), "cut at {cut}: {e}");
+            assert_eq!(Fmu::new().restore(&snap[..cut]).unwrap_err(), e, "restore gives the same reason");
+        }
+        let mut padded = snap.clone();
+        padded.push(7);
+        let e = Fmu::check_snapshot(&padded).unwrap_err();
+        assert!(e.contains(&format!("1 unexpected byte at the end of the model state (it ends at byte {})", snap.len())), "{e}");
     }
 
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.

@@ -1152,8 +1152,9 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(
     }
 }
 
-/// `fmi2DeSerializeFMUstate`: the bytes are checked (header, GUID, machine state) here;
-/// the model part is checked when the state is set.
+/// `fmi2DeSerializeFMUstate`: the bytes are checked here (header, GUID, machine state, and
+/// the model part as far as it can be without restoring it: [`CoSimModel::check_snapshot`]);
+/// what only the model's numerics can tell is checked when the state is set.
 pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
     c: fmi2Component,
     bytes: *const fmi2Byte,
@@ -1170,7 +1171,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
                 Ok(s) => s,
                 Err(st) => return st,
             };
-            if let Err(why) = decode_state::<M>(src) {
+            if let Err(why) = decode_state::<M>(src).and_then(|d| M::check_snapshot(d.model)) {
                 return inst.error(F, &why);
             }
             let bytes = src.to_vec();

@@ -194,6 +194,12 @@ pub trait CoSimModel: Sized + 'static {
     /// Everything needed to continue bit for bit, as bytes.
     fn snapshot(&self) -> Vec<u8>;
 
+    /// Check bytes that claim to be a [`CoSimModel::snapshot`] without restoring them
+    /// (`fmi2DeSerializeFMUstate`, so that truncated or padded bytes are refused there and
+    /// not only when the state is set): every check [`CoSimModel::restore`] can make
+    /// without the model's numerics.
+    fn check_snapshot(bytes: &[u8]) -> Result<(), String>;
+
     /// Restore a [`CoSimModel::snapshot`]; on error the model is unchanged.
     fn restore(&mut self, bytes: &[u8]) -> Result<(), String>;
 }

@@ -205,10 +205,14 @@ impl CoSimModel for Mock {
             .chain([self.on as u8])
             .collect()
     }
-    fn restore(&mut self, b: &[u8]) -> Result<(), String> {
+    fn check_snapshot(b: &[u8]) -> Result<(), String> {
         if b.len() != 37 {
             return Err(format!("model state has {} bytes, expected 37", b.len()));
         }
+        Ok(())
+    }
+    fn restore(&mut self, b: &[u8]) -> Result<(), String> {
+        Self::check_snapshot(b)?;
         let f = |i: usize| f64::from_le_bytes(b[8 * i..8 * i + 8].try_into().unwrap());
         *self = Mock {
             u: f(0),
@@ -786,6 +790,16 @@ fn saved_states_round_trip_bit_for_bit() {
             Status::Error
         );
         assert!(g.last_error().contains("truncated"));
+        // The model's part is checked at deserialisation too, not only when the state is
+        // set: one byte more than the model saved is refused here, naming the model's reason.
+        let mut padded = bytes.clone();
+        padded.push(0);
+        assert_eq!(
+            api::deserialize_fmu_state::<Mock>(g.c, padded.as_ptr() as *const fmi2Byte, size + 1, &mut s3),
+            Status::Error
+        );
+        assert!(s3.is_null());
+        assert!(g.last_error().contains("model state has 38 bytes, expected 37"), "{}", g.last_error());
         // reuse of an existing state object, then free; freeing NULL is fine
         assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut s), Status::Ok);
         assert_eq!(api::free_fmu_state::<Mock>(f.c, &mut s), Status::Ok);
