@@ -251,6 +251,43 @@ fn friction_on_with_a_zero_coefficient_is_friction_off() {
     assert_eq!(on, off);
 }
 
+/// A sheave the rope runs straight past (wrap angle 0) has no radial load and so no
+/// friction moment, while its neighbours have: it turns freely, never sticks, and its
+/// rope moment stays zero (T_a = T_b), through reversals and slack events alike.
+#[test]
+fn a_sheave_without_wrap_turns_freely_among_sheaves_with_friction() {
+    let mut model = chain(1, 0.02);
+    model.friction_coefficient = 0.05;
+    let free = model.sheave_contacts.len() / 2;
+    model.sheave_contacts[free].wrap_angle = 0.0;
+    let contact = model.sheave_contacts[free].clone();
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let mut p = propagator(&model, HybridOptions { slack: true, friction: true, ..Default::default() });
+    p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    let bearing = |p: &QuasiStaticPropagator| p.state().bearings[free];
+    assert!(matches!(bearing(&p), Bearing::Slipping(_)), "free from the start: {:?}", bearing(&p));
+    let w = 2.0 * PI / 7.0;
+    let (mut sticks, mut others_stuck, mut slack) = (0, 0, 0);
+    for i in 0..60 {
+        let (u0, u1) = (pitch(0.105, w, i as f64 * 0.5), pitch(0.105, w, (i + 1) as f64 * 0.5));
+        p.step(&u0, &slope(&u0, &u1, 0.5), 0.5).unwrap();
+        for e in p.last_events() {
+            match e.kind {
+                EventKind::Stick(b) if b == free => sticks += 1,
+                EventKind::Stick(_) => others_stuck += 1,
+                EventKind::Slack(_) => slack += 1,
+                _ => {}
+            }
+        }
+        assert!(matches!(bearing(&p), Bearing::Slipping(_)), "step {i}: {:?}", bearing(&p));
+        let t = p.tensions(&u1);
+        let (ta, tb) = (t[contact.segments[0]], t[contact.segments[1]]);
+        assert!((ta - tb).abs() <= 1e-9 * (ta.abs() + tb.abs()) + 1e-6, "step {i}: the free sheave holds a moment, {ta} vs {tb} N");
+    }
+    assert_eq!(sticks, 0, "the sheave without friction never sticks");
+    assert!(others_stuck > 0 && slack > 0, "the sea reverses and slackens the rope: {others_stuck} sticks of the others, {slack} slack events");
+}
+
 #[test]
 fn slipping_sheaves_hold_the_friction_ratio_and_stuck_ones_do_not_move() {
     // Friction large enough to see: fr 0.05 on a 0.25 m bore, kappa = 6.25 mm.

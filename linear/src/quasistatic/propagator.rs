@@ -70,7 +70,8 @@ pub struct QuasiStaticPropagator {
 }
 
 impl QuasiStaticPropagator {
-    /// A propagator at phi = 0, at rest, every rope taut, every bearing stuck at 0.
+    /// A propagator at phi = 0, at rest, every rope taut, every bearing with friction stuck
+    /// at 0.
     pub fn new(model: Arc<QuasiStaticModel>, options: HybridOptions) -> Result<Self, LinearError> {
         options.check()?;
         // Without a friction moment anywhere (a coefficient or a bore of zero), friction on
@@ -82,9 +83,7 @@ impl QuasiStaticPropagator {
             .ropes
             .iter()
             .map(|r| {
-                let n = r.sheaves.len();
-                let b = if options.friction { Bearing::Stuck } else { Bearing::Slipping(1) };
-                r.state(false, vec![b; n], vec![0.0; n], options.friction)
+                r.state(false, r.bearings_at_rest(options.friction), vec![0.0; r.sheaves.len()], options.friction)
             })
             .collect::<Result<_, _>>()?;
         Ok(QuasiStaticPropagator { model, options, phi: 0.0, phi_rate: 0.0, pitch: 0.0, pitch_slope: 0.0, ropes, events: Vec::new(), peak: (f64::NAN, 0), peak_time: 0.0, coefficients: None })
@@ -92,7 +91,8 @@ impl QuasiStaticPropagator {
 
     /// Set the state from a full (q, qd) for input `u`: a rope whose total elongation is
     /// negative is slack (with `slack` on); with friction every bearing of a taut rope is
-    /// stuck where q has it, unless its moment exceeds the limit; without, the sheaves take
+    /// stuck where q has it, unless its moment exceeds the limit or it has no friction
+    /// moment ([`super::rope::Rope::has_friction`]); without, the sheaves take
     /// their quasi-static positions (at a static equilibrium, the ones q has).
     pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, u: &[f64; N_U]) -> Result<(), LinearError> {
         let n = self.model.n_dof;
@@ -111,8 +111,7 @@ impl QuasiStaticPropagator {
         for (r, rope) in model.ropes.iter().enumerate() {
             let alpha: Vec<f64> = rope.sheaves.iter().map(|s| q[s.dof]).collect();
             let slack = self.options.slack && rope.total_a * psi < 0.0;
-            let b = if self.options.friction { Bearing::Stuck } else { Bearing::Slipping(1) };
-            self.set_rope(r, rope.state(slack, vec![b; rope.sheaves.len()], alpha, self.options.friction)?);
+            self.set_rope(r, rope.state(slack, rope.bearings_at_rest(self.options.friction), alpha, self.options.friction)?);
         }
         self.resolve(psi, self.phi_rate - self.pitch_slope, 0.0, 0.0, None)?;
         self.events.clear();
@@ -483,11 +482,11 @@ impl QuasiStaticPropagator {
                 }
                 Stop::Reversal => {
                     for (rope, st) in self.model.ropes.iter().zip(self.ropes.iter_mut()) {
-                        if st.slack || st.bearings.iter().all(|b| *b == Bearing::Stuck) {
+                        if st.slack || !st.any_slipping() {
                             continue;
                         }
                         for i in 0..st.bearings.len() {
-                            if st.bearings[i] != Bearing::Stuck {
+                            if st.bearings[i] != Bearing::Stuck && rope.has_friction(i) {
                                 st.alpha_fixed[i] = st.alpha(i, psi_e);
                                 st.bearings[i] = Bearing::Stuck;
                                 self.events.push(Event { time: t, kind: EventKind::Stick(rope.sheaves[i].bearing) });
@@ -548,7 +547,7 @@ impl QuasiStaticPropagator {
                 // the first increment of load sets them slipping as it must).
                 for (i, s) in rope.frictionless_s.iter().enumerate() {
                     st.alpha_fixed[i] = s * psi;
-                    st.bearings[i] = if friction { Bearing::Stuck } else { Bearing::Slipping(1) };
+                    st.bearings[i] = rope.bearing_at_rest(i, friction);
                 }
                 st.slack = false;
                 st.taken_up = true;

@@ -134,7 +134,7 @@ pub(crate) struct RopeState {
     pub offset: f64,
     pub inertia: f64,
     pub damping: f64,
-    /// How many bearings are slipping (friction on; 0 otherwise).
+    /// How many bearings with friction are slipping (friction on; 0 otherwise).
     n_slipping: usize,
     /// The four sums, `n_slipping` and the levels are out of date ([`Rope::settle`]).
     unsettled: bool,
@@ -178,6 +178,30 @@ impl Rope {
         rope.s_rounding = 1e-12 * st.s.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         rope.frictionless_s = st.s;
         Ok(rope)
+    }
+
+    /// Whether sheave i's bearing has a friction moment at all. One the rope runs straight
+    /// past (wrap angle 0, so kappa = 0) has no radial load: it turns freely and never
+    /// sticks, among neighbours that do (stuck at rest, its stick limit would be zero, and
+    /// it slipped and stuck again at the same instant).
+    pub fn has_friction(&self, i: usize) -> bool {
+        self.sheaves[i].kappa > 0.0
+    }
+
+    /// Sheave i's bearing where the rope comes to rest: stuck with friction on, unless it
+    /// has no friction moment ([`Rope::has_friction`]); slipping (its direction then
+    /// immaterial) otherwise.
+    pub fn bearing_at_rest(&self, i: usize, friction: bool) -> Bearing {
+        if friction && self.has_friction(i) {
+            Bearing::Stuck
+        } else {
+            Bearing::Slipping(1)
+        }
+    }
+
+    /// The bearings of the whole rope at rest ([`Rope::bearing_at_rest`]).
+    pub fn bearings_at_rest(&self, friction: bool) -> Vec<Bearing> {
+        (0..self.sheaves.len()).map(|i| self.bearing_at_rest(i, friction)).collect()
     }
 
     /// The state for these switch states (angles of stuck sheaves in `alpha_fixed`).
@@ -257,12 +281,13 @@ impl Rope {
 
     /// Whether sheave i, slipping, would turn against its slip direction with psi moving in
     /// direction `dir` (+1, -1; 0 at rest), so that it sticks. At rest every slipping sheave
-    /// does. A sheave whose rate per psi is rounding (below [`Rope::s_rounding`]) does not
+    /// with friction does (one without never sticks: [`Rope::has_friction`]). A sheave whose rate per psi is rounding (below [`Rope::s_rounding`]) does not
     /// move either way, and slips on: deciding by the sign of its rounding stuck it, its
     /// stick limit slipped it again, and so on at the same instant (a chatter Audacia's
     /// `base` set ran into with a time tolerance of 30 ms).
     pub fn turns_against(&self, st: &RopeState, i: usize, dir: f64) -> bool {
         match st.bearings[i] {
+            Bearing::Slipping(_) if !self.has_friction(i) => false,
             Bearing::Slipping(sigma) => dir == 0.0 || f64::from(sigma) * st.s[i] * dir < -self.s_rounding,
             Bearing::Stuck => false,
         }
@@ -430,7 +455,9 @@ impl Rope {
     /// The rope's terms in the stinger equation.
     fn sums(&self, st: &mut RopeState, friction: bool) {
         (st.stiffness, st.offset, st.inertia, st.damping) = (0.0, 0.0, 0.0, 0.0);
-        st.n_slipping = if friction { st.bearings.iter().filter(|b| **b != Bearing::Stuck).count() } else { 0 };
+        // A sheave without friction turns freely and is not counted: nothing it does is a
+        // switch (a turn of psi sticks none of it).
+        st.n_slipping = if friction { (0..st.bearings.len()).filter(|&i| st.bearings[i] != Bearing::Stuck && self.has_friction(i)).count() } else { 0 };
         if st.slack {
             return;
         }
