@@ -252,6 +252,18 @@ fn bad_parameters_fail_clearly() {
     assert!(stderr.contains("--param m is given twice (2 and 3); give each parameter once"), "{stderr}");
 }
 
+/// What the FMU says when a call fails is said once, in the error that names the call: not
+/// also as a log line before it.
+#[test]
+fn the_fmus_message_on_a_failed_call_is_said_once() {
+    let s = setup();
+    let input = motions(&s);
+    let stderr = s.simulate_fails(&s.fmu, &["-i", input.to_str().unwrap(), "--param", "m=-2"]);
+    let said = "mass m = -2 must be positive";
+    assert_eq!(stderr.matches(said).count(), 1, "{stderr}");
+    assert!(stderr.contains("fmi2ExitInitializationMode returned fmi2Error; the FMU said:\n  [logError] mass m = -2 must be positive"), "{stderr}");
+}
+
 /// An input the table has no column for keeps its start value, and the run says so.
 #[test]
 fn simulate_names_the_inputs_a_table_leaves_out() {

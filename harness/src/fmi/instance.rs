@@ -180,6 +180,7 @@ impl<'fmu> Instance<'fmu> {
             fmu.live_instances.fetch_sub(1, Ordering::SeqCst);
             return Err(FmiError::Instantiate { instance: name.to_string(), messages: environment.get().messages() });
         };
+        environment.get().log_errors();
         Ok(Instance {
             fmu,
             component,
@@ -245,7 +246,10 @@ impl<'fmu> Instance<'fmu> {
 
     fn check(&mut self, function: &'static str, status: Status) -> Result<Status> {
         match status {
-            Status::Ok | Status::Warning => return Ok(status),
+            Status::Ok | Status::Warning => {
+                self.environment.get().log_errors();
+                return Ok(status);
+            }
             Status::Discard => {}
             Status::Error | Status::Pending => self.state = InstanceState::Error,
             Status::Fatal | Status::Unknown(_) => {
@@ -841,6 +845,7 @@ impl Drop for Instance<'_> {
             let component = self.component.as_ptr();
             // SAFETY: the component is live and in a state where these calls are allowed:
             // terminate only from StepComplete/StepFailed, then states, then the instance.
+            self.environment.get().clear();
             unsafe {
                 if matches!(self.state, InstanceState::StepComplete | InstanceState::StepFailed) {
                     let status = Status::from_raw((functions.terminate)(component));
@@ -853,6 +858,8 @@ impl Drop for Instance<'_> {
                 }
                 (functions.free_instance)(component);
             }
+            // Nothing returns these calls' errors: what the FMU said goes to the log.
+            self.environment.get().log_errors();
             // SAFETY: the FMU no longer exists, so nothing refers to the environment.
             unsafe { ManuallyDrop::drop(&mut self.environment) };
         }

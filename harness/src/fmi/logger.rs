@@ -2,8 +2,11 @@
 //!
 //! The C shim (csrc/fmi_logger.c) formats each message and calls [`forward`] with the
 //! componentEnvironment pointer, which points at the instance's [`Environment`]. The message
-//! goes to the `log` crate (target `hangoff::fmu`) and is kept on the instance so that an
-//! error from the FMU carries what it said.
+//! is kept on the instance so that an error from the FMU carries what it said, and goes to
+//! the `log` crate (target `hangoff::fmu`): at once for information and warnings, and for
+//! an error-status message only when the call it came with did not fail
+//! ([`Environment::log_errors`]). When the call fails, the error quotes it, and a log line
+//! before it would say it twice.
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void};
@@ -128,18 +131,25 @@ impl Environment {
     }
 
     fn record(&self, message: LogMessage) {
-        let level = match message.status {
-            Status::Ok | Status::Pending => log::Level::Info,
-            Status::Warning | Status::Discard => log::Level::Warn,
-            Status::Error | Status::Fatal | Status::Unknown(_) => log::Level::Error,
-        };
-        log::log!(target: "hangoff::fmu", level, "{} {} {}", message.instance, message.status, message);
         let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.messages.len() < MAX_KEPT {
+        let fits = kept.messages.len() < MAX_KEPT;
+        // An error kept for the call's own error waits (`log_errors`); one past the cap
+        // cannot travel with it, so it is logged now.
+        if !is_error(message.status) || !fits {
+            log_message(&message);
+        }
+        if fits {
             kept.messages.push(message);
         } else {
             kept.dropped += 1;
         }
+    }
+
+    /// Log the error-status messages kept since the last `clear`: for a call that did not
+    /// fail (its error would have quoted them), and for the calls made while dropping.
+    pub fn log_errors(&self) {
+        let kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+        kept.messages.iter().filter(|m| is_error(m.status)).for_each(log_message);
     }
 
     /// Replaces FMI 2.0 variable references (`#r12#`, `#i3#`, `#b0#`, `#s1#`) by names and
@@ -200,6 +210,19 @@ unsafe extern "C" fn forward(env: *mut c_void, instance: *const c_char, status: 
             message: env.expand_references(&text.unwrap_or_default()),
         });
     }));
+}
+
+fn is_error(status: Status) -> bool {
+    matches!(status, Status::Error | Status::Fatal | Status::Unknown(_))
+}
+
+fn log_message(message: &LogMessage) {
+    let level = match message.status {
+        Status::Ok | Status::Pending => log::Level::Info,
+        Status::Warning | Status::Discard => log::Level::Warn,
+        Status::Error | Status::Fatal | Status::Unknown(_) => log::Level::Error,
+    };
+    log::log!(target: "hangoff::fmu", level, "{} {} {}", message.instance, message.status, message);
 }
 
 #[cfg(test)]
