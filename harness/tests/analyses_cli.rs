@@ -146,7 +146,7 @@ fn bad_inputs_are_named() {
     fails_with(&["uncertainty", &a, &data, "--temperature", "NaN"], "--temperature NaN: must be a number of degrees C between -50 and 100");
     fails_with(&["uncertainty", &a, &data, "--temperature", "1e6"], "--temperature 1000000: must be a number of degrees C between -50 and 100");
     fails_with(&["uncertainty", &a, &data, "--temperature=-300"], "--temperature -300: must be a number");
-    fails_with(&["uncertainty", &a, &data, "--skip=-3"], "--skip -3: must be a number of seconds, 0 or more");
+    fails_with(&["uncertainty", &a, &data, "--skip=-3"], "--skip = -3: must be a number of seconds, 0 or more");
     fails_with(&["uncertainty", &a, &data, "--output", "phi"], "uncertainty: phi is not a force; the measurement errors of table 5.1 are propagated to a load cell or total_force");
     fails_with(&["frf", &a, "--amplitudes", "surge=NaN"], "--amplitudes item 'surge=NaN': an amplitude must be a positive number");
     fails_with(&["frf", &a, "--amplitudes", "surge=-1"], "an amplitude must be a positive number");

@@ -471,13 +471,13 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
     let input = heave_record(dir.path(), 2.0, 5.0);
     let report = dir.path().join("report");
     let cases: [(&[&str], &str); 7] = [
-        (&["--slack", "--event-tolerance", "-1e-6"], "--event-tolerance -0.000001: must be a positive number of seconds"),
-        (&["--slack", "--event-tolerance", "0"], "--event-tolerance 0: must be a positive number of seconds"),
-        (&["--event-tolerance", "inf"], "--event-tolerance inf: must be a positive number of seconds"),
+        (&["--slack", "--event-tolerance", "-1e-6"], "--event-tolerance -1e-6: must be positive and finite"),
+        (&["--slack", "--event-tolerance", "0"], "--event-tolerance 0: must be positive and finite"),
+        (&["--event-tolerance", "inf"], "--event-tolerance inf: must be positive and finite"),
         (&["--slack", "--peak-tolerance", "-5"], "--peak-tolerance -5: must be a positive number of newtons"),
         (&["--friction", "--peak-tolerance", "NaN"], "--peak-tolerance NaN: must be a positive number of newtons"),
-        (&["--slack", "--event-tolerance", "0.05"], "--event-tolerance 0.05: must be at most 0.01 seconds"),
-        (&["--friction", "--sheave-inertia", "--event-tolerance", "1e-20"], "--event-tolerance 1e-20: must be at least 1e-9 seconds"),
+        (&["--slack", "--event-tolerance", "0.05"], "--event-tolerance 0.05: must be at most 0.01 s"),
+        (&["--friction", "--sheave-inertia", "--event-tolerance", "1e-20"], "--event-tolerance 1e-20: must be at least 1e-9 s"),
     ];
     // A record sampled at 200 Hz: the largest tolerance is more than its step.
     let fine_dir = tempfile::tempdir().unwrap();

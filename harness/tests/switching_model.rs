@@ -188,7 +188,7 @@ fn bad_options_and_maps_are_refused() {
     let lm = hanging_mass();
     let map = || OutputMap::new(&lm, vec![("load_cell_rope".into(), vec![(0, 1.0)])]).unwrap();
     for (o, flag) in [
-        (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -0.000001: must be a positive number of seconds"),
+        (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -1e-6: must be positive and finite"),
         (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: f64::NAN, ..Default::default() }, "--event-tolerance NaN"),
         (SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 0.0, ..Default::default() }, "--peak-tolerance 0: must be a positive number of newtons"),
         (SwitchingOptions { slack: false, friction: false, ..Default::default() }, "needs --slack or --friction"),

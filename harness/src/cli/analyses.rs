@@ -1075,9 +1075,6 @@ impl AnalysesCommand {
                 if !(temperature.is_finite() && (-50.0..=100.0).contains(&temperature)) {
                     bail!("--temperature {temperature}: must be a number of degrees C between -50 and 100 (a load cell's working range)");
                 }
-                if !(skip.is_finite() && skip >= 0.0) {
-                    bail!("--skip {skip}: must be a number of seconds, 0 or more");
-                }
                 let errors = MeasurementErrors { temperature_c: temperature, ..MeasurementErrors::default() };
                 let r = uncertainty(&setup, &table, &output, measured.as_deref(), &errors, parse_band(&band, "--band")?, skip, InputHold::parse(&hold)?)?;
                 if json {

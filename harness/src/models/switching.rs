@@ -35,9 +35,9 @@
 
 use std::collections::BTreeSet;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use hangoff_generator::model::Cable;
-use hangoff_linear::hybrid::{EventKind, HybridOptions, MAX_TIME_TOLERANCE, MIN_TIME_TOLERANCE};
+use hangoff_linear::hybrid::{check_time_tolerance, EventKind, HybridOptions};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::LinearError;
 use hangoff_linear::{LinearModel, OutputRow};
@@ -90,16 +90,11 @@ impl SwitchingOptions {
     /// Check the tolerances (also when both options are off: a bad value is bad input);
     /// the messages name the command-line flags.
     pub fn check(&self) -> Result<()> {
-        for (flag, v, unit) in [("--event-tolerance", self.event_tolerance, "seconds"), ("--peak-tolerance", self.peak_tolerance, "newtons")] {
-            if !(v.is_finite() && v > 0.0) {
-                bail!("{flag} {v}: must be a positive number of {unit}");
-            }
-        }
-        if self.event_tolerance > MAX_TIME_TOLERANCE {
-            bail!("--event-tolerance {}: must be at most {MAX_TIME_TOLERANCE} seconds", self.event_tolerance);
-        }
-        if self.event_tolerance < MIN_TIME_TOLERANCE {
-            bail!("--event-tolerance {}: must be at least {MIN_TIME_TOLERANCE:e} seconds", hangoff_linear::Shown(self.event_tolerance));
+        // The time tolerance's bounds are the library's (and the FMU's `event_tolerance`'s).
+        let e = self.event_tolerance;
+        check_time_tolerance(e).map_err(|why| anyhow!("--event-tolerance {}: {why}", hangoff_linear::Shown(e)))?;
+        if !(self.peak_tolerance.is_finite() && self.peak_tolerance > 0.0) {
+            bail!("--peak-tolerance {}: must be a positive number of newtons", self.peak_tolerance);
         }
         if self.max_events_per_step == 0 {
             bail!("the largest number of switches in one step must be at least 1");
