@@ -324,17 +324,20 @@ impl Prepared {
         };
         let rows = output.rows(model);
         let (q_static, means) = static_values(model, &rows)?;
-        let substeps = super::timedomain::band_limited_substeps(super::timedomain::first_mode_hz(model)?, dt);
-        let mut planner = FftPlanner::new();
-        let fft = Plans { coarse: planner.plan_fft_inverse(comp.fft_len), fine: planner.plan_fft_inverse(comp.fft_len * substeps), substeps };
         let propagator = if with_propagator {
             let mut p = Runner::new(model, &rows, InputHold::BandLimited)?;
-            debug_assert_eq!(p.substeps(dt), substeps);
             p.prepare(dt)?;
             Some(p)
         } else {
             None
         };
+        // The propagator's band-limited grid when there is one (it knows the first mode).
+        let substeps = match &propagator {
+            Some(p) => p.substeps(dt),
+            None => super::timedomain::band_limited_substeps(super::timedomain::first_mode_hz(model)?, dt),
+        };
+        let mut planner = FftPlanner::new();
+        let fft = Plans { coarse: planner.plan_fft_inverse(comp.fft_len), fine: planner.plan_fft_inverse(comp.fft_len * substeps), substeps };
         Ok(Prepared { comp, means, q_static, fft, propagator, fmu, n_rows: rows.len(), dt })
     }
 
