@@ -61,6 +61,17 @@ fn frf_writes_csv_plot_and_json() {
     assert_eq!(shares["output"], "total_force");
     let s: f64 = shares["statistics"]["share"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).sum();
     assert!((s - 1.0).abs() < 1e-9);
+    // The printed sea-state table gives forces in kN, as the JSON's newtons / 1000, with
+    // the unit beside them (it printed newtons with no unit, under kN in question 5).
+    let std_n = shares["statistics"]["std"].as_f64().unwrap();
+    let (ok, out, err) = hangoff(&["frf", &audacia(), "--set", "base", "--points", "20", "--rao", &rao(), "--hs", "2", "--tp", "9"]);
+    assert!(ok, "{err}");
+    let line = out.lines().find(|l| l.trim_start().starts_with("total_force") && l.contains(" std ")).expect("the sea state's total_force line");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!((words[1], words[3]), ("std", "kN"), "{line}");
+    let std_kn: f64 = words[2].parse().unwrap();
+    assert!((std_kn - std_n / 1e3).abs() <= 1e-4 * std_kn, "{line}: JSON std {std_n} N");
+    assert!(line.contains(" kN^2)"), "{line}");
 }
 
 #[test]

@@ -636,16 +636,19 @@ impl AnalysesCommand {
                 if let Some(v) = &sea_shares {
                     println!("\n  in the sea state ({}): share of the variance (and variance alone) per motion", v[0].2);
                     for (n, s, _) in v {
+                        // Forces in kN (variances in kN^2), as question 5 above prints them.
+                        let unit = gov.iter().find(|g| g.output == *n).map_or("", |g| g.unit);
+                        let (sc, u, u2) = if unit == "N" { (1e-3, "kN", "kN^2") } else { (1.0, unit, if unit == "rad" { "rad^2" } else { "" }) };
                         println!(
-                            "  {:<14} std {:>12.4e}  surge {:>7.3} ({:.3e})  heave {:>7.3} ({:.3e})  pitch {:>7.3} ({:.3e})   governing: {}",
+                            "  {:<14} std {:>10.4e} {u}  surge {:>7.3} ({:.3e} {u2})  heave {:>7.3} ({:.3e} {u2})  pitch {:>7.3} ({:.3e} {u2})   governing: {}",
                             n,
-                            s.std,
+                            s.std * sc,
                             s.share[0],
-                            s.alone[0],
+                            s.alone[0] * sc * sc,
                             s.share[1],
-                            s.alone[1],
+                            s.alone[1] * sc * sc,
                             s.share[2],
-                            s.alone[2],
+                            s.alone[2] * sc * sc,
                             governing_channel(s).name()
                         );
                     }
