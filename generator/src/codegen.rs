@@ -174,8 +174,14 @@ fn point_lit(p: [f64; 2]) -> String {
 /// Text for inside an XML comment, which may not hold `--` (nor end in `-`): a reeving
 /// path or set name like `my--vessel` would make the whole modelDescription invalid XML.
 /// Dashes are spaced apart there; the comment only informs.
+/// `s` with every control character shown as `?`: for the reeving file's path (the one
+/// text in generated comments that validation does not see) in a comment.
+fn without_controls(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { '?' } else { c }).collect()
+}
+
 fn xml_comment(s: &str) -> String {
-    let mut out = xml_escape(s);
+    let mut out = xml_escape(&without_controls(s));
     while out.contains("--") {
         out = out.replace("--", "- -");
     }
@@ -253,7 +259,8 @@ impl Reeving {
 
         let mut ctx = tera::Context::new();
         ctx.insert("version", env!("CARGO_PKG_VERSION"));
-        ctx.insert("file", &file);
+        // The path goes into a `//` comment too: a line end in it would end the comment.
+        ctx.insert("file", &without_controls(&file));
         ctx.insert("file_lit", &lit(&file));
         ctx.insert("sha256", &m.sha256);
         ctx.insert("set", &set_name);

@@ -308,6 +308,8 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if !value.is_finite() {
             return Err(Invalid::new(field, "value must be a finite number"));
         }
+        plain_text(&format!("{field}.unit"), &unit, false)?;
+        plain_text(&format!("{field}.description"), &description, true)?;
         if RESERVED.contains(&name.as_str()) {
             let section = if name.starts_with("water") { "buoyancy" } else { "friction" };
             let key = if name == FRICTION_COEFFICIENT { "coefficient" } else { name.as_str() };
@@ -344,6 +346,12 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     if file.vessel.name.trim().is_empty() {
         return Err(Invalid::new("vessel.name", "must not be empty"));
     }
+    // The FMU's model identifier (and so its library's file name) follows the vessel name.
+    if file.vessel.name.chars().count() > MAX_VESSEL_NAME {
+        return Err(Invalid::new("vessel.name", format!("{} characters: at most {MAX_VESSEL_NAME} (it names the FMU and its library file)", file.vessel.name.chars().count())));
+    }
+    plain_text("vessel.name", &file.vessel.name, false)?;
+    plain_text("vessel.description", &file.vessel.description, true)?;
 
     for (name, p) in &file.points {
         b.ship_points.insert(name.clone(), finite_point(*p, &format!("points.{name}"))?);
@@ -841,6 +849,12 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     let mut sets = Vec::new();
     for (name, s) in &file.sets {
         let field = format!("sets.{name}");
+        // A set's name goes on the command line (`--set NAME`) and into the FMU's generated
+        // code and modelDescription.xml.
+        if name.is_empty() || name.starts_with('-') || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            return Err(Invalid::new(field, "a set name must be letters, digits, '_' and '-', not starting with '-'"));
+        }
+        plain_text(&format!("{field}.description"), &s.description, true)?;
         let mut values = Vec::new();
         for (pname, v) in &s.values {
             let i = b.parameters.iter().position(|p| &p.name == pname).ok_or_else(|| {
@@ -893,7 +907,64 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         default_damping,
         sets,
     };
+    check_parameter_names(&model)?;
     Ok(Built { model, strain_corrected: rope_segments })
+}
+
+/// The longest vessel name: it makes the FMU's model identifier, which names its shared
+/// library (a file name of at most 255 bytes) and its generated Rust module.
+pub const MAX_VESSEL_NAME: usize = 64;
+
+/// Text that goes into generated code and modelDescription.xml: no control characters
+/// (XML 1.0 allows none but tab and line ends, and a line end would close a generated
+/// comment), line ends and tabs only where `multiline`.
+fn plain_text(field: &str, text: &str, multiline: bool) -> Result<(), Invalid> {
+    match text.chars().find(|&c| c.is_control() && !(multiline && matches!(c, '\n' | '\t' | '\r'))) {
+        Some(c) => Err(Invalid::new(field, format!("contains the control character {:?}: write plain text{}", c, if multiline { "" } else { " on one line" }))),
+        None => Ok(()),
+    }
+}
+
+/// A parameter is an FMU variable and a name in the equations: it may not share its name
+/// with another FMU variable (an input, an output, a switch: modelDescription.xml would
+/// declare the name twice, and importers refuse it), with a DOF (`phi`, `alpha_<id>`: the
+/// printed equations would read as the DOF), or with `time` (the independent variable of
+/// every input table). Nor may two parameters differ only in case: the generated code names
+/// each by a constant of its upper-cased name.
+fn check_parameter_names(model: &Model) -> Result<(), Invalid> {
+    let values = model.parameter_values(None);
+    let variables = crate::fmi::variables(model, &values, 0);
+    let dofs = model.dof_names();
+    let mut upper: BTreeMap<String, &str> = BTreeMap::new();
+    for p in &model.parameters {
+        let field = format!("parameters.{}", p.name);
+        let is_named_parameter = |v: &crate::fmi::FmiVariable| v.causality == "parameter" && (crate::fmi::VR_PARAMETERS..crate::fmi::VR_DAMPING_MODEL).contains(&v.vr);
+        if let Some(v) = variables.iter().find(|v| v.name == p.name && !is_named_parameter(v)) {
+            let what = match v.causality {
+                "input" => "an input of the FMU",
+                "output" => "an output of the FMU",
+                _ => "one of the FMU's own parameters (the model switches)",
+            };
+            return Err(Invalid::new(field, format!("'{}' is also {what}: give the parameter another name", p.name)));
+        }
+        if dofs.contains(&p.name) {
+            return Err(Invalid::new(field, format!("'{}' is also a degree of freedom of the model: give the parameter another name", p.name)));
+        }
+        if p.name == "time" {
+            return Err(Invalid::new(field, "'time' is the independent variable of every input table: give the parameter another name"));
+        }
+        if let Some(other) = upper.insert(p.name.to_ascii_uppercase(), &p.name) {
+            // Name the file's own parameter, not the built-in one it clashes with.
+            let built_in = |n: &str| n == GRAVITY || RESERVED.contains(&n);
+            let (mine, theirs) = if built_in(&p.name) { (other, p.name.as_str()) } else { (p.name.as_str(), other) };
+            let note = if built_in(theirs) { " (a parameter every model has)" } else { "" };
+            return Err(Invalid::new(
+                format!("parameters.{mine}"),
+                format!("'{mine}' and '{theirs}'{note} differ only in case: the generated code cannot tell them apart; give '{mine}' another name"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn damping_kind(name: &str, damping: &Damping, field: &str) -> Result<DampingKind, Invalid> {

@@ -404,3 +404,67 @@ fn displaced_volumes_fit_the_part() {
     let m = message("at = \"P2\"", "at = \"P2\"\ndisplaced_volume = 0.1\ndisplaced_volume_per_m = 0.1");
     assert_mentions(&m, &["stinger.parts[1]", "not both"]);
 }
+
+/// A parameter is an FMU variable and a name in the printed equations: a name another FMU
+/// variable, a DOF or the input tables' `time` has would be declared twice in
+/// modelDescription.xml (importers refuse the FMU) or read as that DOF.
+#[test]
+fn a_parameter_cannot_take_the_name_of_another_fmu_variable_or_a_dof() {
+    for (name, what) in [
+        ("heave", "'heave' is also an input of the FMU"),
+        ("pitch_acc", "'pitch_acc' is also an input of the FMU"),
+        ("phi", "'phi' is also an output of the FMU"),
+        ("total_force", "'total_force' is also an output of the FMU"),
+        ("load_cell_main", "'load_cell_main' is also an output of the FMU"),
+        ("any_slack", "'any_slack' is also an output of the FMU"),
+        ("friction", "'friction' is also one of the FMU's own parameters (the model switches)"),
+        ("damping_model", "'damping_model' is also one of the FMU's own parameters"),
+        ("alpha_2", "'alpha_2' is also a degree of freedom of the model"),
+        ("time", "'time' is the independent variable of every input table"),
+    ] {
+        let text = SMALL.replacen("k3 = {", &format!("{name} = {{"), 1).replacen("\"k3\"", &format!("\"{name}\""), 1);
+        let m = match Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()) {
+            Ok(_) => panic!("a parameter named '{name}' was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert_mentions(&m, &[&format!("parameters.{name}"), what, "give the parameter another name"]);
+    }
+}
+
+/// The generated code names each parameter by a constant of its upper-cased name.
+#[test]
+fn parameter_names_differing_only_in_case_are_refused() {
+    let text = SMALL.replacen("k3 = {", "K2 = {", 1).replacen("\"k3\"", "\"K2\"", 1);
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["parameters.k2", "'k2' and 'K2' differ only in case", "give 'k2' another name"]);
+    // Against a parameter every model has, the file's own is named.
+    let text = SMALL.replacen("k3 = {", "G = {", 1).replacen("\"k3\"", "\"G\"", 1).replacen("g = 9.81\n", "", 1);
+    let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+    assert_mentions(&m, &["parameters.G", "'G' and 'g' (a parameter every model has) differ only in case"]);
+}
+
+/// Names and descriptions go into generated Rust comments and modelDescription.xml: a line
+/// end in a set name ended the comment, and what followed was compiled into the FMU; a
+/// control character made the XML ill-formed; a vessel name of thousands of characters
+/// named a library file no file system takes.
+#[test]
+fn names_and_texts_that_generated_code_cannot_carry_are_refused() {
+    let set = |name: &str| format!("{SMALL}\n[sets.\"{name}\"]\ndescription = \"d\"\n");
+    for bad in ["x\\ncompile_error!(\\\"injected\\\");\\n//", "two words", "-flag", ""] {
+        let text = set(bad);
+        let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
+        assert_mentions(&m, &["sets.", "a set name must be letters, digits, '_' and '-', not starting with '-'"]);
+    }
+    let text = set("heavy-block_2");
+    assert!(Reeving::from_str(&text, Path::new("ok.toml"), text.as_bytes()).is_ok(), "letters, digits, '_' and '-' make a set name");
+    let m = message("name = \"paper\"", "name = \"pa\\u0000per\"");
+    assert_mentions(&m, &["vessel.name", "contains the control character '\\0': write plain text on one line"]);
+    let m = message("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = { value = 2000.0, unit = \"kg\", description = \"rod\\u0001mass\" }");
+    assert_mentions(&m, &["parameters.m1.description", "control character '\\u{1}'"]);
+    // A description may run over lines.
+    assert!(load_with("m1 = { value = 2000.0, unit = \"kg\" }", "m1 = { value = 2000.0, unit = \"kg\", description = \"rod\\nmass\" }").is_ok());
+    let long = "v".repeat(65);
+    let m = message("name = \"paper\"", &format!("name = \"{long}\""));
+    assert_mentions(&m, &["vessel.name", "65 characters: at most 64"]);
+    assert!(load_with("name = \"paper\"", &format!("name = \"{}\"", "v".repeat(64))).is_ok());
+}
