@@ -72,6 +72,12 @@ impl Builder {
     fn ship_point(&self, spec: &PointSpec, field: &str) -> Result<[f64; 2], Invalid> {
         match spec {
             PointSpec::Coordinates(c) => finite_point(*c, field),
+            // A stinger point here is a carrier mix-up, not a missing point: declaring it again
+            // in [points] would make two points of one name.
+            PointSpec::Name(n) if self.stinger_points.contains_key(n) => Err(Invalid::new(
+                field,
+                format!("'{n}' is a stinger point (it moves with the stinger): this needs a ship point from [points]{}", carrier_hint(field, "stinger")),
+            )),
             PointSpec::Name(n) => self
                 .ship_points
                 .get(n)
@@ -85,11 +91,20 @@ impl Builder {
         match spec {
             PointSpec::Coordinates(c) => finite_point(*c, field),
             PointSpec::Name(n) if n == hinge => Ok(self.ship_points[hinge]),
+            PointSpec::Name(n) if self.ship_points.contains_key(n) => Err(Invalid::new(
+                field,
+                format!("'{n}' is a ship point: this needs a stinger point from [stinger.points]{}", carrier_hint(field, "ship")),
+            )),
             PointSpec::Name(n) => self.stinger_points.get(n).copied().ok_or_else(|| {
                 Invalid::new(field, format!("unknown stinger point '{n}' (declare it in [stinger.points])"))
             }),
         }
     }
+}
+
+/// For a sheave block's point: the carrier that would take the point named.
+fn carrier_hint(field: &str, carrier: &str) -> String {
+    if field.starts_with("sheave_blocks") { format!(" (or the block has carrier = \"{carrier}\")") } else { String::new() }
 }
 
 /// The SI units of the fields that take a value or a parameter. Numbers are in these
@@ -577,7 +592,10 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
                 let reason = if prev == c.name {
                     format!("sheave {id} appears twice in this cable's path")
                 } else {
-                    format!("sheave {id} is already used by cable '{prev}'")
+                    // Both by name and by place: with numbered cables ("1", "2"), cables[1] is
+                    // cable '2', and "cable '1'" alone read as a contradiction.
+                    let at = file.cables.iter().position(|o| o.name == prev).map_or(String::new(), |k| format!(" (cables[{k}])"));
+                    format!("sheave {id} is already used by cable '{prev}'{at}; this is cable '{}'", c.name)
                 };
                 return Err(Invalid::new(format!("{field}.sheaves"), reason));
             }

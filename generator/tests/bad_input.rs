@@ -69,7 +69,7 @@ fn with_second_cable(sheave: u32, extra: &str) -> String {
 fn sheave_used_by_two_cables() {
     let text = with_second_cable(2, "");
     let m = Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes()).unwrap_err().to_string();
-    assert_mentions(&m, &["cables[1].sheaves", "sheave 2 is already used by cable 'main'"]);
+    assert_mentions(&m, &["cables[1].sheaves", "sheave 2 is already used by cable 'main' (cables[0]); this is cable '"]);
 }
 
 #[test]
@@ -467,4 +467,15 @@ fn names_and_texts_that_generated_code_cannot_carry_are_refused() {
     let m = message("name = \"paper\"", &format!("name = \"{long}\""));
     assert_mentions(&m, &["vessel.name", "65 characters: at most 64"]);
     assert!(load_with("name = \"paper\"", &format!("name = \"{}\"", "v".repeat(64))).is_ok());
+}
+
+/// A point of the other body is a carrier mix-up, and said so: "unknown point (declare it)"
+/// would have the user declare a second point of the same name.
+#[test]
+fn a_point_of_the_other_body_is_named_as_such() {
+    let m = message("carrier = \"stinger\"", "carrier = \"ship\"");
+    assert_mentions(&m, &["sheave_blocks[1].point", "'B' is a stinger point (it moves with the stinger): this needs a ship point from [points] (or the block has carrier = \"stinger\")"]);
+    let m = message("at = \"P2\"", "at = \"C\"");
+    assert_mentions(&m, &["stinger.parts[1].at", "'C' is a ship point: this needs a stinger point from [stinger.points]"]);
+    assert!(!m.contains("carrier"), "{m}");
 }
