@@ -71,8 +71,16 @@ impl Reeving {
         for set in sets {
             let lm = self.linear_model(set);
             let which = set.map_or("[parameters]".to_string(), |s| format!("sets.{}", s.name));
+            // A value far beyond any vessel's (1e300 N/m) over- or underflows the matrices,
+            // which then look unrestrained: such a value is named as the likelier cause.
+            let values = self.model.parameter_values(set);
+            let extreme = self.model.parameters.iter().zip(&values).find(|(_, v)| **v != 0.0 && !(1e-30..=1e30).contains(&v.abs()));
+            let cause = |usual: &str| match extreme {
+                Some((p, v)) => format!("{usual}; parameter {} = {v:e} is far beyond any physical value, and likelier the cause", p.name),
+                None => usual.to_string(),
+            };
             if lm.mass.clone().cholesky().is_none() {
-                return Err(error::Invalid::new(which, "the mass matrix is not positive definite (a sheave without inertia?)"));
+                return Err(error::Invalid::new(which, format!("the mass matrix is not positive definite{}", cause(" (a sheave without inertia?)"))));
             }
             // A Cholesky factor can exist with pivots at rounding level; treat a pivot that
             // small relative to the diagonal as singular (an unrestrained DOF).
@@ -84,8 +92,10 @@ impl Reeving {
             if singular {
                 return Err(error::Invalid::new(
                     which,
-                    "the stiffness matrix is singular or not positive definite: some cable or sheave is not restrained \
-                     at both ends (or gravity makes the stinger unstable)",
+                    format!(
+                        "the stiffness matrix is singular or not positive definite{}",
+                        cause(": some cable or sheave is not restrained at both ends (or gravity makes the stinger unstable)")
+                    ),
                 ));
             }
         }

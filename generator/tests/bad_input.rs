@@ -479,3 +479,11 @@ fn a_point_of_the_other_body_is_named_as_such() {
     assert_mentions(&m, &["stinger.parts[1].at", "'C' is a ship point: this needs a stinger point from [stinger.points]"]);
     assert!(!m.contains("carrier"), "{m}");
 }
+
+/// A value far beyond any vessel's overflows the matrices, which then look unrestrained:
+/// the message names the value as the likelier cause instead of an unrestrained cable.
+#[test]
+fn a_value_that_overflows_the_matrices_is_named() {
+    let m = message("k2 = { value = 1.0e6", "k2 = { value = 1.0e300");
+    assert_mentions(&m, &["the stiffness matrix is singular or not positive definite: ", "; parameter k2 = 1e300 is far beyond any physical value, and likelier the cause"]);
+}
