@@ -171,15 +171,15 @@ fn point_lit(p: [f64; 2]) -> String {
     format!("[{}, {}]", float_lit(p[0]), float_lit(p[1]))
 }
 
-/// Text for inside an XML comment, which may not hold `--` (nor end in `-`): a reeving
-/// path or set name like `my--vessel` would make the whole modelDescription invalid XML.
-/// Dashes are spaced apart there; the comment only informs.
 /// `s` with every control character shown as `?`: for the reeving file's path (the one
 /// text in generated comments that validation does not see) in a comment.
 fn without_controls(s: &str) -> String {
     s.chars().map(|c| if c.is_control() { '?' } else { c }).collect()
 }
 
+/// Text for inside an XML comment, which may not hold `--` (nor end in `-`): a reeving
+/// path or set name like `my--vessel` would make the whole modelDescription invalid XML.
+/// Dashes are spaced apart there; the comment only informs.
 fn xml_comment(s: &str) -> String {
     let mut out = xml_escape(&without_controls(s));
     while out.contains("--") {

@@ -191,6 +191,11 @@ fn bad_options_and_maps_are_refused() {
         (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: -1e-6, ..Default::default() }, "--event-tolerance -1e-6: must be positive and finite"),
         (SwitchingOptions { slack: true, sheave_inertia: true, event_tolerance: f64::NAN, ..Default::default() }, "--event-tolerance NaN"),
         (SwitchingOptions { slack: true, sheave_inertia: true, peak_tolerance: 0.0, ..Default::default() }, "--peak-tolerance 0: must be a positive number of newtons"),
+        // Both bad: named in the library's (and the FMU's) order, a time tolerance out of its
+        // bounds after a bad peak tolerance, one not even positive before it.
+        (SwitchingOptions { slack: true, event_tolerance: 0.05, peak_tolerance: -5.0, ..Default::default() }, "--peak-tolerance -5: must be a positive number of newtons"),
+        (SwitchingOptions { slack: true, event_tolerance: 0.0, peak_tolerance: -5.0, ..Default::default() }, "--event-tolerance 0: must be positive and finite"),
+        (SwitchingOptions { slack: true, event_tolerance: 0.05, ..Default::default() }, "--event-tolerance 0.05: must be at most 0.01 s"),
         (SwitchingOptions { slack: false, friction: false, ..Default::default() }, "needs --slack or --friction"),
     ] {
         let e = SwitchingModel::new(&lm, map(), &o).unwrap_err().to_string();

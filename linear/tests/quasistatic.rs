@@ -256,10 +256,18 @@ fn friction_on_with_a_zero_coefficient_is_friction_off() {
 /// rope moment stays zero (T_a = T_b), through reversals and slack events alike.
 #[test]
 fn a_sheave_without_wrap_turns_freely_among_sheaves_with_friction() {
+    // Exactly straight, and straight to the rounding of the geometry's acos (a direction
+    // product a rounding below 1).
+    for wrap in [0.0, 1.5e-8] {
+        sheave_without_wrap(wrap);
+    }
+}
+
+fn sheave_without_wrap(wrap: f64) {
     let mut model = chain(1, 0.02);
     model.friction_coefficient = 0.05;
     let free = model.sheave_contacts.len() / 2;
-    model.sheave_contacts[free].wrap_angle = 0.0;
+    model.sheave_contacts[free].wrap_angle = wrap;
     let contact = model.sheave_contacts[free].clone();
     let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
     let mut p = propagator(&model, HybridOptions { slack: true, friction: true, ..Default::default() });

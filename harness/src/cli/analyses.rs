@@ -9,7 +9,7 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
+use anyhow::{anyhow, bail, Context};
 use clap::{Args, Subcommand};
 use hangoff_linear::MotionChannel;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -637,8 +637,9 @@ impl AnalysesCommand {
                     println!("\n  in the sea state ({}): share of the variance (and variance alone) per motion", v[0].2);
                     for (n, s, _) in v {
                         // Forces in kN (variances in kN^2), as question 5 above prints them.
-                        let unit = gov.iter().find(|g| g.output == *n).map_or("", |g| g.unit);
-                        let (sc, u, u2) = if unit == "N" { (1e-3, "kN", "kN^2") } else { (1.0, unit, if unit == "rad" { "rad^2" } else { "" }) };
+                        let unit = frf.outputs.iter().find(|o| o.name == *n).map(|o| o.unit).ok_or_else(|| anyhow!("frf: no unit for output '{n}'"))?;
+                        let (sc, u) = if unit == "N" { (1e-3, "kN") } else { (1.0, unit) };
+                        let u2 = format!("{u}^2");
                         println!(
                             "  {:<14} std {:>10.4e} {u}  surge {:>7.3} ({:.3e} {u2})  heave {:>7.3} ({:.3e} {u2})  pitch {:>7.3} ({:.3e} {u2})   governing: {}",
                             n,

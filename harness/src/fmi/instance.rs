@@ -7,7 +7,9 @@
 //! something the standard does not allow; what remains is the FMU's own correctness.
 //!
 //! Statuses: fmi2OK and fmi2Warning succeed (warnings reach the log); fmi2Discard, fmi2Error,
-//! fmi2Fatal and fmi2Pending become [`FmiError::Status`] with the FMU's logged messages.
+//! fmi2Fatal and fmi2Pending become [`FmiError::Status`] with the FMU's logged messages
+//! (which are then not also logged: the error is where they are said, so a caller that
+//! drops such an error without showing it drops them too).
 //! After fmi2Error only `reset`, `set_fmu_state` and dropping are allowed; after fmi2Fatal
 //! nothing is called again on any instance of the FMU, and dropping abandons the instance
 //! instead of freeing it (the standard forbids calling a fatally failed FMU).

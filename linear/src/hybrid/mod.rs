@@ -124,6 +124,12 @@ pub fn check_time_tolerance(v: f64) -> Result<(), String> {
     Ok(())
 }
 
+/// The wrap angle [rad] below which a rope runs straight past its sheave, with no radial
+/// load and so no friction moment. A straight pass comes out of the geometry as the acos of
+/// a direction product rounded just below 1, some 1e-8 rad; every real wrap is far larger
+/// (Audacia's smallest is 0.135 rad).
+pub const STRAIGHT_WRAP: f64 = 1e-6;
+
 impl HybridOptions {
     /// Check the tolerances (a time tolerance that is not even positive is named before a
     /// bad peak tolerance, one out of its bounds after).
@@ -294,10 +300,12 @@ impl HybridModel {
     /// sin(wrap_angle / 2)` (thesis eq. 7.51 and 7.53).
     pub fn from_linear(model: &LinearModel) -> Result<Self, LinearError> {
         let arm = model.friction_coefficient * model.bearing_radius();
+        // A wrap below STRAIGHT_WRAP is a rope running straight past: no radial load.
+        let wrap = |w: f64| if w.abs() < STRAIGHT_WRAP { 0.0 } else { w };
         let bearings = model
             .sheave_contacts
             .iter()
-            .map(|c| BearingFriction { dof: c.dof, segments: c.segments, moment_per_tension: arm * (0.5 * c.wrap_angle).sin() })
+            .map(|c| BearingFriction { dof: c.dof, segments: c.segments, moment_per_tension: arm * (0.5 * wrap(c.wrap_angle)).sin() })
             .collect();
         Self::new(model, model.gravity_force.clone(), &model.segment_stiffness, bearings)
     }
