@@ -264,4 +264,46 @@ mod tests {
         assert_eq!(messages[1].message, long);
         assert_eq!(messages[1].instance, "inst");
     }
+
+    /// The lines that reach the `log` crate from target `hangoff::fmu`, by this test's
+    /// instance name (tests run in parallel threads of one process, and a logger is global).
+    struct Capture(Mutex<Vec<(log::Level, String)>>);
+
+    impl log::Log for Capture {
+        fn enabled(&self, _: &log::Metadata<'_>) -> bool {
+            true
+        }
+        fn log(&self, record: &log::Record<'_>) {
+            if record.target() == "hangoff::fmu" {
+                self.0.lock().unwrap().push((record.level(), record.args().to_string()));
+            }
+        }
+        fn flush(&self) {}
+    }
+
+    static CAPTURE: Capture = Capture(Mutex::new(Vec::new()));
+
+    /// An error-status message waits for the call's outcome: not logged when recorded (a
+    /// failed call's error quotes it), logged by `log_errors` (the call did not fail); a
+    /// warning is logged at once.
+    #[test]
+    fn error_lines_wait_for_the_calls_outcome_and_warnings_do_not() {
+        let _ = log::set_logger(&CAPTURE);
+        log::set_max_level(log::LevelFilter::Trace);
+        let env = environment();
+        let env = env.get();
+        let mine = |tag: &str| CAPTURE.0.lock().unwrap().iter().filter(|(_, l)| l.contains(tag)).cloned().collect::<Vec<_>>();
+        let message = |status, text: &str| LogMessage { instance: "capture-test".into(), status, category: "logError".into(), message: text.into() };
+        env.record(message(Status::Error, "tag-e1 went wrong"));
+        env.record(message(Status::Warning, "tag-w1 take care"));
+        assert!(mine("tag-e1").is_empty(), "an error line waits");
+        assert_eq!(mine("tag-w1").len(), 1, "a warning is logged at once");
+        assert_eq!(env.messages().len(), 2, "both are kept for the call's error");
+        env.log_errors();
+        let logged = mine("tag-e1");
+        assert_eq!(logged.len(), 1, "{logged:?}");
+        assert_eq!(logged[0].0, log::Level::Error);
+        assert!(logged[0].1.contains("capture-test fmi2Error [logError] tag-e1 went wrong"), "{logged:?}");
+        assert_eq!(mine("tag-w1").len(), 1, "the warning is not logged again");
+    }
 }
