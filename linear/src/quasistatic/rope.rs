@@ -181,7 +181,7 @@ impl Rope {
     }
 
     /// Whether sheave i's bearing has a friction moment at all. One the rope runs straight
-    /// past (wrap angle 0, so kappa = 0) has no radial load: it turns freely and never
+    /// past (a wrap below [`crate::hybrid::STRAIGHT_WRAP`], so kappa = 0) has no radial load: it turns freely and never
     /// sticks, among neighbours that do (stuck at rest, its stick limit would be zero, and
     /// it slipped and stuck again at the same instant).
     pub fn has_friction(&self, i: usize) -> bool {
@@ -281,8 +281,9 @@ impl Rope {
 
     /// Whether sheave i, slipping, would turn against its slip direction with psi moving in
     /// direction `dir` (+1, -1; 0 at rest), so that it sticks. At rest every slipping sheave
-    /// with friction does (one without never sticks: [`Rope::has_friction`]). A sheave whose rate per psi is rounding (below [`Rope::s_rounding`]) does not
-    /// move either way, and slips on: deciding by the sign of its rounding stuck it, its
+    /// with friction does (one without never sticks: [`Rope::has_friction`]). A sheave whose
+    /// rate per psi is rounding (below [`Rope::s_rounding`]) does not move either way, and
+    /// slips on: deciding by the sign of its rounding stuck it, its
     /// stick limit slipped it again, and so on at the same instant (a chatter Audacia's
     /// `base` set ran into with a time tolerance of 30 ms).
     pub fn turns_against(&self, st: &RopeState, i: usize, dir: f64) -> bool {
