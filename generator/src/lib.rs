@@ -69,11 +69,11 @@ impl Reeving {
         let sets: Vec<Option<&ParameterSet>> =
             std::iter::once(None).chain(self.model.sets.iter().map(Some)).collect();
         for set in sets {
-            let lm = self.linear_model(set);
+            let values = self.model.parameter_values(set);
+            let lm = self.linear_model_with(&values, self.model.damping_for(set));
             let which = set.map_or("[parameters]".to_string(), |s| format!("sets.{}", s.name));
             // A value far beyond any vessel's (1e300 N/m) over- or underflows the matrices,
             // which then look unrestrained: such a value is named as the likelier cause.
-            let values = self.model.parameter_values(set);
             let extreme = self.model.parameters.iter().zip(&values).find(|(_, v)| **v != 0.0 && !(1e-30..=1e30).contains(&v.abs()));
             let cause = |usual: &str| match extreme {
                 Some((p, v)) => format!("{usual}; parameter {} = {v:e} is far beyond any physical value, and likelier the cause", p.name),

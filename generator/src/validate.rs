@@ -954,10 +954,14 @@ fn check_parameter_names(model: &Model) -> Result<(), Invalid> {
     let variables = crate::fmi::variables(model, &values, 0);
     let dofs = model.dof_names();
     let mut upper: BTreeMap<String, &str> = BTreeMap::new();
+    // Every FMU variable but the named parameters themselves.
+    let others: Vec<&crate::fmi::FmiVariable> = variables
+        .iter()
+        .filter(|v| !(v.causality == "parameter" && (crate::fmi::VR_PARAMETERS..crate::fmi::VR_DAMPING_MODEL).contains(&v.vr)))
+        .collect();
     for p in &model.parameters {
         let field = format!("parameters.{}", p.name);
-        let is_named_parameter = |v: &crate::fmi::FmiVariable| v.causality == "parameter" && (crate::fmi::VR_PARAMETERS..crate::fmi::VR_DAMPING_MODEL).contains(&v.vr);
-        if let Some(v) = variables.iter().find(|v| v.name == p.name && !is_named_parameter(v)) {
+        if let Some(v) = others.iter().find(|v| v.name == p.name) {
             let what = match v.causality {
                 "input" => "an input of the FMU",
                 "output" => "an output of the FMU",

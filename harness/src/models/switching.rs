@@ -37,7 +37,7 @@ use std::collections::BTreeSet;
 
 use anyhow::{anyhow, bail, Context, Result};
 use hangoff_generator::model::Cable;
-use hangoff_linear::hybrid::{check_time_tolerance, EventKind, HybridOptions};
+use hangoff_linear::hybrid::{check_tolerances, EventKind, HybridOptions, Tolerance};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::LinearError;
 use hangoff_linear::{LinearModel, OutputRow};
@@ -90,18 +90,11 @@ impl SwitchingOptions {
     /// Check the tolerances (also when both options are off: a bad value is bad input);
     /// the messages name the command-line flags.
     pub fn check(&self) -> Result<()> {
-        // The time tolerance's bounds are the library's (and the FMU's `event_tolerance`'s),
-        // in the library's order: a time tolerance that is not even positive first, then a
-        // bad peak tolerance, then a time tolerance out of its bounds.
-        let e = self.event_tolerance;
-        let event = || check_time_tolerance(e).map_err(|why| anyhow!("--event-tolerance {}: {why}", hangoff_linear::Shown(e)));
-        if !(e.is_finite() && e > 0.0) {
-            event()?;
-        }
-        if !(self.peak_tolerance.is_finite() && self.peak_tolerance > 0.0) {
-            bail!("--peak-tolerance {}: must be a positive number of newtons", self.peak_tolerance);
-        }
-        event()?;
+        // The library's bounds and order (the FMU's `event_tolerance` has the same bounds).
+        check_tolerances(self.event_tolerance, self.peak_tolerance).map_err(|(which, why)| match which {
+            Tolerance::Time => anyhow!("--event-tolerance {}: {why}", hangoff_linear::Shown(self.event_tolerance)),
+            Tolerance::Peak => anyhow!("--peak-tolerance {}: must be a positive number of newtons", self.peak_tolerance),
+        })?;
         if self.max_events_per_step == 0 {
             bail!("the largest number of switches in one step must be at least 1");
         }

@@ -130,21 +130,39 @@ pub fn check_time_tolerance(v: f64) -> Result<(), String> {
 /// (Audacia's smallest is 0.135 rad).
 pub const STRAIGHT_WRAP: f64 = 1e-6;
 
+/// Which of the two tolerances [`check_tolerances`] refuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tolerance {
+    Time,
+    Peak,
+}
+
+/// Check a time tolerance [s] and a peak tolerance [N] together, in one order wherever they
+/// are named (the library's fields, the command line's flags): a time tolerance that is not
+/// even positive first, then a peak tolerance that is not positive and finite, then a time
+/// tolerance out of its bounds ([`check_time_tolerance`]). The error says which, and why.
+pub fn check_tolerances(time: f64, peak: f64) -> Result<(), (Tolerance, String)> {
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    let bounds = || check_time_tolerance(time).map_err(|why| (Tolerance::Time, why));
+    if !positive(time) {
+        bounds()?;
+    }
+    if !positive(peak) {
+        return Err((Tolerance::Peak, "must be positive and finite".into()));
+    }
+    bounds()
+}
+
 impl HybridOptions {
-    /// Check the tolerances (a time tolerance that is not even positive is named before a
-    /// bad peak tolerance, one out of its bounds after).
+    /// Check the tolerances ([`check_tolerances`]'s order).
     pub fn check(&self) -> Result<(), LinearError> {
-        let (t, p) = (self.time_tolerance, self.peak_tolerance);
-        let invalid = |name: &str, value: f64, reason: String| LinearError::InvalidValue { name: name.into(), value, reason };
-        let positive = |v: f64| v > 0.0 && v.is_finite();
-        let time = check_time_tolerance(t);
-        if !positive(t) {
-            return time.map_err(|why| invalid("time_tolerance", t, why));
-        }
-        if !positive(p) {
-            return Err(invalid("peak_tolerance", p, "must be positive and finite".into()));
-        }
-        time.map_err(|why| invalid("time_tolerance", t, why))
+        check_tolerances(self.time_tolerance, self.peak_tolerance).map_err(|(which, reason)| {
+            let (name, value) = match which {
+                Tolerance::Time => ("time_tolerance", self.time_tolerance),
+                Tolerance::Peak => ("peak_tolerance", self.peak_tolerance),
+            };
+            LinearError::InvalidValue { name: name.into(), value, reason }
+        })
     }
 }
 
