@@ -49,7 +49,7 @@
 use std::marker::PhantomData;
 use std::ops::Range;
 
-use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern};
+use hangoff_linear::hybrid::{Bearing, HybridOptions, Pattern, Tolerance};
 use hangoff_linear::quasistatic::QuasiStaticState;
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::propagate::{Integrator, Propagator};
@@ -158,19 +158,15 @@ impl Switching {
         }
     }
 
-    /// The same checks as at fmi2SetReal (for a restored state).
+    /// The same checks as at fmi2SetReal (for a restored state), with the two tolerances
+    /// named in the order the library and the command line name them
+    /// ([`hangoff_linear::hybrid::check_tolerances`]).
     fn check(&self) -> Result<(), String> {
         let (e, p) = (self.event_tolerance, self.peak_tolerance);
-        hangoff_linear::hybrid::check_time_tolerance(e).map_err(|why| format!("event_tolerance = {}: {why}", hangoff_linear::Shown(e)))?;
-        check_tolerance(p).map_err(|why| format!("peak_tolerance = {p}: {why}"))
-    }
-}
-
-fn check_tolerance(v: f64) -> Result<(), String> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err("must be positive and finite".into())
+        hangoff_linear::hybrid::check_tolerances(e, p).map_err(|(which, why)| match which {
+            Tolerance::Time => format!("event_tolerance = {}: {why}", hangoff_linear::Shown(e)),
+            Tolerance::Peak => format!("peak_tolerance = {p}: {why}"),
+        })
     }
 }
 
@@ -1081,7 +1077,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     fn check_real(&self, var: usize, value: f64) -> Result<(), String> {
         match self.roles.get(var) {
             Some(Role::EventTolerance) => hangoff_linear::hybrid::check_time_tolerance(value),
-            Some(Role::PeakTolerance) => check_tolerance(value),
+            Some(Role::PeakTolerance) => hangoff_linear::hybrid::check_peak_tolerance(value),
             _ if value.is_finite() => Ok(()),
             _ => Err("must be finite".into()),
         }
@@ -1732,6 +1728,35 @@ mod tests {
         padded.push(7);
         let e = Fmu::check_snapshot(&padded).unwrap_err();
         assert!(e.contains(&format!("1 unexpected byte at the end of the model state (it ends at byte {})", snap.len())), "{e}");
+    }
+
+    /// A saved state's tolerances are checked as fmi2SetReal checks them, and when both are
+    /// bad they are named in the library's and the command line's order
+    /// (`hybrid::check_tolerances`): a time tolerance that is not positive before a bad peak
+    /// tolerance, one merely out of bounds after it.
+    #[test]
+    fn a_saved_states_bad_tolerances_are_named_in_the_librarys_order() {
+        let snap = started(&[("slack", true)], &[]).snapshot();
+        // version, phase, parameters, damping_model, integrator, three switches, the
+        // tolerances' count, then event_tolerance and peak_tolerance.
+        let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4 + 12 + 4;
+        assert_eq!(&snap[at - 4..at], &2u32.to_le_bytes(), "two tolerances");
+        let with = |event: f64, peak: f64| {
+            let mut s = snap.clone();
+            s[at..at + 8].copy_from_slice(&event.to_le_bytes());
+            s[at + 8..at + 16].copy_from_slice(&peak.to_le_bytes());
+            Fmu::new().restore(&s).unwrap_err()
+        };
+        let cases = [
+            (1.0, -1.0, "peak_tolerance = -1: must be positive and finite"),
+            (-1.0, -1.0, "event_tolerance = -1: must be positive and finite"),
+            (1.0, 100.0, "event_tolerance = 1: must be at most 0.01 s"),
+            (1e-6, f64::NAN, "peak_tolerance = NaN: must be positive and finite"),
+        ];
+        for (event, peak, said) in cases {
+            let e = with(event, peak);
+            assert!(e.contains(said), "event {event}, peak {peak}: {e}");
+        }
     }
 
     /// A restored snapshot gives the same outputs, whichever were read before it was taken.

@@ -138,19 +138,27 @@ pub enum Tolerance {
 }
 
 /// Check a time tolerance [s] and a peak tolerance [N] together, in one order wherever they
-/// are named (the library's fields, the command line's flags): a time tolerance that is not
-/// even positive first, then a peak tolerance that is not positive and finite, then a time
-/// tolerance out of its bounds ([`check_time_tolerance`]). The error says which, and why.
+/// are named (the library's fields, the command line's flags, the FMU's restored states): a
+/// time tolerance that is not even positive first, then a peak tolerance that is not
+/// positive and finite, then a time tolerance out of its bounds ([`check_time_tolerance`]).
+/// The error says which, and why.
 pub fn check_tolerances(time: f64, peak: f64) -> Result<(), (Tolerance, String)> {
     let positive = |v: f64| v > 0.0 && v.is_finite();
     let bounds = || check_time_tolerance(time).map_err(|why| (Tolerance::Time, why));
     if !positive(time) {
         bounds()?;
     }
-    if !positive(peak) {
-        return Err((Tolerance::Peak, "must be positive and finite".into()));
-    }
+    check_peak_tolerance(peak).map_err(|why| (Tolerance::Peak, why))?;
     bounds()
+}
+
+/// Why `v` [N] is no peak tolerance (not positive and finite).
+pub fn check_peak_tolerance(v: f64) -> Result<(), String> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err("must be positive and finite".into())
+    }
 }
 
 impl HybridOptions {
