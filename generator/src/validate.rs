@@ -787,7 +787,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
         if let Some(r) = &d.rope {
             damping.rope = Some(b.value(&r.beta, "damping.rope.beta", ParameterKind::NonNegative, si::SECOND)?);
         }
-        default_damping = damping_kind(&d.model, &damping, "damping.model")?;
+        default_damping = damping_kind(&d.model, &damping, true, "damping.model")?;
     }
 
     // Friction and buoyancy constants: always parameters (reserved names), from their
@@ -884,7 +884,7 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
             values.push((i, *v));
         }
         let damping_choice = match &s.damping {
-            Some(d) => Some(damping_kind(d, &damping, &format!("{field}.damping"))?),
+            Some(d) => Some(damping_kind(d, &damping, file.damping.is_some(), &format!("{field}.damping"))?),
             None => None,
         };
         sets.push(ParameterSet { name: name.clone(), description: s.description.clone(), damping: damping_choice, values });
@@ -989,12 +989,24 @@ fn check_parameter_names(model: &Model) -> Result<(), Invalid> {
     Ok(())
 }
 
-fn damping_kind(name: &str, damping: &Damping, field: &str) -> Result<DampingKind, Invalid> {
+/// The damping model `name` (at `field`), which the file must define; `section`: whether
+/// the file has a [damping] section at all.
+fn damping_kind(name: &str, damping: &Damping, section: bool, field: &str) -> Result<DampingKind, Invalid> {
     let kind = DampingKind::from_name(name).ok_or_else(|| {
         Invalid::new(field, format!("unknown damping model '{name}' (none, viscous, modal, rayleigh, rope)"))
     })?;
-    if !damping.available().contains(&kind) {
-        return Err(Invalid::new(field, format!("damping model '{name}' is not defined in [damping]")));
+    let available = damping.available();
+    if !available.contains(&kind) {
+        // Name what is missing first: a set asking for a model of a file without any
+        // [damping] section is told so, not sent looking for an entry in a section it
+        // does not have.
+        let why = if !section {
+            format!("damping model '{name}' is not defined: the file has no [damping] section, so only 'none' is available (add [damping] with a `{name}` entry)")
+        } else {
+            let defined: Vec<&str> = available.iter().map(|k| k.name()).collect();
+            format!("damping model '{name}' is not defined in [damping] (it defines {}; add a `{name}` entry)", defined.join(", "))
+        };
+        return Err(Invalid::new(field, why));
     }
     Ok(kind)
 }

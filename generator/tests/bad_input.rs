@@ -285,6 +285,21 @@ fn modal_damping_covers_every_mode_once() {
     assert_mentions(&m, &["damping.modal[1].modes", "the model has only 4 modes"]);
 }
 
+/// A set asking for a damping model the file does not define says what is missing: the
+/// whole [damping] section when there is none, else the entry, with the models it has.
+#[test]
+fn a_sets_undefined_damping_model_names_what_is_missing() {
+    let load = |text: String| Reeving::from_str(&text, Path::new("bad.toml"), text.as_bytes());
+    let set = "\n[sets.soft]\ndamping = \"viscous\"\n";
+    let m = load(SMALL.to_string() + set).unwrap_err().to_string();
+    assert_mentions(&m, &["sets.soft.damping", "damping model 'viscous' is not defined: the file has no [damping] section, so only 'none' is available"]);
+    let rayleigh = "\n[damping]\nmodel = \"rayleigh\"\nrayleigh = { a = 0.1, b = 0.001 }\n";
+    let m = load(SMALL.to_string() + rayleigh + set).unwrap_err().to_string();
+    assert_mentions(&m, &["sets.soft.damping", "damping model 'viscous' is not defined in [damping] (it defines none, rayleigh; add a `viscous` entry)"]);
+    let m = load(SMALL.to_string() + "\n[damping]\nmodel = \"modal\"\n").unwrap_err().to_string();
+    assert_mentions(&m, &["damping.model", "damping model 'modal' is not defined in [damping] (it defines none;"]);
+}
+
 #[test]
 fn unused_parameter_is_reported() {
     let m = message("g = 9.81", "g = 9.81\nk4 = 1.0");
