@@ -139,14 +139,21 @@ fn sheave(j: f64, r: f64, k: f64) -> (LinearModel, Vec<f64>) {
 /// Run a sheave held still by the ropes' pretension; returns alpha after every step and
 /// the events with absolute times.
 fn sheave_run(moment_over_limit: f64, t_end: f64, h: f64) -> (Vec<f64>, Vec<Event>, f64, f64) {
+    sheave_run_with(0.01, moment_over_limit * 0.01 * 2000.0, t_end, h)
+}
+
+/// [`sheave_run`] with friction moment per tension `kappa` [m] and rope moment `moment`
+/// [N m] on the sheave at rest; the angle it returns is [`sheave_run`]'s, the limit of
+/// kappa = 0.01 over the rope stiffness (20 N m / K_r), whatever `kappa` is.
+fn sheave_run_with(kappa: f64, moment: f64, t_end: f64, h: f64) -> (Vec<f64>, Vec<Event>, f64, f64) {
     let (j, r, k) = (5.0, 0.5, 1.0e5);
     let (model, ks) = sheave(j, r, k);
-    let kappa = 0.01;
-    // Pretension 1 kN per rope (s_a + s_b = 0.02 m): limit kappa N = 0.2 N m.
+    // Pretension 1 kN per rope (s_a + s_b = 0.02 m): limit kappa N = 20 N m for
+    // kappa = 0.01.
     let n_load = 2000.0;
-    let limit = kappa * n_load;
-    // Rope moment R k (s_b - s_a) = moment_over_limit * limit.
-    let diff = moment_over_limit * limit / (r * k);
+    let limit = 0.01 * n_load;
+    // Rope moment R k (s_b - s_a).
+    let diff = moment / (r * k);
     let (sa, sb) = (0.5 * (n_load / k - diff), 0.5 * (n_load / k + diff));
     let options = HybridOptions { slack: false, friction: true, time_tolerance: 1e-9, ..Default::default() };
     let bearing = BearingFriction { dof: 0, segments: [0, 1], moment_per_tension: kappa };
@@ -172,6 +179,26 @@ fn a_sheave_below_the_friction_limit_does_not_move() {
     let (alpha, events, _, _) = sheave_run(0.9, 5.0, 0.1);
     assert!(events.is_empty(), "{events:?}");
     assert!(alpha.iter().all(|&a| a == 0.0), "{alpha:?}");
+}
+
+/// A bearing without a friction moment (a rope running straight past, or a coefficient of
+/// zero) turns freely with friction on: from rest under a rope moment M it swings about
+/// M / K_r as the frictionless sheave does, alpha = M / K_r (1 - cos w t), through every
+/// zero of its speed without a switch (it stopped at each to find a zero stick limit and
+/// "slip" the other way).
+#[test]
+fn a_sheave_without_a_friction_moment_turns_freely() {
+    let moment = 80.0;
+    let (alpha, events, unit, omega) = sheave_run_with(0.0, moment, 2.0, 0.01);
+    assert!(events.is_empty(), "{events:?}");
+    // unit = 20 N m / K_r, so M / K_r = 4 unit.
+    let amplitude = moment / 20.0 * unit;
+    assert!(2.0 > 2.0 * PI / omega, "the run spans more than one period: its speed turns");
+    for (i, a) in alpha.iter().enumerate() {
+        let t = (i + 1) as f64 * 0.01;
+        let expected = amplitude * (1.0 - (omega * t).cos());
+        assert!((a - expected).abs() < 1e-9 * amplitude, "t = {t}: {a} vs {expected}");
+    }
 }
 
 #[test]

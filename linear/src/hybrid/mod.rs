@@ -65,6 +65,24 @@ pub struct BearingFriction {
     pub moment_per_tension: f64,
 }
 
+impl BearingFriction {
+    /// Whether it has a friction moment at all: one the rope runs straight past (a wrap
+    /// below [`STRAIGHT_WRAP`]) or a coefficient or bore of zero has none, and turns freely.
+    pub fn has_friction(&self) -> bool {
+        self.moment_per_tension > 0.0
+    }
+
+    /// Its state at rest with friction on: stuck, unless it has no friction moment
+    /// ([`Self::has_friction`]); then slipping, its direction immaterial.
+    pub fn at_rest(&self) -> Bearing {
+        if self.has_friction() {
+            Bearing::Stuck
+        } else {
+            Bearing::Slipping(1)
+        }
+    }
+}
+
 /// What is switched on and how precisely switches are located.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HybridOptions {

@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use super::modal::ModalBasis;
-use super::{HybridModel, HybridOptions, N_U};
+use super::{BearingFriction, HybridModel, HybridOptions, N_U};
 use crate::LinearError;
 
 /// State of one bearing.
@@ -37,11 +37,12 @@ pub struct Pattern {
 }
 
 impl Pattern {
-    /// Every segment taut, every bearing stuck (the state at static equilibrium).
+    /// Every segment taut, every bearing with a friction moment stuck (the state at static
+    /// equilibrium; [`BearingFriction::at_rest`]).
     pub fn at_rest(model: &HybridModel, options: &HybridOptions) -> Self {
         Pattern {
             slack: vec![false; model.segments.len()],
-            bearings: if options.friction { vec![Bearing::Stuck; model.bearings.len()] } else { Vec::new() },
+            bearings: if options.friction { model.bearings.iter().map(BearingFriction::at_rest).collect() } else { Vec::new() },
         }
     }
 
@@ -225,6 +226,10 @@ impl PatternSystem {
         for (i, state) in pattern.bearings.iter().enumerate() {
             let br = &model.bearings[i];
             match *state {
+                // A bearing without a friction moment turns freely: coming to rest it
+                // turns on, so its speed is no guard (it would stop at every zero of it to
+                // find a zero stick limit and "slip" the other way).
+                Bearing::Slipping(_) if !br.has_friction() => {}
                 Bearing::Slipping(sigma) => {
                     let mut r = FullRow::zero(n);
                     r.qd[br.dof] = sigma as f64;

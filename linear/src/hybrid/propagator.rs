@@ -33,7 +33,8 @@ pub struct HybridPropagator {
 }
 
 impl HybridPropagator {
-    /// A propagator at q = qd = 0 with every segment taut and every bearing stuck.
+    /// A propagator at q = qd = 0 with every segment taut and every bearing stuck (but those
+    /// without a friction moment, which turn freely).
     pub fn new(model: Arc<HybridModel>, options: HybridOptions) -> Result<Self, LinearError> {
         options.check()?;
         let n = model.n;
@@ -53,8 +54,8 @@ impl HybridPropagator {
     }
 
     /// Set the state; the switch states are re-derived from it for input `u` (a segment
-    /// with negative elastic elongation is slack, a sheave at rest is stuck, a moving one
-    /// slips in its direction of motion).
+    /// with negative elastic elongation is slack, a sheave at rest is stuck unless it has no
+    /// friction moment, a moving one slips in its direction of motion).
     pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>, u: &[f64; N_U]) -> Result<(), LinearError> {
         let n = self.model.n;
         if q.len() != n || qd.len() != n {
@@ -72,7 +73,7 @@ impl HybridPropagator {
         if self.options.friction {
             for (i, b) in self.model.bearings.iter().enumerate() {
                 let v = qd[b.dof];
-                self.pattern.bearings[i] = if v == 0.0 { Bearing::Stuck } else { Bearing::Slipping(if v > 0.0 { 1 } else { -1 }) };
+                self.pattern.bearings[i] = if v == 0.0 { b.at_rest() } else { Bearing::Slipping(if v > 0.0 { 1 } else { -1 }) };
             }
         }
         (self.peak, self.peak_time) = (self.max_tension(u), 0.0);
