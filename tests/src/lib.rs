@@ -62,21 +62,29 @@ pub fn python() -> PathBuf {
 }
 
 /// The FMU of `reeving` (its own parameter values), packaged with `hangoff build-fmu`'s
-/// library function once per test process into a directory that lives as long as the
-/// process; the path of the .fmu. Panics with the reason when packaging fails, so the
-/// calling test fails.
+/// library function once per test process; the path of the .fmu. Panics with the reason
+/// when packaging fails, so the calling test fails.
+///
+/// The FMUs go into `test-fmus/` beside the test executables' `deps/` (in the target
+/// directory, wherever that is), each under a name that says which reeving file it is, so
+/// that the next run replaces them (the archive is written to a temporary file and renamed
+/// into place, so a concurrent test process reads one whole FMU or the other). A temporary
+/// directory held in a static is never dropped: each run left its FMUs behind in the
+/// system's temporary directory.
 pub fn packaged_fmu(reeving: &Path) -> PathBuf {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     static BUILT: Mutex<Option<HashMap<PathBuf, PathBuf>>> = Mutex::new(None);
-    let dir = DIR.get_or_init(|| tempfile::tempdir().expect("a temporary directory for the FMUs"));
     let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
     let built = built.get_or_insert_with(HashMap::new);
     if let Some(p) = built.get(reeving) {
         return p.clone();
     }
-    let name = reeving.file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
-    let output = dir.path().join(format!("{}-{name}.fmu", built.len()));
-    let options = hangoff::package::PackageOptions { reeving: reeving.to_path_buf(), set: None, output: output.clone(), workspace: Some(workspace_root()), verbose: false };
+    let exe = std::env::current_exe().expect("the test executable's path");
+    let dir = exe.parent().and_then(Path::parent).expect("test executables sit in <target>/<profile>/deps").join("test-fmus");
+    let root = workspace_root();
+    let relative = reeving.strip_prefix(&root).unwrap_or(reeving).with_extension("");
+    let name: String = relative.to_string_lossy().chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let output = dir.join(format!("{name}.fmu"));
+    let options = hangoff::package::PackageOptions { reeving: reeving.to_path_buf(), set: None, output: output.clone(), workspace: Some(root), verbose: false };
     hangoff::package::build_fmu(&options).unwrap_or_else(|e| panic!("packaging the FMU of {}: {e:#}", reeving.display()));
     built.insert(reeving.to_path_buf(), output.clone());
     output

@@ -19,6 +19,7 @@
 //!   outputs for either sheave model; fmpy validates the FMU, and its own simulation with
 //!   `slack` = True reads `any_slack` as a bool that goes true and false again.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
@@ -36,9 +37,11 @@ fn reeving_path() -> PathBuf {
     workspace_root().join("generator").join("tests").join("data").join("paper_slack.toml")
 }
 
-fn fmu() -> &'static Fmu {
-    static FMU: OnceLock<Fmu> = OnceLock::new();
-    FMU.get_or_init(|| Fmu::open(&packaged_fmu(&reeving_path())).unwrap())
+/// The packaged FMU, unpacked afresh for each use and removed when dropped: one held in a
+/// static was never dropped, and every test run left its unpacked folder behind in the
+/// system's temporary directory.
+fn fmu() -> Fmu {
+    Fmu::open(&packaged_fmu(&reeving_path())).unwrap()
 }
 
 /// Heave amplitude [m] and frequency [rad/s]: peak acceleration 12.5 m/s2 > g.
@@ -76,7 +79,9 @@ struct Point {
 }
 
 fn vr(name: &str) -> u32 {
-    fmu().model_description().variable(name).unwrap_or_else(|| panic!("no variable {name}")).value_reference
+    static REFS: OnceLock<HashMap<String, u32>> = OnceLock::new();
+    let refs = REFS.get_or_init(|| fmu().model_description().model_variables.iter().map(|v| (v.name.clone(), v.value_reference)).collect());
+    *refs.get(name).unwrap_or_else(|| panic!("no variable {name}"))
 }
 
 fn read(inst: &mut Instance<'_>, t: f64) -> Point {
@@ -91,8 +96,8 @@ fn read(inst: &mut Instance<'_>, t: f64) -> Point {
 }
 
 /// An instance at the start with the given parameters (by name, of their own type) set.
-fn started<'a>(name: &str, params: &[(&str, Value)]) -> Instance<'a> {
-    let mut inst = fmu().instantiate(name, false, true).unwrap();
+fn started<'a>(fmu: &'a Fmu, name: &str, params: &[(&str, Value)]) -> Instance<'a> {
+    let mut inst = fmu.instantiate(name, false, true).unwrap();
     inst.setup_experiment(None, 0.0, None).unwrap();
     inst.enter_initialization_mode().unwrap();
     for (n, v) in params {
@@ -118,7 +123,8 @@ fn step(inst: &mut Instance<'_>, t: f64, h: f64) -> Result<(), hangoff::fmi::Fmi
 /// The points of a run with slack on at communication step 1/n s for `seconds`, with the
 /// full model when `inertia` (parameter `sheave_inertia`).
 fn run_with(n: usize, seconds: usize, inertia: bool) -> Vec<Point> {
-    let mut inst = started("slack", &[("slack", true.into()), ("sheave_inertia", inertia.into())]);
+    let fmu = fmu();
+    let mut inst = started(&fmu, "slack", &[("slack", true.into()), ("sheave_inertia", inertia.into())]);
     let h = 1.0 / n as f64;
     let mut points = vec![read(&mut inst, 0.0)];
     for i in 0..n * seconds {
@@ -249,7 +255,8 @@ fn one_and_a_tenth_second_steps_give_the_same_state() {
 
 #[test]
 fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
-    let mut a = started("a", &slack_on());
+    let fmu = fmu();
+    let mut a = started(&fmu, "a", &slack_on());
     let h = 0.1;
     let mut i = 0;
     // Run until some segment is slack.
@@ -263,7 +270,7 @@ fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
     }
     let state = a.get_fmu_state().unwrap();
     let bytes = a.serialize_fmu_state(&state).unwrap();
-    let mut b = started("b", &slack_on());
+    let mut b = started(&fmu, "b", &slack_on());
     let restored = b.deserialize_fmu_state(&bytes).unwrap();
     b.set_fmu_state(&restored).unwrap();
     let mut slack_seen = 0;
@@ -282,7 +289,7 @@ fn saved_states_with_slack_continue_bit_for_bit_in_another_instance() {
     assert!(slack_seen > 0);
     // Restoring into the same instance after it went on: the same continuation again.
     a.set_fmu_state(&state).unwrap();
-    let mut c = started("c", &[]);
+    let mut c = started(&fmu, "c", &[]);
     let restored_c = c.deserialize_fmu_state(&bytes).unwrap();
     c.set_fmu_state(&restored_c).unwrap();
     for j in i..i + 30 {
@@ -311,7 +318,8 @@ fn options_off_report_no_slack_and_the_linear_peak() {
     let q0 = static_equilibrium(&m, &DVector::zeros(9)).unwrap();
     lin.set_physical_state(&q0, &DVector::zeros(q0.len())).unwrap();
     let (load_cell, total) = (m.outputs.iter().position(|o| o.name == "load_cell_main").unwrap(), m.outputs.iter().position(|o| o.name == "total_force").unwrap());
-    let mut inst = started("off", &[("slack", false.into()), ("friction", false.into()), ("integrator", 1.into())]);
+    let fmu = fmu();
+    let mut inst = started(&fmu, "off", &[("slack", false.into()), ("friction", false.into()), ("integrator", 1.into())]);
     let (mut y, mut most_negative) = (vec![0.0; n_out + 1 + n_seg], 0.0f64);
     let scale = m.outputs[total].eval(&q0, &DVector::zeros(q0.len()), &DVector::zeros(9)).abs();
     for i in 0..100 {
@@ -342,8 +350,9 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() 
     // sheaves (the default) and with the full model (`sheave_inertia`), the bearings
     // sticking and slipping in both.
     let friction = [("friction", Value::from(true)), ("friction_coefficient", 0.01.into())];
-    let p0 = read(&mut started("friction", &friction), 0.0);
-    let mut rest = started("rest", &friction);
+    let fmu = fmu();
+    let p0 = read(&mut started(&fmu, "friction", &friction), 0.0);
+    let mut rest = started(&fmu, "rest", &friction);
     for i in 0..20 {
         rest.do_step(i as f64, 1.0, true).unwrap();
     }
@@ -367,15 +376,15 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() 
     for (sheaves, inertia) in [(SheaveModel::QuasiStatic, false), (SheaveModel::Full, true)] {
         let mut lib = SwitchingPropagator::new(&m, options.clone(), sheaves).unwrap();
         lib.set_state(&q, &DVector::zeros(q.len()), &[0.0; 9]).unwrap();
-        let mut fmu = started("friction", &[friction[0].clone(), friction[1].clone(), ("sheave_inertia", inertia.into())]);
+        let mut inst = started(&fmu, "friction", &[friction[0].clone(), friction[1].clone(), ("sheave_inertia", inertia.into())]);
         let mut switches = 0;
         for i in 0..50 {
             let t = i as f64 * 0.1;
-            fmu.set_reals(&INPUT_VRS, &mild(t)).unwrap();
-            fmu.do_step(t, 0.1, true).unwrap_or_else(|e| panic!("sheave_inertia {inertia}, t = {t}: {e}"));
+            inst.set_reals(&INPUT_VRS, &mild(t)).unwrap();
+            inst.do_step(t, 0.1, true).unwrap_or_else(|e| panic!("sheave_inertia {inertia}, t = {t}: {e}"));
             lib.step(&mild(t), &[0.0; 9], 0.1).unwrap();
             switches += lib.last_events().len();
-            let pt = read(&mut fmu, t);
+            let pt = read(&mut inst, t);
             let tensions = lib.tensions(&mild(t));
             let expected = tensions[tensions.len() - 1];
             assert!((pt.load_cell - expected).abs() <= 1e-6 * expected.abs(), "sheave_inertia {inertia}, t = {t}: {} vs {expected}", pt.load_cell);
@@ -391,8 +400,9 @@ fn friction_sticks_at_rest_and_runs_on_a_moving_ship_with_either_sheave_model() 
 #[test]
 fn friction_with_a_zero_coefficient_or_bore_runs_as_without_friction() {
     let mild = |t: f64| [0.0, 0.1 * (W * t).sin(), 0.0, 0.0, 0.1 * W * (W * t).cos(), 0.0, 0.0, -0.1 * W * W * (W * t).sin(), 0.0];
+    let fmu = fmu();
     let run = |params: &[(&str, Value)]| {
-        let mut inst = started("zero friction", params);
+        let mut inst = started(&fmu, "zero friction", params);
         (0..30)
             .map(|i| {
                 let t = i as f64 * 0.1;
@@ -414,7 +424,8 @@ fn friction_with_a_zero_coefficient_or_bore_runs_as_without_friction() {
 /// discrete output is calculated and has none).
 #[test]
 fn the_options_are_boolean_parameters_and_any_slack_a_boolean_output() {
-    let md = fmu().model_description();
+    let fmu = fmu();
+    let md = fmu.model_description();
     for name in ["slack", "friction", "sheave_inertia"] {
         let v = md.variable(name).unwrap();
         assert_eq!((v.causality, v.variability, v.initial), (Causality::Parameter, Variability::Fixed, Some(Initial::Exact)), "{name}");
@@ -437,8 +448,9 @@ fn bad_option_values_are_refused_naming_the_variable() {
     // An fmi2Error puts the harness's instance into its error state: one instance a case.
     // (Boolean values other than fmi2True/fmi2False cannot be sent through the harness;
     // fmu/tests/fmu_bad_inputs.rs sends them through the C functions.)
+    let fmu = fmu();
     let fresh = || {
-        let mut inst = fmu().instantiate("bad", false, true).unwrap();
+        let mut inst = fmu.instantiate("bad", false, true).unwrap();
         inst.setup_experiment(None, 0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst
@@ -474,7 +486,8 @@ fn bad_option_values_are_refused_naming_the_variable() {
 
 #[test]
 fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
-    let md = fmu().model_description();
+    let fmu = fmu();
+    let md = fmu.model_description();
     let d = md.variable("damping_model").unwrap().description.clone().unwrap();
     let none: i32 = d
         .trim_start_matches("damping model: ")
@@ -482,13 +495,13 @@ fn without_damping_the_defective_state_matrix_is_an_fmi2_error() {
         .find_map(|s| s.split_once(" = ").filter(|x| x.1 == "none").map(|x| x.0.parse().unwrap()))
         .unwrap_or_else(|| panic!("no damping model none in {d}"));
     // The quasi-static model has one DOF and no such trouble: it runs undamped.
-    let mut qs = started("undamped", &[("slack", true.into()), ("damping_model", none.into())]);
+    let mut qs = started(&fmu, "undamped", &[("slack", true.into()), ("damping_model", none.into())]);
     for i in 0..100 {
         step(&mut qs, i as f64 * 0.1, 0.1).unwrap();
         let p = read(&mut qs, 0.0);
         assert!(p.load_cell.is_finite() && p.phi.is_finite(), "{p:?}");
     }
-    let mut inst = started("undamped", &[("slack", true.into()), ("damping_model", none.into()), ("sheave_inertia", true.into())]);
+    let mut inst = started(&fmu, "undamped", &[("slack", true.into()), ("damping_model", none.into()), ("sheave_inertia", true.into())]);
     let h = 0.1;
     let mut failed = None;
     for i in 0..300 {
