@@ -4,6 +4,7 @@
 
 pub mod cli;
 pub mod fmi;
+pub mod interrupt;
 pub mod master;
 pub mod output;
 pub mod package;

@@ -65,6 +65,11 @@ fn main() -> std::process::ExitCode {
             writeln!(buf, "{level}: {}", record.args())
         })
         .init();
+    // An interrupted run removes its temporary files and folders (an unpacked FMU, staged
+    // results) instead of leaving them behind.
+    if let Err(e) = hangoff::interrupt::install() {
+        log::warn!("no clean-up on Ctrl-C: {e}");
+    }
     let cli = Cli::try_parse().unwrap_or_else(|e| exit_with(e));
     let result: anyhow::Result<()> = match cli.command {
         Command::Model(c) => c.run(),

@@ -18,7 +18,9 @@ use tempfile::TempPath;
 /// dropped uncommitted, the temporary files are removed.
 #[derive(Default)]
 pub struct Staged {
-    files: Vec<(TempPath, PathBuf)>,
+    /// Each temporary file, its target, and its registration for removal should the program
+    /// be interrupted ([`crate::interrupt`]).
+    files: Vec<(TempPath, PathBuf, crate::interrupt::Registered)>,
 }
 
 impl Staged {
@@ -43,7 +45,8 @@ impl Staged {
             .map_err(|e| anyhow!("{}: cannot be written: {}", target.display(), why_not_writable(dir, &e)))?;
         let path = file.into_temp_path();
         let staged = path.to_path_buf();
-        self.files.push((path, target.to_path_buf()));
+        let registered = crate::interrupt::register(&staged);
+        self.files.push((path, target.to_path_buf(), registered));
         Ok(staged)
     }
 
@@ -56,10 +59,10 @@ impl Staged {
     /// Move every staged file into place, in the order staged. Each is flushed to disk
     /// first, so that after a crash a file that has its final name also has its content.
     pub fn commit(self) -> Result<()> {
-        for (path, _) in &self.files {
+        for (path, ..) in &self.files {
             std::fs::File::open(path).and_then(|f| f.sync_all()).with_context(|| format!("{}: flushing to disk", path.display()))?;
         }
-        for (path, target) in self.files {
+        for (path, target, _registered) in self.files {
             #[cfg(unix)]
             {
                 use std::os::unix::fs::PermissionsExt;

@@ -132,7 +132,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     crate::analyses::ModelSetup::load(&opts.reeving, opts.set.as_deref())?;
 
     // 1. What the build will compile in.
-    let staging = tempfile::tempdir().context("creating a staging directory")?;
+    let staging = crate::interrupt::TempDir::new().context("creating a staging directory")?;
     let sources =
         hangoff_generator::generate_fmu_sources(&reeving, opts.set.as_deref(), staging.path())
             .with_context(|| format!("generating the model of {}", reeving.display()))?;
@@ -210,6 +210,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     let cannot = |e: std::io::Error| anyhow::anyhow!("{}: cannot be written: {}", opts.output.display(), crate::output::why_not_writable(&out_dir, &e));
     std::fs::create_dir_all(&out_dir).map_err(cannot)?;
     let tmp = tempfile::Builder::new().prefix(".hangoff-fmu-").suffix(".tmp").tempfile_in(&out_dir).map_err(cannot)?;
+    let _registered = crate::interrupt::register(tmp.path());
     {
         let mut zip = zip::ZipWriter::new(tmp.as_file());
         let deflated = zip::write::SimpleFileOptions::default()

@@ -357,3 +357,48 @@ fn impossible_timing_fails_clearly() {
     let stderr = s.simulate_fails(&s.hold_fmu, &["-i", input, "--step", "0.7"]);
     assert!(stderr.contains("cannot handle a variable communication step size"), "{stderr}");
 }
+
+/// Interrupted (Ctrl-C, or `kill`) while it runs, `simulate` ends with status 130 and
+/// "interrupted", removes the FMU it unpacked into TMPDIR (a signal skips the destructors
+/// that otherwise remove it: every interrupted run left one behind) and writes no result.
+#[test]
+fn an_interrupted_run_leaves_nothing_behind() {
+    let s = setup();
+    for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
+        let output = s.path("long.csv");
+        // 1e5 steps of 1e4 s, each 1e7 of the model's internal RK4 steps: it runs until it is
+        // stopped.
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"))
+            .args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")])
+            .env("TMPDIR", &s.tmp)
+            .env_remove("RUST_LOG")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Running: the FMU is unpacked (and a little later, stepping).
+        let started = std::time::Instant::now();
+        let still_running = |child: &mut std::process::Child| {
+            if child.try_wait().unwrap().is_some() {
+                let mut why = String::new();
+                std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut why).unwrap();
+                panic!("{name}: the run ended by itself: {why}");
+            }
+        };
+        while std::fs::read_dir(&s.tmp).unwrap().next().is_none() {
+            assert!(started.elapsed().as_secs() < 60, "{name}: the run never unpacked its FMU");
+            still_running(&mut child);
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        still_running(&mut child);
+        // SAFETY: kill(2) on our own child's pid; no memory is involved.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{name}: {stderr}");
+        assert!(stderr.contains("error: interrupted"), "{name}: {stderr}");
+        let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(left.is_empty(), "{name}: temporary files left behind: {left:?}");
+        assert!(!output.exists(), "{name}: no result file from an interrupted run");
+    }
+}

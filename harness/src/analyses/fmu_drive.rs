@@ -113,7 +113,7 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
 
 /// The FMU at `given`, checked against `setup` ([`check_parameters`]), or one built for the
 /// reeving file and set in a temporary folder (kept alive by the returned guard).
-pub fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: Option<&Path>) -> anyhow::Result<(Fmu, Option<tempfile::TempDir>)> {
+pub fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: Option<&Path>) -> anyhow::Result<(Fmu, Option<crate::interrupt::TempDir>)> {
     match given {
         Some(p) => {
             let fmu = Fmu::open(p)?;
@@ -121,7 +121,7 @@ pub fn vessel_fmu(setup: &ModelSetup, reeving: &Path, set: Option<&str>, given: 
             Ok((fmu, None))
         }
         None => {
-            let dir = tempfile::tempdir().context("creating a temporary folder for the FMU")?;
+            let dir = crate::interrupt::TempDir::new().context("creating a temporary folder for the FMU")?;
             let options = PackageOptions { reeving: reeving.to_path_buf(), set: set.map(str::to_string), output: dir.path().join("model.fmu"), workspace: None, verbose: false };
             let packaged = build_fmu(&options).context("building the FMU")?;
             Ok((Fmu::open(&packaged.path)?, Some(dir)))

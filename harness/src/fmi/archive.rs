@@ -26,7 +26,8 @@ pub const RATIO_CHECK_MIN_SIZE: u64 = 1 << 20;
 #[derive(Debug)]
 pub struct UnpackedFmu {
     path: PathBuf,
-    dir: tempfile::TempDir,
+    /// Removed on drop, and when the program is interrupted.
+    dir: crate::interrupt::TempDir,
 }
 
 /// What the first pass learnt about an entry that is safe to extract.
@@ -64,6 +65,7 @@ impl UnpackedFmu {
         let dir = tempfile::Builder::new()
             .prefix("hangoff-fmu-")
             .tempdir()
+            .map(crate::interrupt::TempDir::from)
             .map_err(|e| FmiError::Unpack { path: path.to_path_buf(), entry: String::new(), reason: format!("cannot create a temporary folder: {e}") })?;
         extract(path, &mut archive, &plan, dir.path())?;
         Ok(UnpackedFmu { path: path.to_path_buf(), dir })

@@ -388,7 +388,7 @@ fn add_table(report: &mut Report, rows: Vec<Vec<String>>) {
 /// they become the report's attachments, so the page and they are written and moved into
 /// place together, and a failure leaves nothing incomplete looking complete.
 fn write_with(report: &Report, dir: &Path, extra: impl FnOnce(&Path) -> Result<()>) -> Result<PathBuf> {
-    let scratch = tempfile::Builder::new().prefix(".hangoff-extra-").tempdir()?;
+    let scratch = crate::interrupt::TempDir::from(tempfile::Builder::new().prefix(".hangoff-extra-").tempdir()?);
     extra(scratch.path())?;
     let mut report = report.clone();
     let mut files: Vec<_> = std::fs::read_dir(scratch.path())?.collect::<std::io::Result<_>>()?;

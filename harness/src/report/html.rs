@@ -186,6 +186,8 @@ impl Report {
             .prefix(&format!(".{name}.partial-"))
             .tempdir_in(&parent)
             .map_err(|source| ReportError::Io { path: parent.clone(), source })?;
+        // Until it is in place: removed if the program is interrupted.
+        let _registered = crate::interrupt::register(tmp.path());
 
         // Draw.
         let mut drawn: Vec<(&Figure, String)> = Vec::new();

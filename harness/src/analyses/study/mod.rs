@@ -238,7 +238,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
     if let (Some(m), None) = (&run.measured_total, run.record.measured("total_force")) {
         record.measured.push(("total_force".into(), m.clone()));
     }
-    let scratch = tempfile::tempdir().context("creating a temporary folder")?;
+    let scratch = crate::interrupt::TempDir::new().context("creating a temporary folder")?;
     let csv = scratch.path().join("record.csv");
     record.write_csv(&csv)?;
     report.attach("record.csv", std::fs::read_to_string(&csv).with_context(|| format!("reading back {}", csv.display()))?);
