@@ -209,10 +209,13 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     // or say "File exists" of a folder that a file is in the way of.
     let cannot = |e: std::io::Error| anyhow::anyhow!("{}: cannot be written: {}", opts.output.display(), crate::output::why_not_writable(&out_dir, &e));
     std::fs::create_dir_all(&out_dir).map_err(cannot)?;
-    let tmp = tempfile::Builder::new().prefix(".hangoff-fmu-").suffix(".tmp").tempfile_in(&out_dir).map_err(cannot)?;
-    let _registered = crate::interrupt::register(tmp.path());
+    // Staged as every result file is: beside its target, readable by others (0644), flushed
+    // and renamed into place, removed if the program is interrupted.
+    let mut staged = crate::output::Staged::new();
+    let tmp = staged.path_for(&opts.output)?;
     {
-        let mut zip = zip::ZipWriter::new(tmp.as_file());
+        let file = std::fs::File::create(&tmp).with_context(|| format!("writing {}", opts.output.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
         let deflated = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated);
         let mut add = |name: &str, bytes: &[u8]| -> Result<()> {
@@ -250,10 +253,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         add(&format!("documentation/{reeving_name}"), &reeving_text)?;
         zip.finish().context("finishing the archive")?;
     }
-    tmp.as_file().sync_all().ok();
-    tmp.persist(&opts.output)
-        .map_err(|e| e.error)
-        .with_context(|| format!("writing {}", opts.output.display()))?;
+    staged.commit()?;
     Ok(PackagedFmu {
         path: opts.output.clone(),
         model_identifier: id,

@@ -88,5 +88,13 @@ fn concurrent_packagings_ship_their_own_library() {
         let mut lib = Vec::new();
         std::io::Read::read_to_end(&mut zip.by_name(&name).unwrap(), &mut lib).unwrap();
         assert!(lib.windows(packaged.guid.len()).any(|w| w == packaged.guid.as_bytes()), "{name} carries GUID {}", packaged.guid);
+        // A result file as every other: readable by others (a temporary file starts 0600).
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&packaged.path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644, "{}", packaged.path.display());
     }
+    // Nothing beside them but the two FMUs: no staged file left over.
+    let mut names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["audacia.fmu", "coastal_lay.fmu"]);
 }
