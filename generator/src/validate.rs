@@ -1001,9 +1001,9 @@ fn damping_kind(name: &str, damping: &Damping, section: bool, field: &str) -> Re
         // [damping] section is told so, not sent looking for an entry in a section it
         // does not have.
         let why = if !section {
-            format!("damping model '{name}' is not defined: the file has no [damping] section, so only 'none' is available (add [damping] with a `{name}` entry)")
+            format!("damping model '{name}' is not defined: the file has no [damping] section, so only 'none' is available (add a [damping] section with `model` and a `{name}` entry)")
         } else {
-            let defined: Vec<&str> = available.iter().map(|k| k.name()).collect();
+            let defined: Vec<String> = available.iter().map(|k| format!("'{}'", k.name())).collect();
             format!("damping model '{name}' is not defined in [damping] (it defines {}; add a `{name}` entry)", defined.join(", "))
         };
         return Err(Invalid::new(field, why));

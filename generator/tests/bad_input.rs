@@ -295,9 +295,9 @@ fn a_sets_undefined_damping_model_names_what_is_missing() {
     assert_mentions(&m, &["sets.soft.damping", "damping model 'viscous' is not defined: the file has no [damping] section, so only 'none' is available"]);
     let rayleigh = "\n[damping]\nmodel = \"rayleigh\"\nrayleigh = { a = 0.1, b = 0.001 }\n";
     let m = load(SMALL.to_string() + rayleigh + set).unwrap_err().to_string();
-    assert_mentions(&m, &["sets.soft.damping", "damping model 'viscous' is not defined in [damping] (it defines none, rayleigh; add a `viscous` entry)"]);
+    assert_mentions(&m, &["sets.soft.damping", "damping model 'viscous' is not defined in [damping] (it defines 'none', 'rayleigh'; add a `viscous` entry)"]);
     let m = load(SMALL.to_string() + "\n[damping]\nmodel = \"modal\"\n").unwrap_err().to_string();
-    assert_mentions(&m, &["damping.model", "damping model 'modal' is not defined in [damping] (it defines none;"]);
+    assert_mentions(&m, &["damping.model", "damping model 'modal' is not defined in [damping] (it defines 'none'; add a `modal` entry)"]);
 }
 
 #[test]

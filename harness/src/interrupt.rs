@@ -1,43 +1,85 @@
-//! What the program leaves behind when it is interrupted (Ctrl-C, or a `kill`): nothing.
+//! What the program leaves behind when it is interrupted (Ctrl-C, `kill`, a lost terminal):
+//! no temporary files, and no half-moved results.
 //!
 //! A signal ends the process without running destructors, so the temporary folders and
 //! files that are otherwise removed when they are dropped (an unpacked FMU, the staged
 //! result files beside their targets, a report being assembled, a build's staging folder)
 //! stayed behind: every interrupted run left a 1.4 MB unpacked FMU in the system's
-//! temporary directory. Each of them is [`register`]ed while it exists; the handler that
-//! [`install`] sets removes every registered path, says so, and ends with exit status 130.
+//! temporary directory. Each of them is [`register`]ed while it exists, and a child process
+//! that must not outlive the program (the cargo build of an FMU) with [`register_child`].
 //!
+//! [`install`] handles SIGINT, SIGTERM and SIGHUP on a thread of its own: it says
+//! "interrupted", waits for a move of results into place that has begun ([`committing`]:
+//! a command's result files are moved together, and a report replaces its predecessor
+//! whole), removes every registered path, stops the registered children, and then ends the
+//! process *by the same signal* with its default action. So the exit status is the
+//! signal's (130, 143, 129 as shells show them), and a shell loop or a script stops at
+//! Ctrl-C as it does for any other program (bash goes on after a child that merely exits).
+//! A signal the program was started with ignored (`nohup`, a background job of a
+//! non-interactive shell) stays ignored.
+//!
+//! The panic hook that ends the program when standard output cannot be written (a full
+//! disk) calls [`clean_up`] too. What is not covered: SIGKILL and the out-of-memory killer
+//! (nothing runs), and a broken pipe on standard output: SIGPIPE keeps its default, so
+//! `hangoff ... | head` ends quietly, and a command that still has an FMU unpacked then
+//! (`inspect ... | head`) leaves it behind.
 //! Only the `hangoff` program installs the handler; as a library (and in the tests) the
 //! registry is kept but nothing listens for signals.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
 
-/// The paths to remove on a signal, each with the key its [`Registered`] guard holds.
-static LIVE: Mutex<Vec<(u64, PathBuf)>> = Mutex::new(Vec::new());
+/// What to clean up on a signal, each with the key its [`Registered`] guard holds.
+static LIVE: Mutex<Vec<(u64, Entry)>> = Mutex::new(Vec::new());
 static NEXT: AtomicU64 = AtomicU64::new(0);
+/// Held while results are moved into place ([`committing`]).
+static COMMIT: Mutex<()> = Mutex::new(());
 
-/// Exit status of an interrupted run (128 + SIGINT, the shells' convention).
-pub const EXIT_INTERRUPTED: i32 = 130;
+#[derive(Debug, Clone)]
+enum Entry {
+    Path(PathBuf),
+    Child(u32),
+}
 
-/// A path kept in the registry while this lives: drop it when the path has gone (or has been
-/// moved into place as a result, which an interruption must not delete).
+/// An entry kept in the registry while this lives: drop it when the path has gone (or has
+/// been moved into place as a result, which an interruption must not delete) or the child
+/// has ended.
 #[derive(Debug)]
 pub struct Registered(u64);
 
 impl Drop for Registered {
     fn drop(&mut self) {
-        let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-        live.retain(|(key, _)| *key != self.0);
+        lock(&LIVE).retain(|(key, _)| *key != self.0);
     }
+}
+
+fn lock<T>(m: &'static Mutex<T>) -> MutexGuard<'static, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn add(entry: Entry) -> Registered {
+    let key = NEXT.fetch_add(1, Ordering::Relaxed);
+    lock(&LIVE).push((key, entry));
+    Registered(key)
 }
 
 /// Remove `path` (a file or a folder) if the program is interrupted while the guard lives.
 pub fn register(path: &Path) -> Registered {
-    let key = NEXT.fetch_add(1, Ordering::Relaxed);
-    LIVE.lock().unwrap_or_else(|e| e.into_inner()).push((key, path.to_path_buf()));
-    Registered(key)
+    add(Entry::Path(path.to_path_buf()))
+}
+
+/// Stop the child process `pid` (SIGTERM) if the program is interrupted while the guard
+/// lives: a terminal's Ctrl-C reaches it anyway, a `kill` of the program alone does not.
+pub fn register_child(pid: u32) -> Registered {
+    add(Entry::Child(pid))
+}
+
+/// Hold this while moving results into place: a signal waits for it (up to a few seconds),
+/// so that a command's result files are all new or all old, never some of each.
+pub fn committing() -> MutexGuard<'static, ()> {
+    lock(&COMMIT)
 }
 
 /// A temporary folder that goes when it is dropped (as the [`tempfile::TempDir`] it holds
@@ -67,31 +109,107 @@ impl TempDir {
     }
 }
 
-/// The paths registered now (for tests and for the handler).
+/// The paths registered now.
 pub fn registered() -> Vec<PathBuf> {
-    LIVE.lock().unwrap_or_else(|e| e.into_inner()).iter().map(|(_, p)| p.clone()).collect()
+    lock(&LIVE)
+        .iter()
+        .filter_map(|(_, e)| match e {
+            Entry::Path(p) => Some(p.clone()),
+            Entry::Child(_) => None,
+        })
+        .collect()
 }
 
 /// Remove these paths, folders with what they hold; what is already gone, or cannot be
-/// removed, is passed over (the program is ending either way).
-fn remove(paths: &[PathBuf]) {
-    for path in paths {
-        let _ = if path.is_dir() { std::fs::remove_dir_all(path) } else { std::fs::remove_file(path) };
+/// removed, is passed over (the program is ending either way). A folder that a working
+/// thread is still filling may not be empty at the first try, so it gets a second.
+fn remove(entries: &[Entry]) {
+    for entry in entries {
+        match entry {
+            Entry::Path(path) if path.is_dir() => {
+                if std::fs::remove_dir_all(path).is_err() {
+                    let _ = std::fs::remove_dir_all(path);
+                }
+            }
+            Entry::Path(path) => {
+                let _ = std::fs::remove_file(path);
+            }
+            Entry::Child(pid) => {
+                if let Ok(pid) = libc::pid_t::try_from(*pid) {
+                    // SAFETY: kill(2) sends a signal; no memory is involved.
+                    unsafe { libc::kill(pid, libc::SIGTERM) };
+                }
+            }
+        }
     }
 }
 
-/// Set the handler for SIGINT, SIGTERM and SIGHUP: remove every registered path and end
-/// with [`EXIT_INTERRUPTED`] and "error: interrupted". Standard error stays locked from the
-/// message to the exit, so that an error the work in progress meets when its files vanish
-/// is not printed after it.
-pub fn install() -> Result<(), ctrlc::Error> {
-    ctrlc::set_handler(|| {
-        use std::io::Write as _;
-        let mut err = std::io::stderr().lock();
-        let _ = writeln!(err, "error: interrupted; the run's temporary files are removed (a result file is written whole or not at all)");
-        remove(&registered());
-        std::process::exit(EXIT_INTERRUPTED);
-    })
+/// What [`clean_up`] holds until the process ends.
+pub struct Held {
+    _commit: Option<MutexGuard<'static, ()>>,
+    _live: MutexGuard<'static, Vec<(u64, Entry)>>,
+}
+
+/// Clean up for an ending program: wait (a bounded time) for a move into place that has
+/// begun, then keep the registry locked (a thread still working cannot register, and so
+/// create, anything more) and remove what it holds. Hold what it returns until the process
+/// ends.
+pub fn clean_up() -> Held {
+    // A commit blocked on a full disk or a stopped terminal must not make the program
+    // impossible to interrupt: after a few seconds the clean-up goes ahead without it.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let commit = loop {
+        match COMMIT.try_lock() {
+            Ok(g) => break Some(g),
+            Err(std::sync::TryLockError::Poisoned(e)) => break Some(e.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
+            Err(std::sync::TryLockError::WouldBlock) => break None,
+        }
+    };
+    let live = lock(&LIVE);
+    let entries: Vec<Entry> = live.iter().map(|(_, e)| e.clone()).collect();
+    remove(&entries);
+    Held { _commit: commit, _live: live }
+}
+
+/// Whether `signal` is ignored now (as `nohup` leaves SIGHUP for the program it starts).
+fn ignored(signal: libc::c_int) -> bool {
+    // SAFETY: sigaction(2) with a null new action only reads the present one into `old`,
+    // a zeroed sigaction it may fill.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
+    }
+}
+
+/// Write `text` to standard error without taking its lock (a thread blocked writing to a
+/// full pipe holds it, and the handler must not wait for that).
+fn say(text: &str) {
+    // SAFETY: write(2) on file descriptor 2 from a valid buffer of that length.
+    unsafe { libc::write(2, text.as_ptr().cast(), text.len()) };
+}
+
+/// Handle SIGINT, SIGTERM and SIGHUP as the module docs say (those not ignored at start).
+pub fn install() -> std::io::Result<()> {
+    use signal_hook::consts::signal::{SIGHUP, SIGINT, SIGTERM};
+    let wanted: Vec<libc::c_int> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|&s| !ignored(s)).collect();
+    if wanted.is_empty() {
+        return Ok(());
+    }
+    let mut signals = signal_hook::iterator::Signals::new(&wanted)?;
+    std::thread::Builder::new().name("interrupt".into()).spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            say("error: interrupted; the run's temporary files are removed (a result file is written whole or not at all)\n");
+            let _held = clean_up();
+            // End by the signal itself (its default action), so that whoever started the
+            // program sees it was interrupted.
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            // SAFETY: _exit(2) ends the process at once; reached only if the default action
+            // did not (it always terminates for these signals).
+            unsafe { libc::_exit(128 + signal) };
+        }
+    })?;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -117,11 +235,22 @@ mod tests {
         // looked at, and removed.)
         let mine: Vec<PathBuf> = registered().into_iter().filter(|p| p.starts_with(dir.path())).collect();
         assert_eq!(mine, [folder.clone(), file.clone()]);
-        remove(&mine);
+        let entries: Vec<Entry> = mine.iter().cloned().map(Entry::Path).collect();
+        remove(&entries);
         assert!(!folder.exists() && !file.exists() && kept.exists());
         drop((a, b));
         assert!(!registered().iter().any(|p| p.starts_with(dir.path())));
         // Removing again what is gone passes over it.
-        remove(&mine);
+        remove(&entries);
+    }
+
+    #[test]
+    fn a_registered_child_is_stopped() {
+        let mut child = std::process::Command::new("sleep").arg("600").spawn().unwrap();
+        let _guard = register_child(child.id());
+        remove(&[Entry::Child(child.id())]);
+        let status = child.wait().unwrap();
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
     }
 }

@@ -41,6 +41,8 @@ fn main() -> std::process::ExitCode {
         let message = info.payload().downcast_ref::<String>().map(String::as_str).or_else(|| info.payload().downcast_ref::<&str>().copied()).unwrap_or("");
         if let Some(why) = message.strip_prefix("failed printing to stdout: ") {
             use std::io::Write as _;
+            // Ending here skips the destructors: remove the temporary files first.
+            let _held = hangoff::interrupt::clean_up();
             let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {why}");
             std::process::exit(1);
         }
@@ -68,7 +70,7 @@ fn main() -> std::process::ExitCode {
     // An interrupted run removes its temporary files and folders (an unpacked FMU, staged
     // results) instead of leaving them behind.
     if let Err(e) = hangoff::interrupt::install() {
-        log::warn!("no clean-up on Ctrl-C: {e}");
+        log::warn!("no clean-up when interrupted: {e}");
     }
     let cli = Cli::try_parse().unwrap_or_else(|e| exit_with(e));
     let result: anyhow::Result<()> = match cli.command {

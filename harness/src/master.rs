@@ -406,7 +406,7 @@ impl TimeTable {
 
     /// Writes `time,<names...>` rows to `path` as a result file ([`crate::output`]: staged
     /// beside it and renamed into place when complete, so no partial file looks finished;
-    /// a target that is not a regular file is refused; 0644). Numbers are written in the
+    /// a target that is not a regular file is refused; 0666 less the umask). Numbers are written in the
     /// shortest form that reads back to the same value.
     pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
         use anyhow::Context as _;

@@ -172,9 +172,16 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     // Cargo's progress and errors go to our stderr; our stdout stays for the result.
     cmd.stdout(std::process::Stdio::inherit())
         .stderr(std::process::Stdio::inherit());
-    let status = cmd
-        .status()
+    let mut child = cmd
+        .spawn()
         .with_context(|| format!("running {}", Path::new(&cargo).display()))?;
+    // Stopped with the program if that is interrupted (a `kill` of hangoff alone does not
+    // reach it, and it would go on building for minutes).
+    let running = crate::interrupt::register_child(child.id());
+    let status = child
+        .wait()
+        .with_context(|| format!("running {}", Path::new(&cargo).display()))?;
+    drop(running);
     if !status.success() {
         bail!(
             "cargo build of the FMU for {} failed ({status})",
@@ -209,8 +216,9 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     // or say "File exists" of a folder that a file is in the way of.
     let cannot = |e: std::io::Error| anyhow::anyhow!("{}: cannot be written: {}", opts.output.display(), crate::output::why_not_writable(&out_dir, &e));
     std::fs::create_dir_all(&out_dir).map_err(cannot)?;
-    // Staged as every result file is: beside its target, readable by others (0644), flushed
-    // and renamed into place, removed if the program is interrupted.
+    // Staged as every result file is: beside its target, with the user's usual permissions
+    // (0644 with a umask of 022, not a temporary file's 0600), flushed and renamed into
+    // place, removed if the program is interrupted.
     let mut staged = crate::output::Staged::new();
     let tmp = staged.path_for(&opts.output)?;
     {

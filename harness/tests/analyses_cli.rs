@@ -427,13 +427,26 @@ fn a_command_that_fails_on_one_output_leaves_none_of_them() {
     std::fs::create_dir(&sub).unwrap();
     fails_with(&["frf", &a, "-o", &sub], "exists and is not a regular file");
     assert!(std::path::Path::new(&sub).is_dir());
-    // A written result is an ordinary file, readable by others.
-    let (ok, _, err) = hangoff(&["frf", &a, "-o", &at("f.csv")]);
-    assert!(ok, "{err}");
+    // A written result is an ordinary file with the permissions any new file of the user's
+    // gets: readable by others with the usual umask 022, private with 077 (not a temporary
+    // file's 0600 whatever the umask).
     #[cfg(unix)]
-    {
+    for (umask, expected) in [(0o022, 0o644), (0o077, 0o600)] {
         use std::os::unix::fs::PermissionsExt;
-        assert_eq!(std::fs::metadata(at("f.csv")).unwrap().permissions().mode() & 0o777, 0o644);
+        use std::os::unix::process::CommandExt;
+        let target = at(&format!("f{umask:o}.csv"));
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hangoff"));
+        cmd.args(["frf", &a, "-o", &target]);
+        // SAFETY: only umask(2), async-signal-safe, between fork and exec.
+        unsafe {
+            cmd.pre_exec(move || {
+                libc::umask(umask);
+                Ok(())
+            });
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(std::fs::metadata(&target).unwrap().permissions().mode() & 0o777, expected, "umask {umask:o}");
     }
 }
 

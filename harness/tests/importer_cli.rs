@@ -358,47 +358,142 @@ fn impossible_timing_fails_clearly() {
     assert!(stderr.contains("cannot handle a variable communication step size"), "{stderr}");
 }
 
-/// Interrupted (Ctrl-C, or `kill`) while it runs, `simulate` ends with status 130 and
-/// "interrupted", removes the FMU it unpacked into TMPDIR (a signal skips the destructors
-/// that otherwise remove it: every interrupted run left one behind) and writes no result.
-#[test]
-fn an_interrupted_run_leaves_nothing_behind() {
-    let s = setup();
-    for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
-        let output = s.path("long.csv");
-        // 1e5 steps of 1e4 s, each 1e7 of the model's internal RK4 steps: it runs until it is
-        // stopped.
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"))
-            .args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")])
-            .env("TMPDIR", &s.tmp)
-            .env_remove("RUST_LOG")
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        // Running: the FMU is unpacked (and a little later, stepping).
-        let started = std::time::Instant::now();
-        let still_running = |child: &mut std::process::Child| {
-            if child.try_wait().unwrap().is_some() {
-                let mut why = String::new();
-                std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut why).unwrap();
-                panic!("{name}: the run ended by itself: {why}");
-            }
-        };
-        while std::fs::read_dir(&s.tmp).unwrap().next().is_none() {
-            assert!(started.elapsed().as_secs() < 60, "{name}: the run never unpacked its FMU");
-            still_running(&mut child);
-            std::thread::sleep(std::time::Duration::from_millis(20));
+/// A running `hangoff simulate` of an FMU that runs for hours (1e5 steps of 1e4 s, each 1e7
+/// of the model's internal RK4 steps), TMPDIR at `tmp`, with SIGHUP ignored as `nohup`
+/// leaves it when `nohup_like`; returned once its FMU is unpacked (and so it steps). The
+/// guard kills it when dropped, so a failing test does not leave it running.
+fn long_simulate(s: &Setup, output: &Path, nohup_like: bool) -> KillOnDrop {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"));
+    cmd.args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")])
+        .env("TMPDIR", &s.tmp)
+        .env_remove("RUST_LOG")
+        .stderr(std::process::Stdio::piped());
+    if nohup_like {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: only signal(2), async-signal-safe, between fork and exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::signal(libc::SIGHUP, libc::SIG_IGN);
+                Ok(())
+            });
         }
-        std::thread::sleep(std::time::Duration::from_millis(300));
-        still_running(&mut child);
+    }
+    let mut child = KillOnDrop(Some(cmd.spawn().unwrap()));
+    let started = std::time::Instant::now();
+    loop {
+        let unpacked = std::fs::read_dir(&s.tmp).unwrap().filter_map(|e| e.ok()).any(|e| e.path().join("modelDescription.xml").exists());
+        if unpacked {
+            break;
+        }
+        assert!(started.elapsed().as_secs() < 60, "the run never unpacked its FMU");
+        child.assert_running();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.assert_running();
+    child
+}
+
+struct KillOnDrop(Option<std::process::Child>);
+
+impl KillOnDrop {
+    fn assert_running(&mut self) {
+        let child = self.0.as_mut().unwrap();
+        if child.try_wait().unwrap().is_some() {
+            let mut why = String::new();
+            std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut why).unwrap();
+            panic!("the run ended by itself: {why}");
+        }
+    }
+
+    fn signal(&self, signal: libc::c_int) {
         // SAFETY: kill(2) on our own child's pid; no memory is involved.
-        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
-        let out = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(130), "{name}: {stderr}");
+        assert_eq!(unsafe { libc::kill(self.0.as_ref().unwrap().id() as libc::pid_t, signal) }, 0);
+    }
+
+    /// Its status and standard error once it has ended, within a minute.
+    fn ended(mut self) -> (std::process::ExitStatus, String) {
+        let mut child = self.0.take().unwrap();
+        let started = std::time::Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if started.elapsed().as_secs() > 60 {
+                let _ = child.kill();
+                panic!("still running a minute after the signal");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        (status, stderr)
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// Interrupted (Ctrl-C, `kill`, a lost terminal) while it runs, `simulate` says
+/// "interrupted", removes the FMU it unpacked into TMPDIR (a signal skips the destructors
+/// that otherwise remove it: every interrupted run left one behind) and ends by that
+/// signal, so that a shell sees it was interrupted (and a script's loop stops at Ctrl-C).
+#[test]
+fn an_interrupted_run_leaves_nothing_behind_and_ends_by_the_signal() {
+    use std::os::unix::process::ExitStatusExt;
+    let s = setup();
+    let output = s.path("long.csv");
+    for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM"), (libc::SIGHUP, "SIGHUP")] {
+        let child = long_simulate(&s, &output, false);
+        child.signal(signal);
+        let (status, stderr) = child.ended();
+        assert_eq!((status.signal(), status.code()), (Some(signal), None), "{name}: {status:?} {stderr}");
         assert!(stderr.contains("error: interrupted"), "{name}: {stderr}");
         let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert!(left.is_empty(), "{name}: temporary files left behind: {left:?}");
         assert!(!output.exists(), "{name}: no result file from an interrupted run");
     }
+}
+
+/// Started with SIGHUP ignored (`nohup hangoff ...` over a connection that may drop), the
+/// run is not ended by a hangup; Ctrl-C still stops it, and cleans up.
+#[test]
+fn a_hangup_the_run_was_started_to_ignore_does_not_stop_it() {
+    use std::os::unix::process::ExitStatusExt;
+    let s = setup();
+    let mut child = long_simulate(&s, &s.path("long.csv"), true);
+    child.signal(libc::SIGHUP);
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    child.assert_running();
+    child.signal(libc::SIGINT);
+    let (status, stderr) = child.ended();
+    assert_eq!(status.signal(), Some(libc::SIGINT), "{status:?} {stderr}");
+    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "temporary files left behind: {left:?}");
+}
+
+/// Standard output that cannot be written ends the run with an error and exit code 1 from
+/// a panic hook that skips the destructors: the FMU it unpacked is removed all the same.
+#[test]
+fn an_unwritable_standard_output_leaves_no_unpacked_fmu_behind() {
+    let s = setup();
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"))
+        .args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), s.path("r.csv").as_os_str(), OsStr::new("--stop"), OsStr::new("1")])
+        .env("TMPDIR", &s.tmp)
+        .env_remove("RUST_LOG")
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("error: cannot write to standard output"), "{err}");
+    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "temporary files left behind: {left:?}");
 }

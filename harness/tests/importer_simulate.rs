@@ -193,10 +193,14 @@ fn csv_inputs_and_results_round_trip() {
     assert_eq!(files, ["result.csv"], "no temporary file may be left beside the result");
     let header = std::fs::read_to_string(&out).unwrap().lines().next().unwrap().to_string();
     assert_eq!(header, "time,x,v,impulse");
-    // A result file like every other (crate::output): readable by others, and never written
-    // over something that is not a regular file, nor into a folder that does not exist.
+    // A result file like every other (crate::output): with the permissions of any new file
+    // (not a temporary file's 0600), and never written over something that is not a
+    // regular file, nor into a folder that does not exist.
     use std::os::unix::fs::PermissionsExt;
-    assert_eq!(std::fs::metadata(&out).unwrap().permissions().mode() & 0o777, 0o644);
+    let plain = dir.path().join("plain");
+    std::fs::write(&plain, "").unwrap();
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&out), mode(&plain));
     let e = format!("{:#}", result.write_csv(&out_dir).unwrap_err());
     assert!(e.contains("exists and is not a regular file"), "{e}");
     let e = format!("{:#}", result.write_csv(&dir.path().join("missing").join("r.csv")).unwrap_err());

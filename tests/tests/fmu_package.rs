@@ -88,10 +88,14 @@ fn concurrent_packagings_ship_their_own_library() {
         let mut lib = Vec::new();
         std::io::Read::read_to_end(&mut zip.by_name(&name).unwrap(), &mut lib).unwrap();
         assert!(lib.windows(packaged.guid.len()).any(|w| w == packaged.guid.as_bytes()), "{name} carries GUID {}", packaged.guid);
-        // A result file as every other: readable by others (a temporary file starts 0600).
+        // A result file as every other: with the permissions of any new file (a temporary
+        // file starts 0600).
         use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::metadata(&packaged.path).unwrap().permissions().mode() & 0o777;
-        assert_eq!(mode, 0o644, "{}", packaged.path.display());
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, "").unwrap();
+        assert_eq!(mode(&packaged.path), mode(&plain), "{}", packaged.path.display());
+        std::fs::remove_file(&plain).unwrap();
     }
     // Nothing beside them but the two FMUs: no staged file left over.
     let mut names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();

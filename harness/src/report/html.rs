@@ -238,7 +238,11 @@ impl Report {
 
         // Into place.
         let built = tmp.keep();
-        if let Err(err) = move_into_place(&built, target, &parent, &name) {
+        // An interruption waits until the report is in place (and an old one gone).
+        let committing = crate::interrupt::committing();
+        let moved = move_into_place(&built, target, &parent, &name);
+        drop(committing);
+        if let Err(err) = moved {
             let _ = std::fs::remove_dir_all(&built);
             return Err(err);
         }
