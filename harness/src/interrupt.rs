@@ -8,26 +8,30 @@
 //! temporary directory. Each of them is [`register`]ed while it exists, and a child process
 //! that must not outlive the program (the cargo build of an FMU) with [`register_child`].
 //!
-//! [`install`] handles SIGINT, SIGTERM and SIGHUP on a thread of its own: it says
-//! "interrupted", waits for a move of results into place that has begun ([`committing`]:
-//! a command's result files are moved together, and a report replaces its predecessor
-//! whole), removes every registered path, stops the registered children, and then ends the
-//! process *by the same signal* with its default action. So the exit status is the
-//! signal's (130, 143, 129 as shells show them), and a shell loop or a script stops at
-//! Ctrl-C as it does for any other program (bash goes on after a child that merely exits).
-//! A signal the program was started with ignored (`nohup`, a background job of a
-//! non-interactive shell) stays ignored.
+//! [`install`] handles SIGINT, SIGTERM and SIGHUP on a thread of its own: it marks the
+//! program interrupted (no move of results into place starts after that, and `main` does
+//! not return), waits for a move that has begun ([`committing`]: a command's result files
+//! are moved together, and a report replaces its predecessor whole), removes every
+//! registered path, stops the registered children, says "interrupted" (unless standard
+//! error cannot take it at once), and ends the process *by the same signal* with its
+//! default action. So the exit status is the signal's (130, 143, 129 as shells show them),
+//! and a shell script's loop stops at Ctrl-C as it does for any other program (bash goes
+//! on after a child that merely exits). Each wait is bounded (5 s), so that a program stuck
+//! on a full disk or a blocked terminal can still be interrupted. A signal the program was
+//! started with ignored (`nohup`, a background job of a non-interactive shell) stays
+//! ignored.
 //!
 //! The panic hook that ends the program when standard output cannot be written (a full
 //! disk) calls [`clean_up`] too. What is not covered: SIGKILL and the out-of-memory killer
 //! (nothing runs), and a broken pipe on standard output: SIGPIPE keeps its default, so
 //! `hangoff ... | head` ends quietly, and a command that still has an FMU unpacked then
-//! (`inspect ... | head`) leaves it behind.
+//! (`inspect ... | head`) leaves it behind. A thread caught between creating a temporary
+//! file and registering it (a moment) leaves that file.
 //! Only the `hangoff` program installs the handler; as a library (and in the tests) the
 //! registry is kept but nothing listens for signals.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -36,11 +40,15 @@ static LIVE: Mutex<Vec<(u64, Entry)>> = Mutex::new(Vec::new());
 static NEXT: AtomicU64 = AtomicU64::new(0);
 /// Held while results are moved into place ([`committing`]).
 static COMMIT: Mutex<()> = Mutex::new(());
+/// Set by the handler first of all: from then on nothing is moved into place.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// How long the handler waits for a lock a working thread holds.
+const WAIT: Duration = Duration::from_secs(5);
 
 #[derive(Debug, Clone)]
 enum Entry {
     Path(PathBuf),
-    Child(u32),
+    Group(u32),
 }
 
 /// An entry kept in the registry while this lives: drop it when the path has gone (or has
@@ -70,16 +78,38 @@ pub fn register(path: &Path) -> Registered {
     add(Entry::Path(path.to_path_buf()))
 }
 
-/// Stop the child process `pid` (SIGTERM) if the program is interrupted while the guard
-/// lives: a terminal's Ctrl-C reaches it anyway, a `kill` of the program alone does not.
-pub fn register_child(pid: u32) -> Registered {
-    add(Entry::Child(pid))
+/// Stop the process group `pgid` (SIGTERM), a child started as the leader of a group of
+/// its own, if the program is interrupted while the guard lives: its own children (cargo's
+/// rustc) go with it, which they do not when only the child is signalled.
+pub fn register_child_group(pgid: u32) -> Registered {
+    add(Entry::Group(pgid))
 }
 
-/// Hold this while moving results into place: a signal waits for it (up to a few seconds),
-/// so that a command's result files are all new or all old, never some of each.
+/// Hold this while moving results into place: a signal waits for it (up to 5 s), so that a
+/// command's result files are all new or all old, never some of each. Once the program is
+/// interrupted it does not return: the thread waits for the signal to end the process.
 pub fn committing() -> MutexGuard<'static, ()> {
-    lock(&COMMIT)
+    let guard = lock(&COMMIT);
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        drop(guard);
+        wait_for_the_end();
+    }
+    guard
+}
+
+/// Return only if the program has not been interrupted (`main` calls this before it
+/// returns, so that an interrupted run does not end with status 0 after all).
+pub fn unless_interrupted() {
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        wait_for_the_end();
+    }
+}
+
+/// Wait for the handler to end the process.
+fn wait_for_the_end() -> ! {
+    loop {
+        std::thread::park();
+    }
 }
 
 /// A temporary folder that goes when it is dropped (as the [`tempfile::TempDir`] it holds
@@ -115,7 +145,7 @@ pub fn registered() -> Vec<PathBuf> {
         .iter()
         .filter_map(|(_, e)| match e {
             Entry::Path(p) => Some(p.clone()),
-            Entry::Child(_) => None,
+            Entry::Group(_) => None,
         })
         .collect()
 }
@@ -134,10 +164,11 @@ fn remove(entries: &[Entry]) {
             Entry::Path(path) => {
                 let _ = std::fs::remove_file(path);
             }
-            Entry::Child(pid) => {
-                if let Ok(pid) = libc::pid_t::try_from(*pid) {
-                    // SAFETY: kill(2) sends a signal; no memory is involved.
-                    unsafe { libc::kill(pid, libc::SIGTERM) };
+            Entry::Group(pgid) => {
+                if let Ok(pgid) = libc::pid_t::try_from(*pgid) {
+                    // SAFETY: kill(2) with a negative pid signals that process group; no
+                    // memory is involved.
+                    unsafe { libc::kill(-pgid, libc::SIGTERM) };
                 }
             }
         }
@@ -147,28 +178,35 @@ fn remove(entries: &[Entry]) {
 /// What [`clean_up`] holds until the process ends.
 pub struct Held {
     _commit: Option<MutexGuard<'static, ()>>,
-    _live: MutexGuard<'static, Vec<(u64, Entry)>>,
+    _live: Option<MutexGuard<'static, Vec<(u64, Entry)>>>,
 }
 
-/// Clean up for an ending program: wait (a bounded time) for a move into place that has
-/// begun, then keep the registry locked (a thread still working cannot register, and so
-/// create, anything more) and remove what it holds. Hold what it returns until the process
-/// ends.
-pub fn clean_up() -> Held {
-    // A commit blocked on a full disk or a stopped terminal must not make the program
-    // impossible to interrupt: after a few seconds the clean-up goes ahead without it.
-    let deadline = Instant::now() + Duration::from_secs(5);
-    let commit = loop {
-        match COMMIT.try_lock() {
-            Ok(g) => break Some(g),
-            Err(std::sync::TryLockError::Poisoned(e)) => break Some(e.into_inner()),
+/// `m` locked, waiting at most [`WAIT`]; `None` if a thread holds it that long.
+fn lock_within<T>(m: &'static Mutex<T>) -> Option<MutexGuard<'static, T>> {
+    let deadline = Instant::now() + WAIT;
+    loop {
+        match m.try_lock() {
+            Ok(g) => return Some(g),
+            Err(std::sync::TryLockError::Poisoned(e)) => return Some(e.into_inner()),
             Err(std::sync::TryLockError::WouldBlock) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(10)),
-            Err(std::sync::TryLockError::WouldBlock) => break None,
+            Err(std::sync::TryLockError::WouldBlock) => return None,
         }
-    };
-    let live = lock(&LIVE);
-    let entries: Vec<Entry> = live.iter().map(|(_, e)| e.clone()).collect();
-    remove(&entries);
+    }
+}
+
+/// Clean up for an ending program: mark it interrupted, wait (at most 5 s) for a move into
+/// place that has begun, then keep the registry locked (a thread still working blocks when
+/// it registers anything more) and remove what it holds. Hold what it returns until the
+/// process ends. Neither wait is unbounded: a thread stuck on a full disk or a blocked
+/// terminal with a lock held must not make the program impossible to end.
+pub fn clean_up() -> Held {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    let commit = lock_within(&COMMIT);
+    let live = lock_within(&LIVE);
+    if let Some(live) = &live {
+        let entries: Vec<Entry> = live.iter().map(|(_, e)| e.clone()).collect();
+        remove(&entries);
+    }
     Held { _commit: commit, _live: live }
 }
 
@@ -183,10 +221,17 @@ fn ignored(signal: libc::c_int) -> bool {
 }
 
 /// Write `text` to standard error without taking its lock (a thread blocked writing to a
-/// full pipe holds it, and the handler must not wait for that).
+/// full pipe holds it), and only if it can be written within 0.1 s: the handler must not
+/// block on a paused pager or a stopped terminal.
 fn say(text: &str) {
-    // SAFETY: write(2) on file descriptor 2 from a valid buffer of that length.
-    unsafe { libc::write(2, text.as_ptr().cast(), text.len()) };
+    let mut fd = libc::pollfd { fd: 2, events: libc::POLLOUT, revents: 0 };
+    // SAFETY: poll(2) on one valid pollfd; write(2) on file descriptor 2 from a valid
+    // buffer of that length (a short write is left short).
+    unsafe {
+        if libc::poll(&mut fd, 1, 100) == 1 && fd.revents & libc::POLLOUT != 0 {
+            libc::write(2, text.as_ptr().cast(), text.len());
+        }
+    }
 }
 
 /// Handle SIGINT, SIGTERM and SIGHUP as the module docs say (those not ignored at start).
@@ -199,14 +244,12 @@ pub fn install() -> std::io::Result<()> {
     let mut signals = signal_hook::iterator::Signals::new(&wanted)?;
     std::thread::Builder::new().name("interrupt".into()).spawn(move || {
         if let Some(signal) = signals.forever().next() {
-            say("error: interrupted; the run's temporary files are removed (a result file is written whole or not at all)\n");
             let _held = clean_up();
+            say("error: interrupted; the run's temporary files are removed (a result file is written whole or not at all)\n");
             // End by the signal itself (its default action), so that whoever started the
-            // program sees it was interrupted.
+            // program sees it was interrupted. For these signals it does not return (it
+            // falls back on abort).
             let _ = signal_hook::low_level::emulate_default_handler(signal);
-            // SAFETY: _exit(2) ends the process at once; reached only if the default action
-            // did not (it always terminates for these signals).
-            unsafe { libc::_exit(128 + signal) };
         }
     })?;
     Ok(())
@@ -244,13 +287,36 @@ mod tests {
         remove(&entries);
     }
 
+    /// A child started as a group of its own is stopped with its own children: a shell that
+    /// starts a `sleep` and waits for it goes, and so does the `sleep`.
     #[test]
-    fn a_registered_child_is_stopped() {
-        let mut child = std::process::Command::new("sleep").arg("600").spawn().unwrap();
-        let _guard = register_child(child.id());
-        remove(&[Entry::Child(child.id())]);
+    fn a_registered_child_group_is_stopped_with_its_children() {
+        use std::os::unix::process::{CommandExt, ExitStatusExt};
+        let dir = tempfile::tempdir().unwrap();
+        let pid_file = dir.path().join("grandchild");
+        let script = format!("sleep 600 & echo $! > {}; wait", pid_file.display());
+        let mut child = std::process::Command::new("sh").args(["-c", &script]).process_group(0).spawn().unwrap();
+        let started = Instant::now();
+        let grandchild: libc::pid_t = loop {
+            if let Some(pid) = std::fs::read_to_string(&pid_file).ok().and_then(|s| s.trim().parse().ok()) {
+                break pid;
+            }
+            assert!(started.elapsed() < Duration::from_secs(30), "the shell never started its sleep");
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let _guard = register_child_group(child.id());
+        remove(&[Entry::Group(child.id())]);
         let status = child.wait().unwrap();
-        use std::os::unix::process::ExitStatusExt;
         assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
+        // The sleep got SIGTERM too: it is gone (or a zombie of init's for a moment).
+        let gone = (0..500).any(|_| {
+            // SAFETY: kill(2) with signal 0 only checks that the process exists.
+            let alive = unsafe { libc::kill(grandchild, 0) } == 0 && !std::fs::read_to_string(format!("/proc/{grandchild}/stat")).is_ok_and(|s| s.contains(") Z "));
+            if alive {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            !alive
+        });
+        assert!(gone, "the group's other process was not stopped");
     }
 }

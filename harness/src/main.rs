@@ -41,9 +41,11 @@ fn main() -> std::process::ExitCode {
         let message = info.payload().downcast_ref::<String>().map(String::as_str).or_else(|| info.payload().downcast_ref::<&str>().copied()).unwrap_or("");
         if let Some(why) = message.strip_prefix("failed printing to stdout: ") {
             use std::io::Write as _;
-            // Ending here skips the destructors: remove the temporary files first.
-            let _held = hangoff::interrupt::clean_up();
             let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {why}");
+            // A signal being handled ends the process by itself; otherwise ending here skips
+            // the destructors, so the temporary files are removed first.
+            hangoff::interrupt::unless_interrupted();
+            let _held = hangoff::interrupt::clean_up();
             std::process::exit(1);
         }
         default_hook(info);
@@ -85,6 +87,8 @@ fn main() -> std::process::ExitCode {
             Ok(())
         }
     };
+    // An interrupted run ends by its signal, not with the status of what was left to do.
+    hangoff::interrupt::unless_interrupted();
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -406,8 +406,8 @@ impl TimeTable {
 
     /// Writes `time,<names...>` rows to `path` as a result file ([`crate::output`]: staged
     /// beside it and renamed into place when complete, so no partial file looks finished;
-    /// a target that is not a regular file is refused; 0666 less the umask). Numbers are written in the
-    /// shortest form that reads back to the same value.
+    /// a target that is not a regular file is refused; the user's usual permissions).
+    /// Numbers are written in the shortest form that reads back to the same value.
     pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
         use anyhow::Context as _;
         let mut staged = crate::output::Staged::new();

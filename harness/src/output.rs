@@ -7,8 +7,9 @@
 //! - an existing target that is not a regular file (a directory, `/dev/null`, a device) is
 //!   refused: renaming onto it would replace the device node when run as root;
 //! - a result file is an ordinary file with the permissions any new file of the user's gets
-//!   (0666 less the umask: 0644 with the usual 022, private with 077); a temporary file
-//!   starts private, 0600, whatever the umask.
+//!   (0666 less the umask and as the folder's default ACL says: 0644 with the usual 022,
+//!   private with 077), not a temporary file's 0600: it is created with mode 0666 and the
+//!   kernel applies the rest.
 
 use std::path::{Path, PathBuf};
 
@@ -39,9 +40,14 @@ impl Staged {
             _ => Path::new("."),
         };
         let suffix = target.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
-        let file = tempfile::Builder::new()
-            .prefix(".hangoff-")
-            .suffix(&suffix)
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".hangoff-").suffix(&suffix);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let file = builder
             .tempfile_in(dir)
             .map_err(|e| anyhow!("{}: cannot be written: {}", target.display(), why_not_writable(dir, &e)))?;
         let path = file.into_temp_path();
@@ -60,36 +66,17 @@ impl Staged {
     /// Move every staged file into place, in the order staged. Each is flushed to disk
     /// first, so that after a crash a file that has its final name also has its content.
     pub fn commit(self) -> Result<()> {
-        // An interruption waits until they are all in place.
-        let _committing = crate::interrupt::committing();
         for (path, ..) in &self.files {
             std::fs::File::open(path).and_then(|f| f.sync_all()).with_context(|| format!("{}: flushing to disk", path.display()))?;
         }
+        // The renames: an interruption waits until they are all done, and none starts once
+        // the program is interrupted.
+        let _committing = crate::interrupt::committing();
         for (path, target, _registered) in self.files {
-            #[cfg(unix)]
-            {
-                use std::os::unix::fs::PermissionsExt;
-                std::fs::set_permissions(&path, std::fs::Permissions::from_mode(result_mode())).with_context(|| format!("{}: setting permissions", target.display()))?;
-            }
             path.persist(&target).map_err(|e| anyhow!("{}: {}", target.display(), e.error))?;
         }
         Ok(())
     }
-}
-
-/// The permissions of a new result file: 0666 less the process's umask, as a file the user
-/// creates otherwise has. Read from /proc/self/status (setting the umask to read it back
-/// would change it for a moment under other threads); 0644 where that says nothing.
-#[cfg(unix)]
-fn result_mode() -> u32 {
-    static MODE: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
-    *MODE.get_or_init(|| {
-        let umask = std::fs::read_to_string("/proc/self/status")
-            .ok()
-            .and_then(|s| s.lines().find_map(|l| l.strip_prefix("Umask:").and_then(|v| u32::from_str_radix(v.trim(), 8).ok())))
-            .unwrap_or(0o022);
-        0o666 & !umask
-    })
 }
 
 /// Why a file could not be created in `dir`, said of the folder: the io error itself names

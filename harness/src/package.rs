@@ -172,12 +172,17 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     // Cargo's progress and errors go to our stderr; our stdout stays for the result.
     cmd.stdout(std::process::Stdio::inherit())
         .stderr(std::process::Stdio::inherit());
+    // A process group of its own, stopped with the program if that is interrupted, with
+    // the rustc processes it runs (a `kill` of hangoff alone does not reach them, and a
+    // signal to cargo alone does not reach rustc).
+    {
+        use std::os::unix::process::CommandExt;
+        cmd.process_group(0);
+    }
     let mut child = cmd
         .spawn()
         .with_context(|| format!("running {}", Path::new(&cargo).display()))?;
-    // Stopped with the program if that is interrupted (a `kill` of hangoff alone does not
-    // reach it, and it would go on building for minutes).
-    let running = crate::interrupt::register_child(child.id());
+    let running = crate::interrupt::register_child_group(child.id());
     let status = child
         .wait()
         .with_context(|| format!("running {}", Path::new(&cargo).display()))?;

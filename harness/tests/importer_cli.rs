@@ -360,20 +360,29 @@ fn impossible_timing_fails_clearly() {
 
 /// A running `hangoff simulate` of an FMU that runs for hours (1e5 steps of 1e4 s, each 1e7
 /// of the model's internal RK4 steps), TMPDIR at `tmp`, with SIGHUP ignored as `nohup`
-/// leaves it when `nohup_like`; returned once its FMU is unpacked (and so it steps). The
-/// guard kills it when dropped, so a failing test does not leave it running.
-fn long_simulate(s: &Setup, output: &Path, nohup_like: bool) -> KillOnDrop {
+/// leaves it when `nohup_like`, its standard error `stderr` (piped to us if `None`);
+/// returned once its FMU is unpacked (and so it steps). The guard kills it when dropped,
+/// so a failing test does not leave it running.
+fn long_simulate(s: &Setup, output: &Path, nohup_like: bool, stderr: Option<std::fs::File>) -> KillOnDrop {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"));
     cmd.args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")])
         .env("TMPDIR", &s.tmp)
         .env_remove("RUST_LOG")
-        .stderr(std::process::Stdio::piped());
-    if nohup_like {
+        .stderr(stderr.map_or_else(std::process::Stdio::piped, std::process::Stdio::from));
+    {
         use std::os::unix::process::CommandExt;
+        // The dispositions a program started from an interactive shell has, whatever this
+        // test was started with (`nohup cargo test` ignores SIGHUP, `cargo test &` in a
+        // script SIGINT, and a child inherits ignored signals).
         // SAFETY: only signal(2), async-signal-safe, between fork and exec.
         unsafe {
-            cmd.pre_exec(|| {
-                libc::signal(libc::SIGHUP, libc::SIG_IGN);
+            cmd.pre_exec(move || {
+                for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+                    libc::signal(signal, libc::SIG_DFL);
+                }
+                if nohup_like {
+                    libc::signal(libc::SIGHUP, libc::SIG_IGN);
+                }
                 Ok(())
             });
         }
@@ -401,7 +410,9 @@ impl KillOnDrop {
         let child = self.0.as_mut().unwrap();
         if child.try_wait().unwrap().is_some() {
             let mut why = String::new();
-            std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut why).unwrap();
+            if let Some(e) = child.stderr.as_mut() {
+                std::io::Read::read_to_string(e, &mut why).unwrap();
+            }
             panic!("the run ended by itself: {why}");
         }
     }
@@ -411,7 +422,7 @@ impl KillOnDrop {
         assert_eq!(unsafe { libc::kill(self.0.as_ref().unwrap().id() as libc::pid_t, signal) }, 0);
     }
 
-    /// Its status and standard error once it has ended, within a minute.
+    /// Its status and standard error (if piped) once it has ended, within a minute.
     fn ended(mut self) -> (std::process::ExitStatus, String) {
         let mut child = self.0.take().unwrap();
         let started = std::time::Instant::now();
@@ -426,7 +437,9 @@ impl KillOnDrop {
             std::thread::sleep(std::time::Duration::from_millis(20));
         };
         let mut stderr = String::new();
-        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        if let Some(e) = child.stderr.as_mut() {
+            std::io::Read::read_to_string(e, &mut stderr).unwrap();
+        }
         (status, stderr)
     }
 }
@@ -450,7 +463,7 @@ fn an_interrupted_run_leaves_nothing_behind_and_ends_by_the_signal() {
     let s = setup();
     let output = s.path("long.csv");
     for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM"), (libc::SIGHUP, "SIGHUP")] {
-        let child = long_simulate(&s, &output, false);
+        let child = long_simulate(&s, &output, false, None);
         child.signal(signal);
         let (status, stderr) = child.ended();
         assert_eq!((status.signal(), status.code()), (Some(signal), None), "{name}: {status:?} {stderr}");
@@ -467,7 +480,7 @@ fn an_interrupted_run_leaves_nothing_behind_and_ends_by_the_signal() {
 fn a_hangup_the_run_was_started_to_ignore_does_not_stop_it() {
     use std::os::unix::process::ExitStatusExt;
     let s = setup();
-    let mut child = long_simulate(&s, &s.path("long.csv"), true);
+    let mut child = long_simulate(&s, &s.path("long.csv"), true, None);
     child.signal(libc::SIGHUP);
     std::thread::sleep(std::time::Duration::from_millis(500));
     child.assert_running();
@@ -494,6 +507,49 @@ fn an_unwritable_standard_output_leaves_no_unpacked_fmu_behind() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("error: cannot write to standard output"), "{err}");
+    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "temporary files left behind: {left:?}");
+}
+
+/// With its standard error a full pipe (a paused pager, a stalled log collector), a
+/// signal still ends the run at once and cleans up: the handler does not wait to say
+/// "interrupted".
+#[test]
+fn a_signal_ends_the_run_even_when_standard_error_is_blocked() {
+    use std::os::fd::FromRawFd;
+    use std::os::unix::process::ExitStatusExt;
+    let s = setup();
+    let mut fds = [0; 2];
+    // SAFETY: pipe(2) fills the two descriptors; fcntl(2) makes the write end non-blocking
+    // for filling it here (the child gets a blocking duplicate of it).
+    let (read_end, write_end) = unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+        let flags = libc::fcntl(fds[1], libc::F_GETFL);
+        libc::fcntl(fds[1], libc::F_SETFL, flags | libc::O_NONBLOCK);
+        (std::fs::File::from_raw_fd(fds[0]), std::fs::File::from_raw_fd(fds[1]))
+    };
+    let mut filled = 0usize;
+    loop {
+        match std::io::Write::write(&mut &write_end, &[b'x'; 4096]) {
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+            Err(e) => panic!("filling the pipe: {e}"),
+        }
+    }
+    assert!(filled > 0);
+    let child_stderr = write_end.try_clone().unwrap();
+    // SAFETY: fcntl(2) on a descriptor we own: the child's copy blocks as a real full pipe.
+    unsafe {
+        use std::os::fd::AsRawFd;
+        let fd = child_stderr.as_raw_fd();
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
+    }
+    let child = long_simulate(&s, &s.path("long.csv"), false, Some(child_stderr));
+    child.signal(libc::SIGTERM);
+    let (status, _) = child.ended();
+    drop(read_end);
+    assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
     let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(left.is_empty(), "temporary files left behind: {left:?}");
 }
