@@ -6,7 +6,8 @@
 //! result files beside their targets, a report being assembled, a build's staging folder)
 //! stayed behind: every interrupted run left a 1.4 MB unpacked FMU in the system's
 //! temporary directory. Each of them is [`register`]ed while it exists, and a child process
-//! that must not outlive the program (the cargo build of an FMU) with [`register_child`].
+//! that must not outlive the program (the cargo build of an FMU) with
+//! [`register_child_group`].
 //!
 //! [`install`] handles SIGINT, SIGTERM and SIGHUP on a thread of its own: it marks the
 //! program interrupted (no move of results into place starts after that, and `main` does
@@ -27,6 +28,7 @@
 //! `hangoff ... | head` ends quietly, and a command that still has an FMU unpacked then
 //! (`inspect ... | head`) leaves it behind. A thread caught between creating a temporary
 //! file and registering it (a moment) leaves that file.
+//!
 //! Only the `hangoff` program installs the handler; as a library (and in the tests) the
 //! registry is kept but nothing listens for signals.
 
@@ -40,7 +42,8 @@ static LIVE: Mutex<Vec<(u64, Entry)>> = Mutex::new(Vec::new());
 static NEXT: AtomicU64 = AtomicU64::new(0);
 /// Held while results are moved into place ([`committing`]).
 static COMMIT: Mutex<()> = Mutex::new(());
-/// Set by the handler first of all: from then on nothing is moved into place.
+/// Set first by [`clean_up`] (the handler's, or the panic hook's): from then on nothing is
+/// moved into place.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 /// How long the handler waits for a lock a working thread holds.
 const WAIT: Duration = Duration::from_secs(5);
@@ -87,7 +90,7 @@ pub fn register_child_group(pgid: u32) -> Registered {
 
 /// Hold this while moving results into place: a signal waits for it (up to 5 s), so that a
 /// command's result files are all new or all old, never some of each. Once the program is
-/// interrupted it does not return: the thread waits for the signal to end the process.
+/// interrupted it does not return: the thread waits for the process to end.
 pub fn committing() -> MutexGuard<'static, ()> {
     let guard = lock(&COMMIT);
     if INTERRUPTED.load(Ordering::SeqCst) {
@@ -105,7 +108,7 @@ pub fn unless_interrupted() {
     }
 }
 
-/// Wait for the handler to end the process.
+/// Wait for the handler (or the panic hook) to end the process.
 fn wait_for_the_end() -> ! {
     loop {
         std::thread::park();
