@@ -25,9 +25,10 @@
 //! The panic hook that ends the program when standard output cannot be written (a full
 //! disk) calls [`clean_up`] too. What is not covered: SIGKILL and the out-of-memory killer
 //! (nothing runs), and a broken pipe on standard output: SIGPIPE keeps its default, so
-//! `hangoff ... | head` ends quietly, and a command that still has an FMU unpacked then
-//! (`inspect ... | head`) leaves it behind. A thread caught between creating a temporary
-//! file and registering it (a moment) leaves that file.
+//! `hangoff ... | head` ends quietly. `inspect` and `simulate` remove their unpacked FMU
+//! before they print (a test closes the pipe on them); a command that printed while it
+//! still had one unpacked would leave it behind. A thread caught between creating a
+//! temporary file and registering it (a moment) leaves that file.
 //!
 //! Only the `hangoff` program installs the handler; as a library (and in the tests) the
 //! registry is kept but nothing listens for signals.

@@ -553,3 +553,33 @@ fn a_signal_ends_the_run_even_when_standard_error_is_blocked() {
     let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(left.is_empty(), "temporary files left behind: {left:?}");
 }
+
+/// A closed pipe on standard output (`hangoff inspect x.fmu | head` once `head` has quit)
+/// ends the program by SIGPIPE, which runs no destructors: `inspect` and `simulate` remove
+/// their unpacked FMU before they print, so nothing is left behind.
+#[test]
+fn a_closed_standard_output_leaves_no_unpacked_fmu_behind() {
+    use std::os::fd::FromRawFd;
+    use std::os::unix::process::ExitStatusExt;
+    let s = setup();
+    let result = s.path("r.csv");
+    let runs: [Vec<&OsStr>; 3] = [
+        vec![OsStr::new("inspect"), s.fmu.as_os_str()],
+        vec![OsStr::new("inspect"), s.fmu.as_os_str(), OsStr::new("--json")],
+        vec![OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), result.as_os_str(), OsStr::new("--stop"), OsStr::new("1")],
+    ];
+    for args in runs {
+        let mut fds = [0; 2];
+        // SAFETY: pipe(2) fills the two descriptors, which the Files then own.
+        let (read_end, write_end) = unsafe {
+            assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+            (std::fs::File::from_raw_fd(fds[0]), std::fs::File::from_raw_fd(fds[1]))
+        };
+        // The reader has gone before anything is written.
+        drop(read_end);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff")).args(&args).env("TMPDIR", &s.tmp).env_remove("RUST_LOG").stdout(write_end).output().unwrap();
+        assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{args:?}: {:?} {}", out.status, String::from_utf8_lossy(&out.stderr));
+        let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(left.is_empty(), "{args:?}: temporary files left behind: {left:?}");
+    }
+}

@@ -117,6 +117,9 @@ impl FmiCommand {
                 };
                 let result = simulate(&fmu, &inputs, &options).with_context(|| format!("simulating '{}'", fmu_file.display()))?;
                 result.write_csv(&output)?;
+                // Unloaded and its folder removed before anything is printed: a closed pipe
+                // on standard output ends the program by SIGPIPE, destructors unrun.
+                drop(fmu);
                 println!(
                     "wrote {}: {} rows of time and {} variable(s), {} s to {} s",
                     output.display(),
@@ -129,16 +132,20 @@ impl FmiCommand {
             }
             FmiCommand::Inspect { fmu, json } => {
                 let archive = FmuArchive::open(&fmu)?;
-                if json {
+                let text = if json {
                     let document = serde_json::json!({
                         "file": fmu.display().to_string(),
                         "platforms": archive.platforms(),
                         "model_description": archive.model_description(),
                     });
-                    println!("{}", serde_json::to_string_pretty(&document)?);
+                    format!("{}\n", serde_json::to_string_pretty(&document)?)
                 } else {
-                    print!("{}", describe(&fmu, &archive.platforms(), archive.model_description()));
-                }
+                    describe(&fmu, &archive.platforms(), archive.model_description())
+                };
+                // The unpacked folder removed before anything is printed: `inspect ... |
+                // head` ends the program by SIGPIPE, destructors unrun.
+                drop(archive);
+                print!("{text}");
                 Ok(())
             }
         }
