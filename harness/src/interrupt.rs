@@ -143,8 +143,9 @@ impl TempDir {
     }
 }
 
-/// The paths registered now.
-pub fn registered() -> Vec<PathBuf> {
+/// The paths registered now (what a test looks at).
+#[cfg(test)]
+fn registered() -> Vec<PathBuf> {
     lock(&LIVE)
         .iter()
         .filter_map(|(_, e)| match e {

@@ -39,9 +39,14 @@ impl Setup {
 
     fn run(&self, args: &[&OsStr]) -> (bool, String, String) {
         let outcome = run_hangoff(&self.tmp, args);
-        let left: Vec<_> = std::fs::read_dir(&self.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert!(left.is_empty(), "temporary files left behind: {left:?}");
+        self.assert_no_temporary_files("");
         outcome
+    }
+
+    /// The program's TMPDIR is empty (`what`: the case, for the message).
+    fn assert_no_temporary_files(&self, what: &str) {
+        let left: Vec<_> = std::fs::read_dir(&self.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(left.is_empty(), "{what}temporary files left behind: {left:?}");
     }
 
     /// Runs `hangoff simulate` expecting failure; returns stderr after checking that no
@@ -363,12 +368,9 @@ fn impossible_timing_fails_clearly() {
 /// leaves it when `nohup_like`, its standard error `stderr` (piped to us if `None`);
 /// returned once its FMU is unpacked (and so it steps). The guard kills it when dropped,
 /// so a failing test does not leave it running.
-fn long_simulate(s: &Setup, output: &Path, nohup_like: bool, stderr: Option<std::fs::File>) -> KillOnDrop {
-    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"));
-    cmd.args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")])
-        .env("TMPDIR", &s.tmp)
-        .env_remove("RUST_LOG")
-        .stderr(stderr.map_or_else(std::process::Stdio::piped, std::process::Stdio::from));
+fn long_simulate(s: &Setup, output: &Path, nohup_like: bool, stderr: Option<std::process::Stdio>) -> KillOnDrop {
+    let mut cmd = hangoff_command(&s.tmp, &[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), output.as_os_str(), OsStr::new("--stop"), OsStr::new("1e9"), OsStr::new("--step"), OsStr::new("1e4")]);
+    cmd.stderr(stderr.unwrap_or_else(std::process::Stdio::piped));
     {
         use std::os::unix::process::CommandExt;
         // The dispositions a program started from an interactive shell has, whatever this
@@ -468,8 +470,7 @@ fn an_interrupted_run_leaves_nothing_behind_and_ends_by_the_signal() {
         let (status, stderr) = child.ended();
         assert_eq!((status.signal(), status.code()), (Some(signal), None), "{name}: {status:?} {stderr}");
         assert!(stderr.contains("error: interrupted"), "{name}: {stderr}");
-        let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert!(left.is_empty(), "{name}: temporary files left behind: {left:?}");
+        s.assert_no_temporary_files(&format!("{name}: "));
         assert!(!output.exists(), "{name}: no result file from an interrupted run");
     }
 }
@@ -487,8 +488,7 @@ fn a_hangup_the_run_was_started_to_ignore_does_not_stop_it() {
     child.signal(libc::SIGINT);
     let (status, stderr) = child.ended();
     assert_eq!(status.signal(), Some(libc::SIGINT), "{status:?} {stderr}");
-    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(left.is_empty(), "temporary files left behind: {left:?}");
+    s.assert_no_temporary_files("");
 }
 
 /// Standard output that cannot be written ends the run with an error and exit code 1 from
@@ -497,18 +497,11 @@ fn a_hangup_the_run_was_started_to_ignore_does_not_stop_it() {
 fn an_unwritable_standard_output_leaves_no_unpacked_fmu_behind() {
     let s = setup();
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff"))
-        .args([OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), s.path("r.csv").as_os_str(), OsStr::new("--stop"), OsStr::new("1")])
-        .env("TMPDIR", &s.tmp)
-        .env_remove("RUST_LOG")
-        .stdout(full)
-        .output()
-        .unwrap();
+    let out = hangoff_command(&s.tmp, &[OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), s.path("r.csv").as_os_str(), OsStr::new("--stop"), OsStr::new("1")]).stdout(full).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("error: cannot write to standard output"), "{err}");
-    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(left.is_empty(), "temporary files left behind: {left:?}");
+    s.assert_no_temporary_files("");
 }
 
 /// With its standard error a full pipe (a paused pager, a stalled log collector), a
@@ -516,18 +509,21 @@ fn an_unwritable_standard_output_leaves_no_unpacked_fmu_behind() {
 /// "interrupted".
 #[test]
 fn a_signal_ends_the_run_even_when_standard_error_is_blocked() {
-    use std::os::fd::FromRawFd;
+    use std::os::fd::AsRawFd;
     use std::os::unix::process::ExitStatusExt;
     let s = setup();
-    let mut fds = [0; 2];
-    // SAFETY: pipe(2) fills the two descriptors; fcntl(2) makes the write end non-blocking
-    // for filling it here (the child gets a blocking duplicate of it).
-    let (read_end, write_end) = unsafe {
-        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
-        let flags = libc::fcntl(fds[1], libc::F_GETFL);
-        libc::fcntl(fds[1], libc::F_SETFL, flags | libc::O_NONBLOCK);
-        (std::fs::File::from_raw_fd(fds[0]), std::fs::File::from_raw_fd(fds[1]))
+    let (read_end, write_end) = std::io::pipe().unwrap();
+    // Non-blocking for filling it here (the child gets it back blocking, as a real full
+    // pipe is). The flag belongs to the pipe, so it is set and cleared on one descriptor.
+    let blocking = |on: bool| {
+        let fd = write_end.as_raw_fd();
+        // SAFETY: fcntl(2) reads and sets the status flags of a descriptor we own.
+        unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            libc::fcntl(fd, libc::F_SETFL, if on { flags & !libc::O_NONBLOCK } else { flags | libc::O_NONBLOCK });
+        }
     };
+    blocking(false);
     let mut filled = 0usize;
     loop {
         match std::io::Write::write(&mut &write_end, &[b'x'; 4096]) {
@@ -537,21 +533,13 @@ fn a_signal_ends_the_run_even_when_standard_error_is_blocked() {
         }
     }
     assert!(filled > 0);
-    let child_stderr = write_end.try_clone().unwrap();
-    // SAFETY: fcntl(2) on a descriptor we own: the child's copy blocks as a real full pipe.
-    unsafe {
-        use std::os::fd::AsRawFd;
-        let fd = child_stderr.as_raw_fd();
-        let flags = libc::fcntl(fd, libc::F_GETFL);
-        libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
-    }
-    let child = long_simulate(&s, &s.path("long.csv"), false, Some(child_stderr));
+    blocking(true);
+    let child = long_simulate(&s, &s.path("long.csv"), false, Some(write_end.into()));
     child.signal(libc::SIGTERM);
     let (status, _) = child.ended();
     drop(read_end);
     assert_eq!(status.signal(), Some(libc::SIGTERM), "{status:?}");
-    let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(left.is_empty(), "temporary files left behind: {left:?}");
+    s.assert_no_temporary_files("");
 }
 
 /// A closed pipe on standard output (`hangoff inspect x.fmu | head` once `head` has quit)
@@ -559,7 +547,6 @@ fn a_signal_ends_the_run_even_when_standard_error_is_blocked() {
 /// their unpacked FMU before they print, so nothing is left behind.
 #[test]
 fn a_closed_standard_output_leaves_no_unpacked_fmu_behind() {
-    use std::os::fd::FromRawFd;
     use std::os::unix::process::ExitStatusExt;
     let s = setup();
     let result = s.path("r.csv");
@@ -569,17 +556,11 @@ fn a_closed_standard_output_leaves_no_unpacked_fmu_behind() {
         vec![OsStr::new("simulate"), s.fmu.as_os_str(), OsStr::new("-o"), result.as_os_str(), OsStr::new("--stop"), OsStr::new("1")],
     ];
     for args in runs {
-        let mut fds = [0; 2];
-        // SAFETY: pipe(2) fills the two descriptors, which the Files then own.
-        let (read_end, write_end) = unsafe {
-            assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
-            (std::fs::File::from_raw_fd(fds[0]), std::fs::File::from_raw_fd(fds[1]))
-        };
+        let (read_end, write_end) = std::io::pipe().unwrap();
         // The reader has gone before anything is written.
         drop(read_end);
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_hangoff")).args(&args).env("TMPDIR", &s.tmp).env_remove("RUST_LOG").stdout(write_end).output().unwrap();
+        let out = hangoff_command(&s.tmp, &args).stdout(write_end).output().unwrap();
         assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{args:?}: {:?} {}", out.status, String::from_utf8_lossy(&out.stderr));
-        let left: Vec<_> = std::fs::read_dir(&s.tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert!(left.is_empty(), "{args:?}: temporary files left behind: {left:?}");
+        s.assert_no_temporary_files(&format!("{args:?}: "));
     }
 }

@@ -210,9 +210,17 @@ pub fn piecewise_linear_response(times: &[f64], values: &[f64], t: f64) -> f64 {
     x
 }
 
+/// The built `hangoff` program with `args`, TMPDIR pointed at `tmp` and RUST_LOG unset,
+/// to be run.
+pub fn hangoff_command(tmp: &Path, args: &[&std::ffi::OsStr]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hangoff"));
+    cmd.args(args).env("TMPDIR", tmp).env_remove("RUST_LOG");
+    cmd
+}
+
 /// Runs the built `hangoff` program with `args`, TMPDIR pointed at `tmp` (so the test can see
 /// that the program leaves no temporary folders); returns (success, stdout, stderr).
 pub fn run_hangoff(tmp: &Path, args: &[&std::ffi::OsStr]) -> (bool, String, String) {
-    let output = Command::new(env!("CARGO_BIN_EXE_hangoff")).args(args).env("TMPDIR", tmp).env_remove("RUST_LOG").output().unwrap();
+    let output = hangoff_command(tmp, args).output().unwrap();
     (output.status.success(), String::from_utf8_lossy(&output.stdout).into_owned(), String::from_utf8_lossy(&output.stderr).into_owned())
 }
