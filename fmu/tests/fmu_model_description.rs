@@ -65,7 +65,7 @@ fn identity_and_capabilities_match_the_runtime() {
     );
     assert_eq!(cs.attrs["modelIdentifier"], generated::MODEL_IDENTIFIER);
     let flag = |k: &str| cs.attrs.get(k).map(String::as_str);
-    // What the runtime does (fmu/src/fmi2, fmu/src/hangoff.rs):
+    // What the runtime does (fmu/src/fmi2, fmu/src/hangoff/):
     assert_eq!(flag("canHandleVariableCommunicationStepSize"), Some("true"));
     assert_eq!(
         flag("canInterpolateInputs"),
