@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use hangoff::cli::synth::{synthesize, SeaState, SynthCommand, SynthConfig, TONNE_FORCE};
-use hangoff::logger::{read_logger_file, ChannelMap, ReadOptions};
+use hangoff::cli::synth::{synthesize, SeaState, SynthCommand, SynthConfig, LOAD_CELL_ERROR, TONNE_FORCE};
+use hangoff::logger::{read_logger_file, ChannelMap, ReadOptions, Timestamp};
 
 #[derive(Parser)]
 struct Cli {
@@ -162,26 +162,56 @@ fn the_logger_reader_reads_the_shipped_sample_with_its_channel_map() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(data.stats.samples, text.lines().count());
     assert_eq!(data.channels.len(), 7);
-    // Load cell 1 in newtons: within the noise, rounding and jitter of the truth at the
-    // nearest whole second.
+    // Every load cell in newtons against the truth, which is exact at whole seconds and
+    // interpolated linearly to each stamp (as synth does from its finer grid). What may
+    // differ, derived from synth's own rules, not from a run of it:
+    // - noise: sigma = LOAD_CELL_ERROR / 2 of the reading; the largest of some 3600 draws
+    //   lies within 4.5 sigma (probability of one beyond it: 3600 x 7e-6 = 2.5 %, for one
+    //   of the four cells);
+    // - rounding to the logged 0.1 t: half of it;
+    // - interpolating the truth from whole seconds instead of synth's grid: at most
+    //   max|f''| h^2 / 8, with f'' h^2 the truth's own largest second difference.
     let truth = std::fs::read_to_string(root().join("data/logger/synthetic_audacia.truth.csv")).unwrap();
     let header: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|h| *h == "load_cell_1 [N]").unwrap();
     let rows: Vec<Vec<f64>> = truth.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-    let lc = data.channel("load_cell_1").unwrap();
-    assert_eq!(lc.si_unit, "N");
-    let mut worst: f64 = 0.0;
-    for s in &lc.samples {
-        let t = s.time.seconds_since(data.origin);
-        let i = t.round() as usize;
-        if i < rows.len() {
-            worst = worst.max((s.value - rows[i][col]).abs());
+    let column = |cell: usize| -> Vec<f64> {
+        let col = header.iter().position(|h| *h == format!("load_cell_{cell} [N]")).unwrap();
+        rows.iter().map(|r| r[col]).collect()
+    };
+    // The truth `f` at t [s], linear between whole seconds (None past its end).
+    let at = |f: &[f64], t: f64| -> Option<f64> {
+        let k = t.floor();
+        (k >= 0.0 && (k as usize) + 1 < f.len()).then(|| f[k as usize] + (t - k) * (f[k as usize + 1] - f[k as usize]))
+    };
+    // The truth's time zero is the record's start (synth's default --start), not the
+    // first stamp (the reader's origin, 0.287 s later).
+    let start = Timestamp::parse("2015-01-05 00:00:00.000").unwrap();
+    // The largest |logged - truth| of cell `logged` against truth column `f`, shifted by `shift` s.
+    let worst = |logged: usize, f: &[f64], shift: f64| -> f64 {
+        let lc = data.channel(&format!("load_cell_{logged}")).unwrap();
+        assert_eq!(lc.si_unit, "N");
+        lc.samples
+            .iter()
+            .filter_map(|s| at(f, s.time.seconds_since(start) + shift).map(|x| (s.value - x).abs()))
+            .fold(0.0, f64::max)
+    };
+    for cell in 1..=4 {
+        let f = column(cell);
+        let largest = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let second_difference = f.windows(3).map(|w| (w[0] - 2.0 * w[1] + w[2]).abs()).fold(0.0, f64::max);
+        let budget = 4.5 * 0.5 * LOAD_CELL_ERROR * largest + 0.05 * TONNE_FORCE + second_difference / 8.0;
+        let own = worst(cell, &f, 0.0);
+        assert!(own < budget, "load cell {cell}: largest logged-minus-truth difference {own} N, budget {budget} N");
+        assert!(own > 0.05 * TONNE_FORCE, "load cell {cell}: the logged values are not the truth itself");
+        // The budget tells the right signal from the wrong one: another cell's truth, or the
+        // right one a sample late, is outside it.
+        for other in (1..=4).filter(|&o| o != cell) {
+            let w = worst(cell, &column(other), 0.0);
+            assert!(w > budget, "load cell {cell} against cell {other}'s truth: {w} N within the budget {budget} N");
         }
+        let late = worst(cell, &f, 1.0);
+        assert!(late > budget, "load cell {cell} a second late: {late} N within the budget {budget} N");
     }
-    // The stamps are 0.28-0.30 s after the whole second: the force moves by up to a few
-    // kN in that time; noise 0.15 % of 470 kN is 0.7 kN; rounding 0.05 t.
-    assert!(worst < 40e3, "largest logged-minus-truth difference {worst} N");
-    assert!(worst > 0.05 * TONNE_FORCE, "the logged values are not the truth itself");
 }
 
 #[test]
