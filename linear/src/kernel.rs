@@ -465,13 +465,14 @@ mod tests {
     }
 
     /// The 512-bit build does per lane exactly what the AVX2 one does: the same bits.
+    /// Only a CPU with AVX-512F can run it, so it is left out of a plain `cargo test` and
+    /// fails where it cannot check anything; `.ci/run` runs it when the CPU has AVX-512F
+    /// (`cargo test -p hangoff-linear --release --lib -- --ignored avx512`).
     #[cfg(target_arch = "x86_64")]
     #[test]
+    #[ignore = "needs a CPU with AVX-512F (.ci/run runs it on one)"]
     fn avx512_and_avx2_kernels_give_the_same_bits() {
-        if Isa::detect() != Isa::Avx512 {
-            eprintln!("no AVX-512F here: nothing to compare");
-            return;
-        }
+        assert_eq!(Isa::detect(), Isa::Avx512, "this CPU has no AVX-512F: the 512-bit kernels cannot be compared here");
         let f = |i: usize, j: usize| ((i as f64 + 1.3) * (j as f64 * 0.71 + 0.2)).sin() / 3.0;
         for (rows, cols, split) in [(53, 45, 45), (90, 94, 90), (17, 9, 3), (8, 1, 0)] {
             let a = Blocked::from_fn(rows, cols, f);
