@@ -290,9 +290,8 @@ fn bad_inputs_are_named() {
 #[test]
 fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     let dir = tempfile::tempdir().unwrap();
-    // A 20-minute record of sinusoidal motions at 0.5 s and a "measured" force made by the
-    // model itself (base set), through `force-spectrum`'s sibling: uncertainty and
-    // sensitivity only need the motions; calibrate starts at the truth.
+    // A 20-minute record of sinusoidal motions at 0.5 s: uncertainty and sensitivity only
+    // need the motions.
     let mut text = String::from("time,surge,heave,pitch\n");
     for i in 0..2400 {
         let t = i as f64 * 0.5;
@@ -300,6 +299,7 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
         text.push_str(&format!("{t},{},{},{}\n", 0.3 * (w * t).sin(), 0.8 * (w * t + 0.4).sin(), 0.01 * (w * t + 1.1).sin()));
     }
     let motions = write(dir.path(), "motions.csv", &text);
+    calibrate_recovers_a_known_factor_from_a_file(dir.path());
     let (ok, out, err) = hangoff(&["sensitivity", &audacia(), &motions, "--set", "base", "--skip", "100"]);
     assert!(ok, "{err}");
     assert!(out.contains("rank") && out.contains("K2"), "{out}");
@@ -349,7 +349,48 @@ fn trace_calibrate_sensitivity_and_uncertainty_run_from_files() {
     }
 }
 
-/// A reeving file every analysis must refuse, naming it: a geometry whose static
+/// `calibrate` as a user runs it: a file of motions (with their rates, so that nothing is
+/// filtered) and a "measured" total force that the library predicted with K2 x 1.3 (base
+/// set); the command, started from the file's K2, must fit the factor back (to 1e-3, the
+/// library test's accuracy) and say it converged.
+fn calibrate_recovers_a_known_factor_from_a_file(dir: &Path) {
+    use hangoff::analyses::calibrate::{predict, MeasuredRecord};
+    use hangoff::analyses::timedomain::{Derivatives, InputHold, MotionRecord};
+    use hangoff::analyses::ModelSetup;
+    let w = 2.0 * std::f64::consts::PI / 9.0;
+    let (amp, phase) = ([0.3, 0.8, 0.01], [0.0, 0.4, 1.1]);
+    let mut text = String::from("time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc\n");
+    for i in 0..2400 {
+        let t = i as f64 * 0.5;
+        let x: Vec<f64> = (0..3).map(|c| amp[c] * (w * t + phase[c]).sin()).collect();
+        let v: Vec<f64> = (0..3).map(|c| amp[c] * w * (w * t + phase[c]).cos()).collect();
+        let a: Vec<f64> = x.iter().map(|x| -w * w * x).collect();
+        let row: Vec<String> = std::iter::once(t).chain(x).chain(v).chain(a).map(|v| v.to_string()).collect();
+        text.push_str(&(row.join(",") + "\n"));
+    }
+    let motions_only = write(dir, "calibrate_motions.csv", &text);
+    let setup = ModelSetup::load(Path::new(&audacia()), Some("base")).unwrap();
+    let motions = MotionRecord::read_csv(Path::new(&motions_only), Derivatives::Spectral).unwrap();
+    let mut truth = setup.values.clone();
+    truth[setup.parameter_index("K2", "test").unwrap()] *= 1.3;
+    let record = MeasuredRecord { motions, output: "total_force".into(), measured: vec![] };
+    let measured = predict(&setup, &truth, &record, InputHold::BandLimited).unwrap();
+    let with_measured: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, line)| if i == 0 { format!("{line},total_force [N]\n") } else { format!("{line},{}\n", measured[i - 1]) })
+        .collect();
+    let data = write(dir, "calibrate.csv", &with_measured);
+    let (ok, out, err) = hangoff(&["calibrate", &audacia(), &data, "--set", "base", "--fit", "K2_scale", "--json"]);
+    assert!(ok, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let factor = r["items"][0]["factor"].as_f64().unwrap();
+    assert!((factor - 1.3).abs() < 1e-3, "K2 factor {factor}: {out}");
+    assert_eq!(r["converged"].as_bool(), Some(true), "{out}");
+    assert!(r["objective_after"].as_f64().unwrap() < 1e-6 * r["objective_before"].as_f64().unwrap(), "{out}");
+}
+
+/// A reeving file every analysis must refuse, naming the file: a geometry whose static
 /// equilibrium has a rope pushing (the top block put below the lower one), and a sheave
 /// mass far out of scale (1e-6 kg) whose modes cannot be resolved. `static` used to be the
 /// only command to look, and the rest printed numbers (a "mean" of -18 252 kN) or an error
