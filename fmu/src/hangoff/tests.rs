@@ -159,7 +159,10 @@ fn a_model_whose_numbers_overflow_fails_its_step_instead_of_hanging() {
         m.set_real(var("m_sheave"), 1e-300);
         let outcome = m.exit_initialization().and_then(|_| m.do_step(0.0, 1.0));
         let e = outcome.expect_err("an overflowing model cannot step");
-        assert!(!e.message.is_empty(), "integrator {integrator}: the error says why");
+        // An error, not a discard: no shorter step is finite (the sheave modes are at some
+        // 1e150 rad/s), and the message says what failed in which step.
+        assert_eq!(e.status, crate::fmi2::Status::Error, "integrator {integrator}: {}", e.message);
+        assert!(e.message.contains("the matrix exponential for h = 1 s is not finite"), "integrator {integrator}: {}", e.message);
     }
 }
 
