@@ -1,4 +1,4 @@
-//! The operability table: every cell against a separately computed uplift estimate, grid
+//! The operability table: every cell against the uplift probability by hand, grid
 //! parsing, the CSV, the iso-line and the figures.
 
 use std::path::PathBuf;
@@ -6,12 +6,21 @@ use std::path::PathBuf;
 use hangoff::analyses::operability::{operability, GridRange};
 use hangoff::analyses::plot::{iso_line, operability_plot};
 use hangoff::analyses::response::{GridOptions, WaveTransfer};
-use hangoff::analyses::uplift::rice_poisson;
 use hangoff::analyses::{ModelSetup, OutputSel};
 use hangoff::seastate::{RaoTable, WaveSpectrum};
 
 fn root(p: &str) -> PathBuf {
     [env!("CARGO_MANIFEST_DIR"), "..", p].iter().collect()
+}
+
+/// P(Z > beta) for a standard normal Z, by Simpson's rule on its density over
+/// [beta, beta + 40] (the rest is below 1e-300 of it), for the hand formula below.
+fn upper_gaussian_tail(beta: f64) -> f64 {
+    let n = 40_000;
+    let h = 40.0 / n as f64;
+    let pdf = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let inner: f64 = (1..n).map(|k| pdf(beta + k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum();
+    (pdf(beta) + inner + pdf(beta + 40.0)) * h / 3.0
 }
 
 #[test]
@@ -29,11 +38,19 @@ fn every_cell_is_the_uplift_estimate_of_its_sea_state() {
     assert!(table.note.is_none());
     for (i, row) in table.cells.iter().enumerate() {
         for (j, c) in row.iter().enumerate() {
-            // Independently: a freshly normalised JONSWAP and the transfer's statistics.
+            // The cell's sea state from a freshly normalised JONSWAP, its moments from the
+            // transfer (checked against quadratures in analyses_response.rs), and the
+            // probability by hand: Rice's down-crossing rate nu0 exp(-beta^2 / 2) as a
+            // Poisson process, with the chance p0 = Phi(-beta) of starting below.
             let s = WaveSpectrum::jonswap(table.hs_m[j], table.tp_s[i], 3.3).unwrap();
             let st = t.statistics(&s).unwrap()[0];
-            let e = rice_poisson("total_force", st.mean, st.m0, st.m2, threshold, duration).unwrap();
-            assert!((c.probability - e.probability).abs() <= 1e-12 * e.probability.max(1e-300) + 1e-300, "Hs {} Tp {}: {} vs {}", c.hs_m, c.tp_s, c.probability, e.probability);
+            let beta = (st.mean - threshold) / st.m0.sqrt();
+            let nu0 = (st.m2 / st.m0).sqrt() / (2.0 * std::f64::consts::PI);
+            let p0 = upper_gaussian_tail(beta);
+            // 1 - (1 - p0) e^-x, written so that probabilities of 1e-130 survive.
+            let x = nu0 * (-0.5 * beta * beta).exp() * duration;
+            let hand = -(-x).exp_m1() + p0 * (-x).exp();
+            assert!((c.probability - hand).abs() <= 1e-9 * hand + 1e-300, "Hs {} Tp {}: {} vs {hand} by hand", c.hs_m, c.tp_s, c.probability);
             assert!((c.std - st.std).abs() <= 1e-12 * st.std);
             // Doubling Hs doubles the std (linear model).
             assert!((c.std / table.cells[i][0].std - table.hs_m[j]).abs() < 1e-9);
