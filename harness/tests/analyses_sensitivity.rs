@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use hangoff::analyses::response::GridOptions;
 use hangoff::analyses::sensitivity::{sensitivity, Excitation, SensitivityResult, Varied};
-use hangoff::analyses::timedomain::{simulate, InputHold, MotionRecord, Start};
+use hangoff::analyses::timedomain::{simulate, Derivatives, InputHold, MotionRecord, Start};
 use hangoff::analyses::uncertainty::{uncertainty, MeasurementErrors};
 use hangoff::analyses::{load_cell_sheave, ModelSetup, OutputSel};
 use hangoff::master::InputTable;
@@ -148,7 +148,40 @@ fn uncertainty_follows_table_5_1() {
     let r = uncertainty(&setup, &table, "total_force", Some("measured"), &e, Band::default(), 100.0, InputHold::BandLimited).unwrap();
     let [max, min, base] = [&r.predicted[0], &r.predicted[1], &r.predicted[2]];
     assert!(max.std > base.std && min.std < base.std, "{} {} {}", max.std, base.std, min.std);
-    assert!(max.std_change > 0.0 && max.std_change < 0.1 && min.std_change < 0.0 && min.std_change > -0.1);
+    // The size of the change, in closed form (the next test's argument, for all three
+    // channels at once): each perturbed channel is (1 + k_c) x_c plus a part uncorrelated
+    // with every channel at every lag (Bussgang, for jointly Gaussian motions), with
+    // k_c = cov(g_c(x_c), x_c) / var(x_c) for the error g_c = perturb(x_c) - x_c. So the
+    // force is F +- G with cov(F, G) = sum k_c cov(F, F_c), F_c the response to channel c
+    // alone, and (sigma+ - sigma-) / (2 sigma) = cov(F, G) / var(F) to third order; their
+    // sum is the uncorrelated part's variance, which makes the maximum case the larger
+    // change (thesis table 7.19: +3.4 % and -2.0 %).
+    let cov = |a: &[f64], b: &[f64]| {
+        let (ma, mb) = (a.iter().sum::<f64>() / a.len() as f64, b.iter().sum::<f64>() / b.len() as f64);
+        a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum::<f64>() / a.len() as f64
+    };
+    let mut prepared = MotionRecord::from_table(&table, Derivatives::BandPassed(Band::default())).unwrap();
+    for (u, raw) in prepared.inputs.iter_mut().zip(&record.inputs) {
+        // The displacements as given, their rates band-passed: what uncertainty simulates.
+        u[..3].copy_from_slice(&raw[..3]);
+    }
+    let skip = record.time.iter().position(|&t| t >= 100.0).unwrap();
+    let response = |r: &MotionRecord| simulate(&model, r, &sel.rows(&model), &Start::QuasiStatic, InputHold::BandLimited).unwrap().remove(0)[skip..].to_vec();
+    let whole = response(&prepared);
+    let var_f = cov(&whole, &whole);
+    let mut first_order = 0.0;
+    for c in 0..3 {
+        let x = col(c);
+        let g: Vec<f64> = x.iter().map(|&v| e.perturb(c, v, 1.0) - v).collect();
+        let k = cov(&g, &x) / cov(&x, &x);
+        let alone = response(&prepared.scaled(std::array::from_fn(|d| if d == c { 1.0 } else { 0.0 })));
+        first_order += k * cov(&whole, &alone) / var_f;
+    }
+    let (up, down) = (max.std_change, min.std_change);
+    println!("std changes {up:+.5} / {down:+.5}, closed form +-{first_order:.5}");
+    assert!(first_order > 0.01, "the test needs errors that matter: {first_order}");
+    assert!(((up - down) / 2.0 - first_order).abs() < 0.03 * first_order, "std changes +{up} / {down}: half their difference vs {first_order} in closed form");
+    assert!(up + down > 0.0, "the maximum case changes the std more: +{up} / {down}");
     // Measured: every sample x (1 +- 0.3 %), so mean and std scale exactly.
     let m = r.measured.as_ref().unwrap();
     assert!((m[0].std / m[2].std - 1.003).abs() < 1e-12 && (m[1].std / m[2].std - 0.997).abs() < 1e-12);
