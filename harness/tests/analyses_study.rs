@@ -72,7 +72,12 @@ fn study_of_the_bundled_record_answers_the_five_questions() {
     assert_eq!(html.matches("<svg").count(), 13);
 
     // The record analysed: the measured total force is 10 x the four load cells (thesis
-    // eq. 7.68), mean 19 046 kN and std 279 kN (data/README.md).
+    // eq. 7.68), and its mean and std those of synth's exact truth. What may differ: the
+    // load cells' noise (sigma 0.15 % of some 470 kN a cell, 14 kN on the total) averages to
+    // 0.25 kN over the hour's 3600 samples (the mean: within 1 kN, four standard errors), and
+    // of its variance at most the band-pass's share (0.16 of the 0.5 Hz Nyquist band) is
+    // left, 63 kN^2, which moves a 279 kN std by 0.11 kN; the band-pass also takes the
+    // truth's own content outside 0.04-0.2 Hz (allowed: 1 kN on the std, 0.35 %).
     let record = report.join("record.csv");
     let measured = column(&record, "measured_total_force");
     let cells: Vec<Vec<f64>> = (1..=4).map(|c| column(&record, &format!("measured_load_cell_{c}"))).collect();
@@ -80,7 +85,8 @@ fn study_of_the_bundled_record_answers_the_five_questions() {
         assert!(rel(measured[i], 10.0 * (cells[0][i] + cells[1][i] + cells[2][i] + cells[3][i])) < 1e-12);
     }
     let (m_mean, m_std) = mean_std(&measured);
-    assert!((kn(m_mean) - 19046.0).abs() < 1.0 && (kn(m_std) - 279.3).abs() < 0.1, "{m_mean} {m_std}");
+    let (t_mean, t_std) = mean_std(&column(Path::new(&root("data/logger/synthetic_audacia.truth.csv")), "total_force"));
+    assert!((kn(m_mean) - kn(t_mean)).abs() < 1.0 && (kn(m_std) - kn(t_std)).abs() < 1.0, "measured {m_mean} {m_std}, truth {t_mean} {t_std}");
     let q1 = &s["q1"];
     assert!(rel(f(&q1["measured_std"]), m_std) < 1e-9 && rel(f(&q1["measured_mean"]), m_mean) < 1e-12);
 
