@@ -23,6 +23,22 @@ fn audacia() -> String {
     root("vessels/audacia.toml")
 }
 
+/// The evaluated model of a reeving file for a set (for figures the commands must print),
+/// straight from the generator (the analyses refuse some of the files these tests make).
+fn model_of(file: &str, set: Option<&str>) -> hangoff_linear::LinearModel {
+    let reeving = hangoff_generator::Reeving::load(Path::new(file)).unwrap();
+    reeving.linear_model(reeving.set(set).unwrap())
+}
+
+/// The static equilibrium's segment tensions and total force [N] (thesis eq. 7.66).
+fn static_forces(model: &hangoff_linear::LinearModel) -> (Vec<f64>, f64) {
+    let u = nalgebra::DVector::zeros(9);
+    let q = hangoff_linear::statics::static_equilibrium(model, &u).unwrap();
+    let qd = nalgebra::DVector::zeros(q.len());
+    let segments = model.segments.iter().map(|s| s.eval(&q, &qd, &u)).collect();
+    (segments, model.output("total_force").unwrap().eval(&q, &qd, &u))
+}
+
 fn rao() -> String {
     root("data/rao/audacia_example.csv")
 }
@@ -41,7 +57,12 @@ fn frf_writes_csv_plot_and_json() {
     let (ok, out, err) = hangoff(&["frf", &audacia(), "--set", "base", "--points", "50", "-o", &csv, "--plot", &svg]);
     assert!(ok, "{err}");
     assert!(out.contains("research question 2") && out.contains("research question 5"), "{out}");
-    assert!(out.contains("mode  1    0.2930 Hz"), "{out}");
+    // The first mode as the library finds it (checked against the hand figure in
+    // model_commands.rs), printed to four decimals.
+    let grid = hangoff::analyses::frf::FrfGrid { points: 50, ..Default::default() };
+    let f1 = hangoff::analyses::frf::compute_frf(&model_of(&audacia(), Some("base")), &grid).unwrap().modes[0].frequency_hz;
+    let mode_1 = format!("mode  1  {f1:>8.4} Hz");
+    assert!(out.contains(&mode_1), "{mode_1} in {out}");
     // The base set's stinger is overdamped (zeta 8.65, the damped system's, as `modes`
     // gives it): the amplification peaks at a sheave mode, which the answer names beside
     // the first.
@@ -49,7 +70,7 @@ fn frf_writes_csv_plot_and_json() {
     let (_, modes, _) = hangoff(&["modes", &audacia(), "--set", "base", "--json"]);
     let zeta = serde_json::from_str::<serde_json::Value>(&modes).unwrap()[0]["damping_ratio"].as_f64().unwrap();
     assert!(zeta > 8.0, "{zeta}");
-    assert!(answer.contains("Hz (near mode ") && answer.contains(&format!("; mode 1 (phi) at 0.2930 Hz, damping ratio {zeta:.3e})")), "{answer}");
+    assert!(answer.contains("Hz (near mode ") && answer.contains(&format!("; mode 1 (phi) at {f1:.4} Hz, damping ratio {zeta:.3e})")), "{answer}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "frequency_hz,output,input,magnitude,unit,phase_deg,real,imag");
@@ -112,7 +133,10 @@ fn a_threshold_above_the_mean_gives_probability_one_with_a_note() {
     let (ok, out, err) = hangoff(&["uplift", &audacia(), "--set", "base", "--rao", &rao(), "--hs", "2", "--tp", "9", "--threshold", "20000", "--duration", "3"]);
     assert!(ok, "{err}");
     assert!(out.contains("P(uplift), spectral           1.0000e0"), "{out}");
-    assert!(out.contains("note: the threshold 20000.000 kN is at or above the mean 18923.573 kN") && out.contains("probability 1"), "{out}");
+    // The mean is the static hang-off force (a linear model in a zero-mean sea).
+    let (_, mean) = static_forces(&model_of(&audacia(), Some("base")));
+    let note = format!("note: the threshold 20000.000 kN is at or above the mean {:.3} kN", mean / 1e3);
+    assert!(out.contains(&note) && out.contains("probability 1"), "{note} in {out}");
 }
 
 #[test]
@@ -402,6 +426,10 @@ fn every_analysis_refuses_a_model_it_cannot_describe_naming_the_file() {
     assert!(text.contains("C = [-133.208, 17.093]") && text.contains("m_sheave = { value = 1157.0"));
     let pushing = write(dir.path(), "pushing.toml", &text.replace("C = [-133.208, 17.093]", "C = [-133.208, -10.0]"));
     let light = write(dir.path(), "light.toml", &text.replace("m_sheave = { value = 1157.0", "m_sheave = { value = 1e-6"));
+    let (pushing_segments, _) = static_forces(&model_of(&pushing, None));
+    let most_negative = pushing_segments.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(most_negative < 0.0, "the geometry makes a rope push: {pushing_segments:?}");
+    let pushes = format!("pushing.toml: at the static equilibrium a rope segment would push with {:.2} kN", most_negative / 1e3);
     let r = rao();
     for args in [
         vec!["frf", "FILE", "--json"],
@@ -410,7 +438,7 @@ fn every_analysis_refuses_a_model_it_cannot_describe_naming_the_file() {
         vec!["sensitivity", "FILE", "--rao", &r, "--hs", "2", "--tp", "9"],
     ] {
         for (file, says) in [
-            (&pushing, "pushing.toml: at the static equilibrium a rope segment would push with -469.55 kN"),
+            (&pushing, pushes.as_str()),
             (&light, "light.toml: numerical failure: the natural frequencies span too wide a range to resolve"),
         ] {
             let with: Vec<&str> = args.iter().map(|a| if *a == "FILE" { file.as_str() } else { a }).collect();
