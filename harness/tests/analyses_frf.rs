@@ -210,3 +210,43 @@ fn bad_grids_are_refused_with_the_option_named() {
     let g = FrfGrid { f_min_hz: 0.01, f_max_hz: 1.0, points: 3, log: true }.frequencies().unwrap();
     assert!((g[1] - 0.1).abs() < 1e-14);
 }
+
+/// A constant heave acceleration a is gravity g + a (model.md: the ship's heave
+/// acceleration enters as the stinger's weight does), so from the quasi-static start every
+/// output that gravity sets stays at its static value times (g + a) / g: in every vessel
+/// file and set, with every input hold. The quasi-static split once lost the heave forcing
+/// of Audacia's `adjusted_modal` set (and of coastal_lay and the paper example) in the
+/// input compression: the force relaxed back to its static value, and the time-domain
+/// analyses (sensitivity, uncertainty, study, Monte Carlo uplift) saw no heave.
+#[test]
+fn a_constant_heave_acceleration_scales_the_static_forces_by_g_plus_a_over_g() {
+    let a = 1.5;
+    let dt = 0.5;
+    let time: Vec<f64> = (0..241).map(|i| i as f64 * dt).collect();
+    let inputs = time.iter().map(|&t| {
+        let mut u = [0.0; 9];
+        (u[1], u[4], u[7]) = (0.5 * a * t * t, a * t, a);
+        u
+    }).collect();
+    let record = MotionRecord { time, inputs, source: "constant heave acceleration".into() };
+    for file in ["audacia.toml", "coastal_lay.toml", "examples/paper.toml"] {
+        let reeving = hangoff_generator::Reeving::load(&vessel(file)).unwrap();
+        let sets = std::iter::once(None).chain(reeving.model.sets.iter().map(|s| Some(s.name.clone())));
+        for set in sets {
+            let setup = ModelSetup::load(&vessel(file), set.as_deref()).unwrap();
+            let model = setup.model();
+            let g = setup.values[setup.parameter_index("g", "test").unwrap()];
+            let rows: Vec<_> = model.outputs.iter().filter(|r| r.name != "phi").cloned().collect();
+            let q = hangoff_linear::statics::static_equilibrium(&model, &nalgebra::DVector::zeros(9)).unwrap();
+            let rest: Vec<f64> = rows.iter().map(|r| r.eval(&q, &nalgebra::DVector::zeros(q.len()), &nalgebra::DVector::zeros(9))).collect();
+            for hold in [InputHold::BandLimited, InputHold::Linear, InputHold::Fmu] {
+                let out = simulate(&model, &record, &rows, &Start::QuasiStatic, hold).unwrap();
+                for ((row, y), f0) in rows.iter().zip(&out).zip(&rest) {
+                    let want = f0 * (g + a) / g;
+                    let worst = y.iter().map(|v| (v - want).abs()).fold(0.0, f64::max);
+                    assert!(worst <= 1e-7 * want.abs(), "{file} {set:?} {hold:?}: {} is {worst:e} off {want:e} ({f0:e} at rest)", row.name);
+                }
+            }
+        }
+    }
+}

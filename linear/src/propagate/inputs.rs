@@ -60,8 +60,10 @@ impl InputMap {
         // gravity, which acts on phi alone, would come back with rounding-level moments on
         // the sheaves, and the sheaves are some 1e4 times more compliant than the stinger.
         let mut residual = unit.clone();
-        let mut q_basis: Vec<DVector<f64>> = Vec::new();
         let mut chosen: Vec<usize> = Vec::new();
+        // The triangular factor of the selection: unit column a = sum_k r[k][a] q_k, plus
+        // what is left below the tolerance for the columns not chosen.
+        let mut r: Vec<Vec<f64>> = Vec::new();
         loop {
             let best = (0..na)
                 .filter(|a| !chosen.contains(a))
@@ -75,16 +77,19 @@ impl InputMap {
                 break;
             }
             let q = residual.column(pick) / norm;
+            let mut row = vec![0.0; na];
+            row[pick] = norm;
             for a in 0..na {
                 if !chosen.contains(&a) && a != pick {
                     // Twice, for orthogonality to rounding level (Kahan's "twice is enough").
                     for _ in 0..2 {
                         let c = q.dot(&residual.column(a));
                         residual.column_mut(a).axpy(-c, &q, 1.0);
+                        row[a] += c;
                     }
                 }
             }
-            q_basis.push(q);
+            r.push(row);
             chosen.push(pick);
         }
         let rank = chosen.len();
@@ -92,21 +97,24 @@ impl InputMap {
         for (k, &a) in chosen.iter().enumerate() {
             basis.set_column(k, &unit.column(a));
         }
-        // Coefficients of each active column in the chosen ones (least squares through the
-        // normal equations of a well-conditioned basis); chosen columns map to themselves
-        // exactly.
+        // Coefficients of each active column in the chosen ones: the least-squares solution
+        // from the triangular factor (back substitution on the chosen columns' part of r,
+        // whose diagonal is each pick's residual norm, above the tolerance). The normal
+        // equations squared the condition of a basis with a nearly dependent column (a
+        // residual of 3e-9 in Audacia's quasi-static split): their Cholesky factorisation
+        // failed and every column not chosen, heave among them, lost its forcing.
+        // Chosen columns map to themselves exactly.
         let mut w = vec![0.0; rank * na];
-        let gram = basis.tr_mul(&basis);
-        let gram = gram.cholesky();
         for a in 0..na {
             if let Some(k) = chosen.iter().position(|&c| c == a) {
                 w[k * na + a] = norms[a];
                 continue;
             }
-            let x = match &gram {
-                Some(g) => g.solve(&basis.tr_mul(&unit.column(a))),
-                None => DVector::zeros(rank),
-            };
+            let mut x = vec![0.0; rank];
+            for j in (0..rank).rev() {
+                let tail: f64 = (j + 1..rank).map(|l| r[j][chosen[l]] * x[l]).sum();
+                x[j] = (r[j][a] - tail) / r[j][chosen[j]];
+            }
             for k in 0..rank {
                 w[k * na + a] = x[k] * norms[a];
             }

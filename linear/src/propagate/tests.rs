@@ -195,3 +195,33 @@ fn cache_keeps_the_most_recent_step_sizes() {
     // The first was evicted.
     assert_eq!(*c.get_or_insert(1.0, |_| Ok(-1.0)).unwrap(), -1.0);
 }
+
+/// The input compression reproduces every forcing column from the chosen ones, also when
+/// a chosen column is nearly dependent on the others (a residual of 1e-9, as the pitch
+/// acceleration has in Audacia's quasi-static split). The normal equations' Cholesky
+/// factorisation failed there, and every column not chosen (here the heave acceleration,
+/// parallel to gravity) was mapped to zero: heave did nothing.
+#[test]
+fn input_compression_reproduces_every_column_with_a_nearly_dependent_basis() {
+    let n = 6;
+    let gravity = DVector::from_fn(n, |i, _| if i == 0 { -5.0e9 } else { 0.0 });
+    let v = DVector::from_vec(vec![4.2e11, -3.0e8, 2.5e8, -1.0e8, 7.0e7, 3.0e7]);
+    let v2 = DVector::from_vec(vec![-7.3e9, 1.1e6, -2.0e6, 4.0e5, 9.0e5, -3.0e5]);
+    let w = DVector::from_vec(vec![0.0, 1.0, -2.0, 3.0, 1.5, -0.5]);
+    let mut b = nalgebra::DMatrix::zeros(n, 9);
+    b.set_column(2, &v);
+    b.set_column(5, &v2);
+    let nearly = &v * 0.3e-2 + &v2 * 0.7 + &w * (1e-9 * v2.norm() / w.norm());
+    b.set_column(8, &nearly);
+    b.set_column(7, &(&gravity * 0.01));
+    b.set_column(6, &(&gravity * 2.0 - &v2 * 4.0));
+    let (map, basis) = InputMap::new(&gravity, &b);
+    assert_eq!(map.rank, 4, "gravity, v, v2 and the nearly dependent column are independent");
+    let column = |slot: usize| if slot == 0 { gravity.clone() } else { b.column(slot - 1).into_owned() };
+    for (a, &slot) in map.active.iter().enumerate() {
+        let coefficients = DVector::from_fn(map.rank, |k, _| map.w[k * map.active.len() + a]);
+        let back = &basis * coefficients;
+        let want = column(slot);
+        assert!((&back - &want).norm() <= 1e-12 * want.norm(), "slot {slot}: {back} vs {want}");
+    }
+}
