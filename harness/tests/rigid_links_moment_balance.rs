@@ -189,3 +189,30 @@ fn a_reeving_whose_parts_pass_through_the_hinge_is_refused() {
     let e = Reeving::from_str(&text, Path::new("through_hinge.toml"), text.as_bytes()).unwrap_err().to_string();
     assert!(e.contains("through_hinge.toml") && e.contains("cable 'main' does not hold the stinger"), "{e}");
 }
+
+/// A submerged tip: what its static buoyancy holds up the tackle need not. By hand, the
+/// tip (at P2 = (-70, 3), arm -20 m from A) displacing V = 0.2 m3 below a water level of
+/// 4 m: buoyancy rho g V = 2011.05 N upward, moment about +y at A -rho g V (-20) =
+/// +40 221 N m; the required moment at rest falls from -g S_x = 200 124 N m to 159 903 N m
+/// and the total force (M / 10) from 20 012.4 N to 15 990.3 N. The FL model carries the same
+/// term in its static forcing, so with stiff ropes it tends to the same static force.
+#[test]
+fn static_buoyancy_relieves_the_rigid_tackle_by_its_moment() {
+    let text = SMALL.replace("name = \"tip\"\nmass = \"m2\"\nat = \"P2\"", "name = \"tip\"\nmass = \"m2\"\nat = \"P2\"\ndisplaced_volume = 0.2")
+        + "\n[buoyancy]\nwater_level = 4.0\nwater_density = 1025.0\n";
+    assert!(text.contains("displaced_volume = 0.2"), "the tip got its displaced volume");
+    let wet = Reeving::from_str(&text, Path::new("paper_wet.toml"), text.as_bytes()).unwrap();
+    let rl = RigidLinks::from_reeving(&wet, None).unwrap();
+    let buoyancy_moment = -1025.0 * G * 0.2 * (-70.0 - -50.0);
+    close(rl.buoyancy_moment, buoyancy_moment, "buoyancy moment");
+    let at_rest = rl.evaluate(&[0.0; 9]);
+    close(at_rest.moment, -G * SX - buoyancy_moment, "M_req at rest");
+    close(at_rest.total_force, (-G * SX - buoyancy_moment) / 10.0, "F_total at rest");
+    close(rl.static_total_force(), (-G * SX - buoyancy_moment) / 10.0, "static total force");
+    let (f_static, _) = rl.total_force_coefficients();
+    close(f_static, (-G * SX - buoyancy_moment) / 10.0, "the coefficients' static part");
+    // Dry, the same file without the water is the hand-worked 20 012.4 N.
+    close(RigidLinks::from_reeving(&small(), None).unwrap().static_total_force(), -G * SX / 10.0, "dry");
+    let fl = fl_static_total(&wet, 1e5, &["k1", "k2", "k3"]);
+    assert!((fl - at_rest.total_force).abs() < 1e-6 * at_rest.total_force, "FL with stiff ropes {fl} vs RL {}", at_rest.total_force);
+}

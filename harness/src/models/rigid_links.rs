@@ -117,6 +117,11 @@ pub struct RigidLinks {
     pub inertia_about_hinge: f64,
     /// P = sum m (rz A_z + rx A_x) [kg m^2]: the hinge's own pitch acceleration.
     pub pitch_coupling: f64,
+    /// The static buoyancy's moment about +y at the hinge [N m]: `-sum rho g V (c - A)_x`
+    /// over the submerged pieces at the reference geometry (thesis 7.3.5; 0 for a dry
+    /// stinger). The FL model's static forcing has the same term, and like it this one does
+    /// not change with the ship's motion (`hangoff_linear::buoyancy`).
+    pub buoyancy_moment: f64,
 }
 
 /// Why a reeving has no rigid-links model.
@@ -150,6 +155,12 @@ impl RigidLinks {
             .map(|i| p[i])
             .ok_or_else(|| err("the file has no gravity parameter `g`".into()))?;
         let a = model.hinge;
+        let param = |name: &str| model.parameter_index(name).map(|i| p[i]);
+        let (level, density) = (param(hangoff_generator::validate::WATER_LEVEL), param(hangoff_generator::validate::WATER_DENSITY));
+        let buoyancy_moment = match (level, density) {
+            (Some(level), Some(density)) => hangoff_linear::static_buoyancy_force(a, &model.buoyant_parts(), level, density, g, 1)[0],
+            _ => 0.0,
+        };
         let mut masses: Vec<RigidMass> =
             model.parts.iter().map(|part| RigidMass { name: part.name.clone(), mass: part.mass.eval(p), cog: part.cog, inertia: part.inertia.eval(p) }).collect();
         for s in &model.sheaves {
@@ -220,6 +231,7 @@ impl RigidLinks {
             first_moment_z: sz,
             inertia_about_hinge: ia,
             pitch_coupling: pc,
+            buoyancy_moment,
         })
     }
 
@@ -250,11 +262,14 @@ impl RigidLinks {
         Self::point_motion(self.connection_point, u)
     }
 
-    /// The moment M_req [N m] the tackle must exert on the stinger about +y at the hinge.
+    /// The moment M_req [N m] the tackle must exert on the stinger about +y at the hinge
+    /// (what the static buoyancy holds up the tackle need not: its generalised force is
+    /// taken off, as gravity's is).
     pub fn required_moment(&self, u: &[f64; 9]) -> f64 {
         let (x_acc, z_acc, theta, theta_acc) = (u[6], u[7], u[2], u[8]);
         (self.inertia_about_hinge + self.pitch_coupling) * theta_acc + self.first_moment_z * x_acc - self.first_moment_x * z_acc
             - self.g * (self.first_moment_x + self.first_moment_z * theta)
+            - self.buoyancy_moment
     }
 
     /// Cable tensions and the total force for one input sample `u` (model.md order/units).
@@ -267,7 +282,7 @@ impl RigidLinks {
         RigidLinksOutput { moment, tensions, total_force }
     }
 
-    /// The total force [N] at rest (ship motion zero): gravity alone.
+    /// The total force [N] at rest (ship motion zero): gravity and the static buoyancy.
     pub fn static_total_force(&self) -> f64 {
         self.evaluate(&[0.0; 9]).total_force
     }
@@ -294,6 +309,6 @@ impl RigidLinks {
         c[6] = self.first_moment_z * k;
         c[7] = -self.first_moment_x * k;
         c[8] = (self.inertia_about_hinge + self.pitch_coupling) * k;
-        (-self.g * self.first_moment_x * k, c)
+        ((-self.g * self.first_moment_x - self.buoyancy_moment) * k, c)
     }
 }
