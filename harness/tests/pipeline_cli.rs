@@ -399,3 +399,26 @@ fn a_measured_mean_a_factor_off_the_models_is_noted() {
         assert_eq!(implausible_measured_mean(&measured(f * model), model), None, "{f}");
     }
 }
+
+/// A motion record whose pitch column is in degrees (a ship pitching 5 degrees read as
+/// 5 rad) is run, as a logger export with the same slip would be, with a note naming the
+/// column and the unit; a pitch of 5 degrees given in radians gets none.
+#[test]
+fn a_motion_record_with_pitch_in_degrees_is_noted() {
+    let dir = tempfile::tempdir().unwrap();
+    let reeving = root().join("vessels/audacia.toml");
+    for (name, pitch, noted) in [("degrees.csv", 5.0, true), ("radians.csv", 5f64.to_radians(), false)] {
+        let mut text = String::from("time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc\n");
+        for i in 0..60 {
+            let (w, t) = (2.0 * std::f64::consts::PI / 10.0, i as f64);
+            text.push_str(&format!("{i},0,0,{},0,0,{},0,0,{}\n", pitch * (w * t).sin(), pitch * w * (w * t).cos(), -pitch * w * w * (w * t).sin()));
+        }
+        std::fs::write(dir.path().join(name), text).unwrap();
+        let (ok, _, err) = hangoff(&["run", reeving.to_str().unwrap(), name, "--set", "adjusted", "--report", &format!("rep_{name}")], dir.path());
+        assert!(ok, "{err}");
+        // The sampled sine's largest value: 5 sin(0.4 pi) at t = 1 s.
+        let said = err.contains(&format!("{name}: column pitch reaches 4.7553 rad (272.5 degrees), beyond any pipelay operation: is it in degrees?"));
+        assert!(err.contains("column pitch reaches") == noted, "{name}: {err}");
+        assert_eq!(said, noted, "{name}: {err}");
+    }
+}

@@ -386,7 +386,14 @@ impl<S: VesselSpec> HangoffModel<S> {
                     Shown(m.water_density)
                 ),
                 hangoff_linear::UnfitEquilibrium::SegmentPushes { .. } => "the cables must hold the stinger up".to_string(),
-                _ => "check the masses, stiffnesses and g".to_string(),
+                // The inputs at the start are as likely a cause as the parameters (a pitch
+                // given in degrees).
+                _ => format!(
+                    "check the masses, stiffnesses and g, and the inputs at the start time (surge {} m, heave {} m, pitch {} rad)",
+                    Shown(u[0]),
+                    Shown(u[1]),
+                    Shown(u[2])
+                ),
             };
             format!("no hanging equilibrium for these parameters and inputs: {problem}: {hint}")
         })?;

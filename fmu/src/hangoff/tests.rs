@@ -487,3 +487,14 @@ fn snapshots_continue_bit_for_bit_with_lazy_outputs() {
         }
     }
 }
+
+/// A start far from the reference geometry because of the inputs (a pitch of 5 given in
+/// degrees where radians are meant) is refused naming the inputs, not only the parameters.
+#[test]
+fn a_start_far_off_the_reference_geometry_names_the_start_inputs() {
+    let mut m = Fmu::new();
+    m.enter_initialization(&Experiment::default()).unwrap();
+    m.set_real(var("pitch"), 5.0);
+    let e = m.exit_initialization().expect_err("a 286 degree stinger is no state of the linear model");
+    assert!(e.message.contains("far outside the few degrees") && e.message.contains("and the inputs at the start time (surge 0 m, heave 0 m, pitch 5 rad)"), "{}", e.message);
+}

@@ -42,6 +42,26 @@ impl MotionRecord {
         (0..self.len()).map(|i| self.t0 + i as f64 * self.dt).collect()
     }
 
+    /// Displacements no ship's record holds (a pitch beyond
+    /// [`crate::logger::PLAUSIBLE_PITCH_DEG`], a surge or heave beyond
+    /// [`crate::logger::PLAUSIBLE_MOTION_M`]), as the logger reader notes them: a column
+    /// written in degrees or millimetres. `None` when every column is plausible.
+    pub fn implausible_motions(&self) -> Option<String> {
+        let largest = |k: usize| self.inputs[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut parts = Vec::new();
+        for (k, name) in [(0, "surge"), (1, "heave")] {
+            let v = largest(k);
+            if v > crate::logger::PLAUSIBLE_MOTION_M {
+                parts.push(format!("column {name} reaches {v:.4e} m, beyond any ship's motion: check its unit (metres) and scale"));
+            }
+        }
+        let pitch = largest(2);
+        if pitch.to_degrees() > crate::logger::PLAUSIBLE_PITCH_DEG {
+            parts.push(format!("column pitch reaches {pitch:.4} rad ({:.1} degrees), beyond any pipelay operation: is it in degrees? (motion records give pitch in radians)", pitch.to_degrees()));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
+
     /// The inputs at sample `i`, model.md order.
     pub fn input_row(&self, i: usize) -> [f64; 9] {
         std::array::from_fn(|c| self.inputs[c][i])

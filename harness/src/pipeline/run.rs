@@ -81,10 +81,15 @@ impl InputSource {
     }
 
     /// Read (and for a logger export, preprocess) the record. Also returns a note on skipped
-    /// lines and samples put in time order, when there were any.
+    /// lines and samples put in time order, and on values no ship's record holds (a unit
+    /// slip), when there were any.
     pub fn load(&self, options: &PreprocessOptions) -> Result<(MotionRecord, Option<String>)> {
         match self {
-            InputSource::Motions(p) => Ok((MotionRecord::read_csv(p)?, None)),
+            InputSource::Motions(p) => {
+                let record = MotionRecord::read_csv(p)?;
+                let note = record.implausible_motions().map(|n| format!("{}: {n}", p.display()));
+                Ok((record, note))
+            }
             InputSource::Logger { path, channels, skip_malformed } => {
                 let map = ChannelMap::load(channels)?;
                 let data = read_logger_file(path, &map, &ReadOptions { skip_malformed: *skip_malformed, header_lines: 0 })?;
