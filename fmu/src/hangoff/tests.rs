@@ -498,3 +498,23 @@ fn a_start_far_off_the_reference_geometry_names_the_start_inputs() {
     let e = m.exit_initialization().expect_err("a 286 degree stinger is no state of the linear model");
     assert!(e.message.contains("far outside the few degrees") && e.message.contains("and the inputs at the start time (surge 0 m, heave 0 m, pitch 5 rad)"), "{}", e.message);
 }
+
+/// With friction and sheave inertia a long step's switch search can halve its way down to
+/// the time tolerance over the whole step (fast sheave modes near a switching level): a
+/// 200 s step held the call for minutes. Its work is bounded: the step is a discard that
+/// says to take shorter steps, the instance is where it was, and a shorter step goes on.
+#[test]
+fn a_step_whose_switch_search_would_not_end_is_discarded_not_hung() {
+    let mut m = Fmu::new();
+    m.set_boolean(var("friction"), true);
+    m.set_boolean(var("sheave_inertia"), true);
+    m.enter_initialization(&Experiment::default()).unwrap();
+    m.exit_initialization().unwrap();
+    m.set_real(var("heave_acc"), -0.16);
+    let before = m.state().unwrap();
+    let e = m.do_step(0.0, 200.0).expect_err("a search past its work bound is refused");
+    assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
+    assert!(e.message.contains("ran out of its work bound") && e.message.contains("take shorter steps"), "{}", e.message);
+    assert_eq!(m.state().unwrap(), before, "the instance is put back where the step started");
+    m.do_step(0.0, 0.5).expect("a shorter step from the same state");
+}

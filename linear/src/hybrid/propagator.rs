@@ -199,16 +199,25 @@ impl HybridPropagator {
         self.events.clear();
         (self.peak, self.peak_time) = (self.max_tension(u0), 0.0);
         let mut t = 0.0;
+        let budget = std::cell::Cell::new(super::search::MAX_SEARCH_WORK_PER_STEP);
+        let exhausted = |t: f64, events: usize| {
+            LinearError::StepTooLong(format!(
+                "the switch search of this step of {} s ran out of its work bound (some 5 s) {} s into it, after {events} switches (fast sheave modes near a switching level); take shorter steps",
+                crate::Shown(h),
+                crate::Shown(t)
+            ))
+        };
         loop {
             let pattern = self.pattern.clone();
             let sys = self.system(&pattern)?;
             let u_t = at(u0, du, t);
             let (w0, w1) = sys.extended_input(&u_t, du, &self.q);
-            let iv = Interval::new(&sys, &self.q, &self.qd, w0, w1);
+            let iv = Interval::new(&sys, &self.q, &self.qd, w0, w1, &budget);
             let rest = h - t;
-            let hit = iv.first_switch(rest, self.options.time_tolerance);
+            let hit = iv.first_switch(rest, self.options.time_tolerance).map_err(|_| exhausted(t, self.events.len()))?;
             let t_end = hit.map_or(rest, |(te, _)| te);
-            if let Some((p, i, at)) = iv.peak_tension(t_end, self.options.peak_tolerance, self.options.time_tolerance) {
+            let peak = iv.peak_tension(t_end, self.options.peak_tolerance, self.options.time_tolerance).map_err(|_| exhausted(t, self.events.len()))?;
+            if let Some((p, i, at)) = peak {
                 if p > self.peak.0 {
                     if let RowKind::Tension(j) = sys.rows[i].kind {
                         (self.peak, self.peak_time) = ((p, j), t + at);

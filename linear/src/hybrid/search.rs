@@ -36,6 +36,21 @@ const ROUNDING_ULPS: f64 = 64.0 * f64::EPSILON;
 /// Bracketing stops at this many time tolerances; the Illinois iteration takes over.
 const BRACKET_TOLERANCES: f64 = 64.0;
 
+/// The work one step may spend on its switch and peak searches, counted per evaluation of
+/// the modal state ([`Interval::z_at`]) as (modes + 1) x (rows + 1), about what it and the
+/// guard values after it cost: measured on Audacia's full model with friction, some 25 ns
+/// a unit, so about 5 s. A guard that hovers near zero while fast sheave modes oscillate
+/// (friction with sheave inertia, a long step) is halved down to the time tolerance over
+/// the whole step; a step of 200 s held an FMU call for minutes before this bound. Past it
+/// the step is refused as too long (an fmi2Discard: shorter steps from the same state will
+/// do). Counted in work rather than time so that a step's outcome does not depend on the
+/// machine.
+pub(crate) const MAX_SEARCH_WORK_PER_STEP: usize = 200_000_000;
+
+/// A search stopped because the step's work ([`MAX_SEARCH_WORK_PER_STEP`]) ran out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Exhausted;
+
 /// The exact solution over one interval of one pattern.
 pub(crate) struct Interval<'a> {
     pub sys: &'a PatternSystem,
@@ -46,12 +61,16 @@ pub(crate) struct Interval<'a> {
     w1: DVector<f64>,
     /// Per-row threshold below zero for a crossing.
     threshold: Vec<f64>,
+    /// Search work left to the step this interval belongs to ([`MAX_SEARCH_WORK_PER_STEP`]).
+    budget: &'a std::cell::Cell<usize>,
+    /// The work of one evaluation: (modes + 1) x (rows + 1).
+    cost: usize,
 }
 
 impl<'a> Interval<'a> {
     /// The interval that starts at the physical state (q, qd) with extended input
-    /// `w(s) = w0 + s w1`.
-    pub fn new(sys: &'a PatternSystem, q: &DVector<f64>, qd: &DVector<f64>, w0: DVector<f64>, w1: DVector<f64>) -> Self {
+    /// `w(s) = w0 + s w1`, its searches drawing on the step's `budget` of work.
+    pub fn new(sys: &'a PatternSystem, q: &DVector<f64>, qd: &DVector<f64>, w0: DVector<f64>, w1: DVector<f64>, budget: &'a std::cell::Cell<usize>) -> Self {
         let z0 = sys.to_modal(q, qd);
         let m = z0.len();
         let mv = |w: &DVector<f64>| -> Vec<Complex64> {
@@ -70,11 +89,14 @@ impl<'a> Interval<'a> {
                 (CROSSING_EPS * sys.row_magnitude(r, q, qd, &w0)).max(ROUNDING_ULPS * modal)
             })
             .collect();
-        Interval { sys, z0, b0, b1, w0, w1, threshold }
+        let cost = (m + 1) * (sys.rows.len() + 1);
+        Interval { sys, z0, b0, b1, w0, w1, threshold, budget, cost }
     }
 
-    /// Modal coordinates at time t after the interval's start.
+    /// Modal coordinates at time t after the interval's start (one evaluation of the
+    /// step's budget).
     pub fn z_at(&self, t: f64, out: &mut [Complex64]) {
+        self.budget.set(self.budget.get().saturating_sub(self.cost));
         for (k, o) in out.iter_mut().enumerate() {
             let l = self.sys.basis.lambda[k];
             let (e, p1, p2) = phi012(l * t);
@@ -125,9 +147,22 @@ impl<'a> Interval<'a> {
         v < -self.threshold[i]
     }
 
+    fn exhausted(&self) -> bool {
+        self.budget.get() == 0
+    }
+
     /// The first guard to cross zero in [0, horizon]: (time, row index), time to within
-    /// `tol` and on the far side of the crossing (so the guard has switched sides).
-    pub fn first_switch(&self, horizon: f64, tol: f64) -> Option<(f64, usize)> {
+    /// `tol` and on the far side of the crossing (so the guard has switched sides);
+    /// [`Exhausted`] when the step's search work ran out first.
+    pub fn first_switch(&self, horizon: f64, tol: f64) -> Result<Option<(f64, usize)>, Exhausted> {
+        let hit = self.first_switch_within_budget(horizon, tol);
+        if self.exhausted() {
+            return Err(Exhausted);
+        }
+        Ok(hit)
+    }
+
+    fn first_switch_within_budget(&self, horizon: f64, tol: f64) -> Option<(f64, usize)> {
         let ng = self.sys.n_guards;
         if ng == 0 {
             return None;
@@ -147,6 +182,9 @@ impl<'a> Interval<'a> {
 
     /// `za`, `va`: modal state and guard values at `ta`; `vb`: guard values at `tb`.
     fn search(&self, ta: f64, za: &[Complex64], va: &[f64], tb: f64, vb: &[f64], tol: f64) -> Option<(f64, usize)> {
+        if self.exhausted() {
+            return None;
+        }
         let ng = self.sys.n_guards;
         let delta = tb - ta;
         let dev = self.deviation(za, ta, delta);
@@ -217,8 +255,16 @@ impl<'a> Interval<'a> {
 
     /// The largest tension row value over [0, horizon], to within `tol_value` (or the time
     /// tolerance): (value, row index, time [s] it is reached), or None when no tension row
-    /// exists.
-    pub fn peak_tension(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Option<(f64, usize, f64)> {
+    /// exists; [`Exhausted`] when the step's search work ran out first.
+    pub fn peak_tension(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Result<Option<(f64, usize, f64)>, Exhausted> {
+        let peak = self.peak_tension_within_budget(horizon, tol_value, tol_time);
+        if self.exhausted() {
+            return Err(Exhausted);
+        }
+        Ok(peak)
+    }
+
+    fn peak_tension_within_budget(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Option<(f64, usize, f64)> {
         let rows = self.sys.n_guards..self.sys.rows.len();
         if rows.is_empty() {
             return None;
@@ -237,6 +283,9 @@ impl<'a> Interval<'a> {
         let mut stack = vec![(0.0, self.z0.clone(), va, horizon, vb)];
         while let Some((ta, za, va, tb, vb)) = stack.pop() {
             let delta = tb - ta;
+            if self.exhausted() {
+                break;
+            }
             if delta <= tol_time {
                 continue;
             }
