@@ -985,6 +985,10 @@ fn decode_state<M: CoSimModel>(b: &[u8]) -> Result<DecodedState<'_>, String> {
     if stepped && (time < start_time - time_slack(start_time, 0.0) || (has_stop && time > stop + stop_slack(start_time, stop, stop - start_time))) {
         return Err(format!("the saved time {time} s lies outside the experiment's [{start_time}, {}] s", if has_stop { stop.to_string() } else { "no stop".into() }));
     }
+    // Before the first step the clock is the start time (fmi2SetupExperiment sets both).
+    if !stepped && time.to_bits() != start_time.to_bits() {
+        return Err(format!("the saved time {time} s is not the start time {start_time} s, as it is in the machine state {state:?} (no step taken)"));
+    }
     Ok(DecodedState {
         state,
         time,

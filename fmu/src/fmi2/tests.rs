@@ -853,6 +853,28 @@ fn saved_states_round_trip_bit_for_bit() {
             Status::Error
         );
         assert!(g.last_error().contains("the saved time -5 s lies outside the experiment's [0, no stop] s"), "{}", g.last_error());
+        // Before the first step the clock is the start time: a state saved in
+        // initialisation mode whose clock was moved is refused too.
+        let h = instantiate(c"initialising");
+        assert_eq!(api::setup_experiment::<Mock>(h.c, 0, 0.0, 2.0, 1, 10.0), Status::Ok);
+        assert_eq!(api::enter_initialization_mode::<Mock>(h.c), Status::Ok);
+        let mut si: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(api::get_fmu_state::<Mock>(h.c, &mut si), Status::Ok);
+        let mut isize = 0usize;
+        assert_eq!(api::serialized_fmu_state_size::<Mock>(h.c, si, &mut isize), Status::Ok);
+        let mut ibytes = vec![0u8; isize];
+        assert_eq!(api::serialize_fmu_state::<Mock>(h.c, si, ibytes.as_mut_ptr() as *mut fmi2Byte, isize), Status::Ok);
+        assert_eq!(api::free_fmu_state::<Mock>(h.c, &mut si), Status::Ok);
+        let mut s4: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(api::deserialize_fmu_state::<Mock>(g.c, ibytes.as_ptr() as *const fmi2Byte, isize, &mut s4), Status::Ok, "as saved it restores");
+        assert_eq!(api::free_fmu_state::<Mock>(g.c, &mut s4), Status::Ok);
+        for moved in [-1e6f64, 3.0] {
+            let mut b = ibytes.clone();
+            b[at..at + 8].copy_from_slice(&moved.to_le_bytes());
+            assert_eq!(api::deserialize_fmu_state::<Mock>(g.c, b.as_ptr() as *const fmi2Byte, isize, &mut s4), Status::Error, "{moved}");
+            assert!(s4.is_null());
+            assert!(g.last_error().contains(&format!("the saved time {moved} s is not the start time 2 s, as it is in the machine state InitializationMode")), "{}", g.last_error());
+        }
         // reuse of an existing state object, then free; freeing NULL is fine
         assert_eq!(api::get_fmu_state::<Mock>(f.c, &mut s), Status::Ok);
         assert_eq!(api::free_fmu_state::<Mock>(f.c, &mut s), Status::Ok);

@@ -547,22 +547,28 @@ impl<S: VesselSpec> HangoffModel<S> {
     /// The discard of a step whose output `k` (index into `values`) is not finite.
     #[cold]
     fn non_finite_output(&self, k: usize, slopes: &[f64; N_INPUTS]) -> ModelError {
-        let name = Self::spec()
+        ModelError::discard(format!(
+            "output {} is no longer finite (inputs {:?}, slopes {:?}); restore an earlier FMU state or reset",
+            self.output_name(k),
+            self.u,
+            slopes
+        ))
+    }
+
+    /// The name of the output at index `k` of `values`.
+    fn output_name(&self, k: usize) -> &'static str {
+        let n = self.values.len();
+        Self::spec()
             .variables
             .iter()
             .zip(&self.roles)
             .find(|(_, r)| match r {
                 Role::Output(j) => *j == k,
-                Role::MinTension => k + 2 == self.values.len(),
-                Role::PeakTension => k + 1 == self.values.len(),
+                Role::MinTension => k + 2 == n,
+                Role::PeakTension => k + 1 == n,
                 _ => false,
-            });
-        ModelError::discard(format!(
-            "output {} is no longer finite (inputs {:?}, slopes {:?}); restore an earlier FMU state or reset",
-            name.map_or("?", |(v, _)| v.name),
-            self.u,
-            slopes
-        ))
+            })
+            .map_or("?", |(v, _)| v.name)
     }
 }
 
@@ -704,6 +710,14 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             Phase::Running => {}
         }
         self.compute_values(rows, min);
+        // Inputs too large for the model (a pitch of 1e308) give infinite outputs at this
+        // point whatever the step did: not values to hand out with fmi2OK.
+        let n_rows = self.values.len().saturating_sub(2);
+        let computed = |k: &usize| if *k < n_rows { rows } else { min };
+        if let Some(k) = (0..self.values.len()).filter(computed).find(|&k| !self.values[k].is_finite()) {
+            let slopes = self.step_slopes();
+            return Err(self.non_finite_output(k, &slopes));
+        }
         Ok(())
     }
 
@@ -872,6 +886,18 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let slopes = self.step_slopes();
+        // An input that overflows along its line by the step's end (a slope of 1e300 over
+        // 1e10 s) would be stored as infinite after an OK step, and the state saved then
+        // could not be restored: the step is refused before anything moves.
+        if let Some(k) = (0..N_INPUTS).find(|&k| !(self.u[k] + slopes[k] * h).is_finite()) {
+            let name = Self::spec().variables.iter().find(|v| v.vr == k as u32).map_or("?", |v| v.name);
+            return Err(ModelError::discard(format!(
+                "input {name} = {} with slope {} would not be finite at the end of the step of {} s; take shorter steps or set a smaller derivative",
+                Shown(self.u[k]),
+                Shown(slopes[k]),
+                Shown(h)
+            )));
+        }
         if self.numerics.as_ref().is_some_and(|n| n.hybrid.is_some()) {
             return self.hybrid_step(slopes, h);
         }
@@ -923,6 +949,25 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     }
 
     fn restore(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let before = self.snapshot();
+        self.restore_unchecked(bytes)?;
+        // A state whose outputs are not finite (crafted bytes: a coordinate of 1e306) is
+        // no state to continue from; the instance goes back to what it was.
+        if self.phase == Phase::Running {
+            self.compute_all_values();
+            if let Some(k) = self.values.iter().position(|v| !v.is_finite()) {
+                let (name, value) = (self.output_name(k), self.values[k]);
+                self.restore_unchecked(&before).expect("the instance's own state restores");
+                return Err(format!("the saved state gives output {name} = {value}, not a state to continue from"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<S: VesselSpec> HangoffModel<S> {
+    /// [`CoSimModel::restore`] without the check of the outputs it leads to.
+    fn restore_unchecked(&mut self, bytes: &[u8]) -> Result<(), String> {
         let Snapshot { phase, params, damping_model, integrator, switching, u, du, value_set, slope_set, prop_state } = Self::parse_snapshot(bytes)?;
         let u_now: [f64; N_INPUTS] = u;
         // Restore the propagator first, so that a failure leaves `self` unchanged.

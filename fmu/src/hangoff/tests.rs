@@ -518,3 +518,70 @@ fn a_step_whose_switch_search_would_not_end_is_discarded_not_hung() {
     assert_eq!(m.state().unwrap(), before, "the instance is put back where the step started");
     m.do_step(0.0, 0.5).expect("a shorter step from the same state");
 }
+
+/// An input whose line overflows by the end of the step is a discard before anything
+/// moves: the instance keeps its inputs and state, and a state saved afterwards restores.
+#[test]
+fn an_input_that_would_overflow_by_the_steps_end_is_discarded() {
+    let mut m = Fmu::new();
+    m.enter_initialization(&Experiment::default()).unwrap();
+    m.exit_initialization().unwrap();
+    m.set_input_derivative(var("surge"), 1, 1e300);
+    let before = m.state().unwrap();
+    let e = m.do_step(0.0, 1e10).expect_err("surge would be 1e310");
+    assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
+    assert!(e.message.contains("input surge = 0 with slope 1e300 would not be finite at the end of the step of 10000000000 s"), "{}", e.message);
+    assert_eq!(m.state().unwrap(), before);
+    assert_eq!(m.get_real(var("surge")), 0.0);
+    let saved = m.snapshot();
+    m.restore(&saved).expect("the state after the discard restores");
+    m.do_step(0.0, 1.0).expect("a step of 1 s with that slope is finite");
+}
+
+/// Outputs that the present inputs make infinite (a pitch of 1e308) are not handed out as
+/// values: reading them is a discard naming the output, in either model.
+#[test]
+fn outputs_made_infinite_by_the_inputs_are_a_discard_when_read() {
+    for slack in [false, true] {
+        let mut m = Fmu::new();
+        m.set_boolean(var("slack"), slack);
+        m.enter_initialization(&Experiment::default()).unwrap();
+        m.exit_initialization().unwrap();
+        m.set_real(var("pitch"), 1e308);
+        m.request_output(var("peak_tension"));
+        let e = m.update_outputs().expect_err("a pitch of 1e308 has no finite outputs");
+        assert_eq!(e.status, crate::fmi2::Status::Discard, "slack {slack}: {}", e.message);
+        assert!(e.message.contains("is no longer finite") && e.message.contains("1e308"), "slack {slack}: {}", e.message);
+        m.set_real(var("pitch"), 0.0);
+        m.request_output(var("peak_tension"));
+        m.update_outputs().expect("finite inputs again: finite outputs");
+        assert!(m.get_real(var("peak_tension")).is_finite());
+    }
+}
+
+/// A saved state that leads to infinite outputs (crafted bytes: every coordinate of the
+/// propagator 1e306) is refused when set, and the instance keeps the state it had.
+#[test]
+fn a_restored_state_with_infinite_outputs_is_refused_and_undone() {
+    let mut m = Fmu::new();
+    m.enter_initialization(&Experiment::default()).unwrap();
+    m.exit_initialization().unwrap();
+    m.set_real(var("pitch"), 0.002);
+    m.do_step(0.0, 0.5).unwrap();
+    let good = m.snapshot();
+    let n_state = 2 * m.linear_model().unwrap().n_dof();
+    let mut bad = good.clone();
+    let end = bad.len();
+    for c in bad[end - 8 * n_state..].chunks_exact_mut(8) {
+        c.copy_from_slice(&1e306f64.to_le_bytes());
+    }
+    m.request_output(var("total_force"));
+    m.update_outputs().unwrap();
+    let before = m.get_real(var("total_force"));
+    let e = m.restore(&bad).expect_err("coordinates of 1e306 overflow the outputs");
+    assert!(e.contains("the saved state gives output") && e.contains("not a state to continue from"), "{e}");
+    m.request_output(var("total_force"));
+    m.update_outputs().unwrap();
+    assert_eq!(m.get_real(var("total_force")).to_bits(), before.to_bits(), "the instance is as it was");
+    assert_eq!(m.snapshot(), good);
+}

@@ -36,7 +36,7 @@ use nalgebra::DVector;
 
 use crate::kernel::{self, Isa};
 use crate::modes::{classical_damping_ratios, modes, symmetric_part};
-use crate::{DampingModel, LinearError, LinearModel, OutputRow, INPUT_NAMES};
+use crate::{DampingModel, LinearError, LinearModel, OutputRow, Shown, INPUT_NAMES};
 
 mod cache;
 mod direct;
@@ -499,19 +499,19 @@ impl Propagator {
         if snapshot[0] != SNAPSHOT_VERSION {
             return Err(LinearError::Snapshot(format!(
                 "version {}, expected {SNAPSHOT_VERSION}",
-                snapshot[0]
+                Shown(snapshot[0])
             )));
         }
         if snapshot[1] != self.integrator.code() {
             return Err(LinearError::Snapshot(format!(
                 "taken with integrator code {}, this propagator is {:?}",
-                snapshot[1], self.integrator
+                Shown(snapshot[1]), self.integrator
             )));
         }
         if snapshot[2] != len as f64 {
             return Err(LinearError::Snapshot(format!(
                 "state length {}, expected {len}",
-                snapshot[2]
+                Shown(snapshot[2])
             )));
         }
         if snapshot[3..].iter().any(|v| !v.is_finite()) {
