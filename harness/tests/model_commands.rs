@@ -159,12 +159,23 @@ fn static_refuses_an_equilibrium_the_linear_model_cannot_describe() {
     let (ok, out, err) = hangoff(&["static", below.to_str().unwrap()]);
     assert!(!ok && out.is_empty(), "{out}");
     assert!(err.contains("below.toml: at the static equilibrium a rope segment would push with") && err.contains("which a rope cannot"), "{err}");
+    assert!(err.contains("check the points (the cables must hold the stinger up)") && !err.contains("water"), "a dry stinger's pushing rope is the points': {err}");
     // A stiffness so small that the stinger would turn by radians.
     assert!(paper.contains("k1 = { value = 3.0e6"));
     let soft = dir.path().join("soft.toml");
     std::fs::write(&soft, paper.replace("k1 = { value = 3.0e6", "k1 = { value = 1e-3").replace("k2 = { value = 1.0e6", "k2 = { value = 1e-3").replace("k3 = { value = 2.0e6", "k3 = { value = 1e-3")).unwrap();
     let (ok, _, err) = hangoff(&["static", soft.to_str().unwrap()]);
     assert!(!ok && err.contains("soft.toml: the static rotation phi =") && err.contains("is far outside the few degrees"), "{err}");
+    // A tip whose buoyancy outweighs the stinger (5 m3 at 20 m from the hinge: a moment
+    // of 1.0e6 N m against gravity's 2.0e5): the rope would push, and the water is named
+    // as the cause, not the points alone.
+    let floating = dir.path().join("floating.toml");
+    let text = paper.replace("name = \"tip\"\nmass = \"m2\"\nat = \"P2\"", "name = \"tip\"\nmass = \"m2\"\nat = \"P2\"\ndisplaced_volume = 5.0") + "\n[buoyancy]\nwater_level = 4.0\n";
+    assert!(text.contains("displaced_volume = 5.0"));
+    std::fs::write(&floating, text).unwrap();
+    let (ok, _, err) = hangoff(&["static", floating.to_str().unwrap()]);
+    assert!(!ok && err.contains("floating.toml: at the static equilibrium a rope segment would push with"), "{err}");
+    assert!(err.contains("with water_level = 4 m and water_density = 1025 kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density)"), "{err}");
     // The bundled vessels are fine.
     for v in ["audacia.toml", "coastal_lay.toml", "examples/paper.toml"] {
         let (ok, _, err) = hangoff(&["static", vessel(v).to_str().unwrap()]);

@@ -89,6 +89,27 @@ impl std::fmt::Display for UnfitEquilibrium {
     }
 }
 
+impl UnfitEquilibrium {
+    /// What to check in `model` (its reeving file or the parameters set) against this
+    /// problem: for a rope that pushes, the points, or, when part of the stinger is under
+    /// water, the buoyancy that lifts it off its cables (the water level, density and
+    /// displaced volumes); for a rotation far off or numbers that overflow, the masses,
+    /// stiffnesses and g. The FMU adds the inputs it started from.
+    pub fn remedy(&self, model: &crate::LinearModel) -> String {
+        let in_water = model.water_density > 0.0
+            && model.buoyancy.iter().any(|part| crate::buoyancy::submerged(part, model.water_level).is_some());
+        match self {
+            UnfitEquilibrium::SegmentPushes { .. } if in_water => format!(
+                "the cables must hold the stinger up, and with water_level = {} m and water_density = {} kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density)",
+                crate::Shown(model.water_level),
+                crate::Shown(model.water_density)
+            ),
+            UnfitEquilibrium::SegmentPushes { .. } => "check the points (the cables must hold the stinger up)".into(),
+            UnfitEquilibrium::FarFromReference { .. } | UnfitEquilibrium::NotFinite => "check the masses, the stiffnesses, g and the points".into(),
+        }
+    }
+}
+
 /// Check that the static equilibrium `q` [rad] for the inputs `u0` is one the linearised
 /// model describes: finite, every segment in tension (a segment unloaded at rest comes out
 /// zero to rounding, of either sign, so a push below 1e-9 of the largest tension passes),

@@ -376,25 +376,12 @@ impl<S: VesselSpec> HangoffModel<S> {
         // or far from the reference geometry is no state of the system, and the switching
         // model would start it flying off its slack ropes.
         hangoff_linear::check_equilibrium(&n.model, &q, &u).map_err(|problem| {
-            let m = &n.model;
-            let in_water = m.water_density > 0.0
-                && m.buoyancy.iter().any(|part| hangoff_linear::buoyancy::submerged(part, m.water_level).is_some());
-            let hint = match problem {
-                hangoff_linear::UnfitEquilibrium::SegmentPushes { .. } if in_water => format!(
-                    "the cables must hold the stinger up, and with water_level = {} m and water_density = {} kg/m3 its buoyancy lifts it off them",
-                    Shown(m.water_level),
-                    Shown(m.water_density)
-                ),
-                hangoff_linear::UnfitEquilibrium::SegmentPushes { .. } => "the cables must hold the stinger up".to_string(),
-                // The inputs at the start are as likely a cause as the parameters (a pitch
-                // given in degrees).
-                _ => format!(
-                    "check the masses, stiffnesses and g, and the inputs at the start time (surge {} m, heave {} m, pitch {} rad)",
-                    Shown(u[0]),
-                    Shown(u[1]),
-                    Shown(u[2])
-                ),
-            };
+            let mut hint = problem.remedy(&n.model);
+            // The inputs at the start are as likely a cause of a rotation far off as the
+            // parameters (a pitch given in degrees).
+            if matches!(problem, hangoff_linear::UnfitEquilibrium::FarFromReference { .. }) {
+                hint += &format!(", and the inputs at the start time (surge {} m, heave {} m, pitch {} rad)", Shown(u[0]), Shown(u[1]), Shown(u[2]));
+            }
             format!("no hanging equilibrium for these parameters and inputs: {problem}: {hint}")
         })?;
         let qd = DVector::zeros(q.len());

@@ -224,16 +224,9 @@ pub(crate) fn no_response(std: f64, mean: f64) -> bool {
 /// from the reference geometry). Such a file is wrong (its points, stiffnesses or units),
 /// and every result from it would be meaningless; `what` names it ("file (set s)").
 pub fn check_static_equilibrium(model: &LinearModel, what: &str) -> Result<()> {
-    use hangoff_linear::UnfitEquilibrium;
     let u0 = DVector::zeros(INPUT_NAMES.len());
     let q = hangoff_linear::static_equilibrium(model, &u0)?;
-    hangoff_linear::check_equilibrium(model, &q, &u0).map_err(|problem| {
-        let hint = match problem {
-            UnfitEquilibrium::SegmentPushes { .. } => "check the points (the cables must hold the stinger up)",
-            UnfitEquilibrium::FarFromReference { .. } | UnfitEquilibrium::NotFinite => "check the masses, the stiffnesses and the points",
-        };
-        AnalysisError::Invalid(format!("{what}: {problem}: {hint}"))
-    })
+    hangoff_linear::check_equilibrium(model, &q, &u0).map_err(|problem| AnalysisError::Invalid(format!("{what}: {problem}: {}", problem.remedy(model))))
 }
 
 /// A reeving file, one of its parameter sets, and the parameter values and damping model
