@@ -148,9 +148,14 @@ fn force_spectrum_adds_the_channels_as_complex_numbers() {
 }
 
 /// "For checking": the colleague's seeded random-phase synthesis of the motions, run
-/// through the exact propagator, gives the force variance the response spectrum predicts:
-/// exactly (to the record's finite length) the components' own sum
-/// `sum_i |G(w_i) a_i|^2 / 2`, and the spectral m0 within the synthesis's sampling error.
+/// through the exact propagator, is the superposition of each component's steady-state
+/// response `Re(sum_j G_j(w_i) a_i H_j(w_i) e^(i (w_i t + phase_i)))` at every sample after
+/// the start-up (an independent route: frequency responses, no time stepping), so it has
+/// that series' variance; over a long record that tends to the components' own sum
+/// `sum_i |G(w_i) a_i|^2 / 2`, and that to the spectral m0 within the synthesis's sampling
+/// error. (Compared with the components' sum directly, as this test once did, the record's
+/// finite length leaves a few per cent: pitch alone gave 3.5 % below it, which the missing
+/// heave of a bug in the input compression once offset.)
 #[test]
 fn synthesised_record_through_the_propagator_has_the_spectral_variance() {
     let setup = ModelSetup::load(&root("vessels/audacia.toml"), Some("adjusted_modal")).unwrap();
@@ -168,16 +173,28 @@ fn synthesised_record_through_the_propagator_has_the_spectral_variance() {
     let var = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len() as f64;
     let d = model.damping_matrix().unwrap();
     let i = model.outputs.iter().position(|o| o.name == "total_force").unwrap();
-    let own: f64 = synth
+    // Each component's complex force amplitude G a H.
+    let forces: Vec<(f64, f64, Complex64)> = synth
         .components
         .iter()
         .map(|c| {
             let fr = frequency_response(&model, &d, c.omega).unwrap();
-            let g: Complex64 = (0..3).map(|j| fr.channels[j].outputs[i] * c.motion[j]).sum();
-            g.norm_sqr() / 2.0
+            (c.omega, c.phase, (0..3).map(|j| fr.channels[j].outputs[i] * c.motion[j]).sum())
         })
-        .sum();
-    assert!((var - own).abs() < 0.02 * own, "record variance {var} vs components' {own}");
+        .collect();
+    let own: f64 = forces.iter().map(|(_, _, g)| g.norm_sqr() / 2.0).sum();
+    let superposed: Vec<f64> = record.time[skip..]
+        .iter()
+        .map(|&t| forces.iter().map(|&(w, phase, g)| (g * Complex64::from_polar(1.0, w * t + phase)).re).sum())
+        .collect();
+    // The band-limited hold interpolates the whole record through one transform, which
+    // rings in its last samples (not periodic): the departure is an rms, 87 N of a 496 kN
+    // std when measured, its largest (17 kN) at the very last sample.
+    let rms = (y.iter().zip(&superposed).map(|(a, b)| (a - st.mean - b).powi(2)).sum::<f64>() / y.len() as f64).sqrt();
+    let sup_var = superposed.iter().map(|v| v * v).sum::<f64>() / superposed.len() as f64;
+    assert!(rms < 1e-3 * var.sqrt(), "the run departs from the superposition by {rms:e} N rms (std {:e} N)", var.sqrt());
+    assert!((var - sup_var).abs() < 1e-3 * sup_var, "record variance {var} vs the superposition's {sup_var}");
+    assert!((var - own).abs() < 0.05 * own, "record variance {var} vs components' {own}");
     assert!((mean - st.mean).abs() < 0.01 * st.std, "mean {mean} vs static {}", st.mean);
     // The band of the synthesis holds (nearly) all of the response: compare with m0.
     assert!((own - st.m0).abs() < 0.05 * st.m0, "components' variance {own} vs spectral m0 {}", st.m0);
@@ -198,3 +215,4 @@ fn a_spectrum_without_energy_on_the_rao_range_is_refused() {
     let none = integration_grid(0.1, 1.0, &[], &GridOptions { points: 0, points_per_mode: 0 }).unwrap_err().to_string();
     assert!(none.contains("grid points = 0"), "{none}");
 }
+
