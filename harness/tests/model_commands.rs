@@ -103,6 +103,22 @@ fn modes_prints_the_calibrated_frequencies() {
     // The table form prints the same first frequency.
     let (ok, out, _) = hangoff(&["modes", path.to_str().unwrap(), "--set", "base"]);
     assert!(ok && out.contains(&format!("{:.4}", base[0])), "{out}");
+    // How each mode oscillates: with modal damping (classical) the damped system's
+    // |lambda| is the undamped frequency, and it oscillates at f sqrt(1 - zeta^2) with the
+    // file's zeta_1 = 0.12; `base`'s viscous stinger mode is overdamped and oscillates not at all.
+    let json = |set: &str| -> serde_json::Value {
+        let (ok, out, err) = hangoff(&["modes", path.to_str().unwrap(), "--set", set, "--json"]);
+        assert!(ok, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let modal = json("adjusted_modal");
+    let (f, fd) = (modal[0]["frequency_hz"].as_f64().unwrap(), modal[0]["damped_frequency_hz"].as_f64().unwrap());
+    assert!((fd - f).abs() < 1e-9 * f, "{fd} vs {f}");
+    let osc = modal[0]["oscillation_frequency_hz"].as_f64().unwrap();
+    assert!((osc - f * (1.0f64 - 0.12 * 0.12).sqrt()).abs() < 1e-9 * f, "{osc} vs {f} sqrt(1 - 0.12^2)");
+    let viscous = json("base");
+    assert!(viscous[0]["damping_ratio"].as_f64().unwrap() > 1.0 && viscous[0]["oscillation_frequency_hz"].is_null(), "{}", viscous[0]);
+    assert!(out.contains("oscillates Hz") && out.lines().nth(1).unwrap().contains("overdamped"), "{out}");
 }
 
 #[test]

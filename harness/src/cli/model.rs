@@ -117,18 +117,23 @@ impl ModelCommand {
                         (i + 1, freqs[i], damped[i].omega / (2.0 * std::f64::consts::PI), model.dof_names[dof].clone(), damped[i].zeta)
                     })
                     .collect();
+                // The damped system's mode oscillates at |lambda| sqrt(1 - zeta^2) (Im lambda),
+                // and not at all when overdamped.
+                let oscillates = |fd: f64, z: f64| (z < 1.0).then(|| fd * (1.0 - z * z).sqrt());
                 if json {
                     let v: Vec<Value> = table
                         .iter()
-                        .map(|(i, f, fd, d, z)| json!({"mode": i, "frequency_hz": f, "damped_frequency_hz": fd, "dominant_dof": d, "damping_ratio": z}))
+                        .map(|(i, f, fd, d, z)| json!({"mode": i, "frequency_hz": f, "damped_frequency_hz": fd, "oscillation_frequency_hz": oscillates(*fd, *z), "dominant_dof": d, "damping_ratio": z}))
                         .collect();
                     println!("{}", serde_json::to_string_pretty(&v)?);
                 } else {
-                    // Undamped frequencies (the thesis's), and the damped system's |lambda| and
-                    // zeta (docs/model.md): they differ where the damping couples the modes.
-                    println!("{:>4}  {:>12}  {:>10}  {:>14}  {:>14}  {}", "mode", "frequency Hz", "period s", "damped Hz", "damping ratio", "dominant DOF");
+                    // Undamped frequencies (the thesis's), and the damped system's |lambda|,
+                    // zeta and the frequency it oscillates at (docs/analyses.md): the first
+                    // two differ where the damping couples the modes.
+                    println!("{:>4}  {:>12}  {:>10}  {:>14}  {:>14}  {:>14}  {}", "mode", "frequency Hz", "period s", "damped Hz", "oscillates Hz", "damping ratio", "dominant DOF");
                     for (i, f, fd, d, z) in &table {
-                        println!("{i:>4}  {f:>12.4}  {:>10.4}  {fd:>14.4}  {z:>14.3e}  {d}", 1.0 / f);
+                        let osc = oscillates(*fd, *z).map_or("overdamped".to_string(), |o| format!("{o:.4}"));
+                        println!("{i:>4}  {f:>12.4}  {:>10.4}  {fd:>14.4}  {osc:>14}  {z:>14.3e}  {d}", 1.0 / f);
                     }
                 }
             }
