@@ -178,6 +178,10 @@ pub struct HangoffModel<S: VesselSpec> {
     values: Vec<f64>,
     rows_fresh: bool,
     min_fresh: bool,
+    /// Every output at this point is known to be finite (a step's bound check or
+    /// evaluation showed it, and no value has been set since), so reading them needs no
+    /// check of its own.
+    outputs_finite: bool,
     /// Outputs asked for by the fmi2GetReal in progress (CoSimModel::request_output).
     want_rows: bool,
     want_min: bool,
@@ -396,6 +400,7 @@ impl<S: VesselSpec> HangoffModel<S> {
     fn invalidate(&mut self) {
         self.rows_fresh = false;
         self.min_fresh = false;
+        self.outputs_finite = false;
     }
 
     /// The evaluated linear model in use (after initialisation).
@@ -542,6 +547,19 @@ impl<S: VesselSpec> HangoffModel<S> {
         ))
     }
 
+    /// The discard of a step at whose end input values `u_end` are not all finite.
+    #[cold]
+    fn overflowing_input(&self, u_end: &[f64; N_INPUTS], slopes: &[f64; N_INPUTS], h: f64) -> ModelError {
+        let k = u_end.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        let name = Self::spec().variables.iter().find(|v| v.vr == k as u32).map_or("?", |v| v.name);
+        ModelError::discard(format!(
+            "input {name} = {} with slope {} would not be finite at the end of the step of {} s; take shorter steps or set a smaller derivative",
+            Shown(self.u[k]),
+            Shown(slopes[k]),
+            Shown(h)
+        ))
+    }
+
     /// The name of the output at index `k` of `values`.
     fn output_name(&self, k: usize) -> &'static str {
         let n = self.values.len();
@@ -652,6 +670,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             values: Vec::new(),
             rows_fresh: false,
             min_fresh: false,
+            outputs_finite: false,
             want_rows: false,
             want_min: false,
             _vessel: PhantomData,
@@ -699,9 +718,9 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         self.compute_values(rows, min);
         // Inputs too large for the model (a pitch of 1e308) give infinite outputs at this
         // point whatever the step did: not values to hand out with fmi2OK.
-        let n_rows = self.values.len().saturating_sub(2);
-        let computed = |k: &usize| if *k < n_rows { rows } else { min };
-        if let Some(k) = (0..self.values.len()).filter(computed).find(|&k| !self.values[k].is_finite()) {
+        let (head, tail) = self.values.split_at(self.values.len().saturating_sub(2));
+        if !self.outputs_finite && ((rows && !all_finite(head)) || (min && !all_finite(tail))) {
+            let k = self.values.iter().position(|v| !v.is_finite()).expect("a value is not finite");
             let slopes = self.step_slopes();
             return Err(self.non_finite_output(k, &slopes));
         }
@@ -876,14 +895,9 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         // An input that overflows along its line by the step's end (a slope of 1e300 over
         // 1e10 s) would be stored as infinite after an OK step, and the state saved then
         // could not be restored: the step is refused before anything moves.
-        if let Some(k) = (0..N_INPUTS).find(|&k| !(self.u[k] + slopes[k] * h).is_finite()) {
-            let name = Self::spec().variables.iter().find(|v| v.vr == k as u32).map_or("?", |v| v.name);
-            return Err(ModelError::discard(format!(
-                "input {name} = {} with slope {} would not be finite at the end of the step of {} s; take shorter steps or set a smaller derivative",
-                Shown(self.u[k]),
-                Shown(slopes[k]),
-                Shown(h)
-            )));
+        let u_end: [f64; N_INPUTS] = std::array::from_fn(|i| self.u[i] + slopes[i] * h);
+        if !all_finite(&u_end) {
+            return Err(self.overflowing_input(&u_end, &slopes, h));
         }
         if self.numerics.as_ref().is_some_and(|n| n.hybrid.is_some()) {
             return self.hybrid_step(slopes, h);
@@ -896,7 +910,6 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         p.step(&self.u, &slopes, h).map_err(|e| {
             ModelError::error(format!("the propagator failed: {}", linear_error(e)))
         })?;
-        let u_end: [f64; N_INPUTS] = std::array::from_fn(|i| self.u[i] + slopes[i] * h);
         // Outputs are computed when read; here only a finiteness check: with finite inputs
         // the exact propagation stays finite unless the numbers overflow. The bound check
         // is exact in one direction (every row finite); when it cannot tell, evaluate.
@@ -913,6 +926,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
                 return Err(e);
             }
         }
+        self.outputs_finite = true;
         Ok(())
     }
 

@@ -116,6 +116,7 @@ impl<S: VesselSpec> HangoffModel<S> {
             self.put_back_inputs(inputs_before);
             return Err(e);
         }
+        self.outputs_finite = true;
         Ok(())
     }
 }
