@@ -4,7 +4,8 @@
 //!    with the same inputs, that the FMU's `build.rs` makes, so the XML is identical to the
 //!    one compiled in; the GUID is checked in the built binary).
 //! 2. `cargo build --release -p hangoff-fmu` builds the shared library with
-//!    `HANGOFF_REEVING`/`HANGOFF_SET` set, in `<workspace>/target/fmu`. Every vessel shares
+//!    `HANGOFF_REEVING`/`HANGOFF_SET` set, in `<workspace>/target/fmu` (or
+//!    `$CARGO_TARGET_DIR/fmu` when that is set, as for the user's own builds). Every vessel shares
 //!    that one target directory, so the dependencies are compiled once and switching
 //!    vessels recompiles only the `hangoff-fmu` crate. A lock file held from the build until
 //!    the library has been read keeps concurrent packagings (several test processes, two
@@ -45,6 +46,24 @@ pub struct PackagedFmu {
 
 /// The workspace this program was built from (its `fmu/` crate builds the FMUs), unless
 /// `HANGOFF_WORKSPACE` names another.
+/// Where FMUs are built: `fmu` under `$CARGO_TARGET_DIR` when the user has set it (to keep
+/// builds out of the source tree), else under the workspace's `target`.
+fn fmu_target_dir(workspace: &Path) -> PathBuf {
+    fmu_target_dir_for(workspace, std::env::var_os("CARGO_TARGET_DIR"))
+}
+
+/// [`fmu_target_dir`] for a given value of `CARGO_TARGET_DIR`.
+fn fmu_target_dir_for(workspace: &Path, cargo_target_dir: Option<std::ffi::OsString>) -> PathBuf {
+    match cargo_target_dir.filter(|d| !d.is_empty()) {
+        Some(dir) => {
+            let dir = PathBuf::from(dir);
+            // A relative CARGO_TARGET_DIR is relative to where cargo runs: the workspace.
+            if dir.is_absolute() { dir } else { workspace.join(dir) }.join("fmu")
+        }
+        None => workspace.join("target").join("fmu"),
+    }
+}
+
 pub fn default_workspace() -> PathBuf {
     if let Some(w) = std::env::var_os("HANGOFF_WORKSPACE").filter(|w| !w.is_empty()) {
         return PathBuf::from(w);
@@ -140,7 +159,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
 
     // 2. The shared library, in the target directory all vessels share (see the module
     // docs), locked until the library has been read into memory.
-    let target_dir = workspace.join("target").join("fmu");
+    let target_dir = fmu_target_dir(&workspace);
     std::fs::create_dir_all(&target_dir)
         .with_context(|| format!("creating {}", target_dir.display()))?;
     let lock_path = target_dir.join(".hangoff-package.lock");
@@ -272,4 +291,18 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         model_identifier: id,
         guid: sources.guid,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fmus_are_built_under_the_users_cargo_target_dir_when_set() {
+        let ws = Path::new("/src/hangoff");
+        assert_eq!(fmu_target_dir_for(ws, None), PathBuf::from("/src/hangoff/target/fmu"));
+        assert_eq!(fmu_target_dir_for(ws, Some("".into())), PathBuf::from("/src/hangoff/target/fmu"), "an empty value is unset");
+        assert_eq!(fmu_target_dir_for(ws, Some("/tmp/build".into())), PathBuf::from("/tmp/build/fmu"));
+        assert_eq!(fmu_target_dir_for(ws, Some("out".into())), PathBuf::from("/src/hangoff/out/fmu"), "relative to the workspace, where cargo runs");
+    }
 }

@@ -10,8 +10,9 @@ pub enum PackageCommand {
     /// Build the FMI 2.0 co-simulation FMU of a reeving file.
     ///
     /// Generates the model, builds the shared library with cargo (in target/fmu, which all
-    /// vessels share) and zips modelDescription.xml, binaries/linux64/ and documentation/
-    /// into the .fmu. Needs the hangoff source workspace and cargo.
+    /// vessels share, or $CARGO_TARGET_DIR/fmu when that is set) and zips
+    /// modelDescription.xml, binaries/linux64/ and documentation/ into the .fmu. Needs the
+    /// hangoff source workspace and cargo.
     BuildFmu {
         #[command(flatten)]
         vessel: VesselArgs,
