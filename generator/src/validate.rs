@@ -713,10 +713,12 @@ pub(crate) fn build(file: &ReevingFile, path: &std::path::Path, sha256: String) 
     }
     for s in &sheaves {
         if !used_by.contains_key(&s.id) {
-            return Err(Invalid::new(
-                format!("sheave_blocks (block '{}')", s.block),
-                format!("sheave {} is on no cable, so nothing restrains it", s.id),
-            ));
+            // Named by its block's index, so that the message gets the block's line.
+            let field = match file.sheave_blocks.iter().position(|b| b.name == s.block) {
+                Some(bi) => format!("sheave_blocks[{bi}].sheaves"),
+                None => format!("sheave_blocks (block '{}')", s.block),
+            };
+            return Err(Invalid::new(field, format!("sheave {} of block '{}' is on no cable, so nothing restrains it", s.id, s.block)));
         }
     }
     for (ti, t) in terminals.iter().enumerate() {

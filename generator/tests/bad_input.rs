@@ -534,3 +534,11 @@ fn a_value_that_overflows_the_matrices_is_named() {
     let m = message("k2 = { value = 1.0e6", "k2 = { value = 1.0e300");
     assert_mentions(&m, &["the stiffness matrix is singular or not positive definite: ", "; parameter k2 = 1e300 is far beyond any physical value, and likelier the cause"]);
 }
+
+/// A sheave no cable runs over is named with its block and the line the block's sheaves
+/// are listed on (paper.toml's bottom block at line 53).
+#[test]
+fn a_sheave_on_no_cable_is_named_with_its_blocks_line() {
+    let msg = message("sheaves = [2]", "sheaves = [2, 4]");
+    assert_mentions(&msg, &["bad.toml:53: sheave_blocks[1].sheaves", "sheave 4 of block 'bottom' is on no cable"]);
+}
