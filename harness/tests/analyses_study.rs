@@ -269,3 +269,30 @@ fn study_of_a_motion_record_and_bad_input() {
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--overwrite"));
     assert_eq!(std::fs::read_to_string(report.join("index.html")).unwrap(), before);
 }
+
+/// Question 2 on a motion record (used as written, not filtered) whose only motion is a
+/// 0.5 Hz pitch: the pitch's energy is where it is, above the 0.04-0.2 Hz band (a peak
+/// searched inside the band put it at the band's 0.2 Hz edge), and surge and heave, which
+/// do not move, have no peak (they were put at the band's first line).
+#[test]
+fn question_2_finds_a_motion_outside_the_band_and_none_where_nothing_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, a) = (2.0 * std::f64::consts::PI * 0.5, 0.5f64.to_radians());
+    let mut text = String::from("time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc\n");
+    for i in 0..=4000 {
+        let t = i as f64 * 0.05;
+        text.push_str(&format!("{t},0,0,{},0,0,{},0,0,{}\n", a * (w * t).sin(), a * w * (w * t).cos(), -a * w * w * (w * t).sin()));
+    }
+    let record = dir.path().join("pitch.csv");
+    std::fs::write(&record, text).unwrap();
+    let report = dir.path().join("report");
+    let out = ok(&["study", &root("vessels/audacia.toml"), record.to_str().unwrap(), "--set", "base", "--report", report.to_str().unwrap()]);
+    let q2 = out.lines().find(|l| l.contains("Question 2 (")).unwrap_or_else(|| panic!("{out}"));
+    let pitch_peak: f64 = q2.split("heave - (no motion), pitch ").nth(1).and_then(|r| r.split(' ').next()).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{q2}"));
+    // To the spectrum's line spacing (it reads 0.511 Hz).
+    assert!((pitch_peak - 0.5).abs() < 0.03, "{q2}");
+    assert!(q2.contains("carry their energy at surge - (no motion), heave - (no motion), pitch ") && q2.contains(" Hz (above the 0.04-0.2 Hz band)"), "{q2}");
+    assert!(q2.contains("where the amplification is surge -, heave -, pitch "), "{q2}");
+    // 0.5 Hz lies above base's 0.293 Hz first mode: not "far below" it.
+    assert!(!q2.contains("far below the first mode") && q2.contains("is not amplified"), "{q2}");
+}

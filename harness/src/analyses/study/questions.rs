@@ -17,7 +17,8 @@ use crate::pipeline::run::automatic_upsampling;
 use crate::pipeline::RunResult;
 use crate::report::{BodeSeries, Figure, Marker, Plot, Report, Series};
 use crate::review::{review, standard_deviation};
-use crate::signal::spectrum::energy_spectrum;
+use crate::signal::filter::Band;
+use crate::signal::spectrum::{energy_spectrum, EnergySpectrum};
 use crate::signal::Trace;
 
 /// The answers' numbers.
@@ -170,16 +171,26 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
     let band = inputs.run.preprocess.band;
     let spectrum = |v: &[f64]| energy_spectrum(&cut(v), &ro.spectrum);
     let motion: Vec<Vec<f64>> = (0..3).map(|c| rec.inputs.iter().map(|u| u[c]).collect()).collect();
+    // Where the energy lies: above the band's lower edge (a mean or drift below it is no
+    // excitation) but not only inside the band, since a motion record is used as written
+    // and may carry its energy above it (a peak clipped to the band put a 0.5 Hz pitch at
+    // the band's 0.2 Hz edge). A channel that does not move has no peak (it put an
+    // all-zero surge at the band's first line).
+    let from_low = Band { low_hz: band.low_hz, high_hz: f64::MAX };
+    let peak_of = |s: &EnergySpectrum, v: &[f64]| {
+        let moves = v.iter().any(|x| *x != v[0]);
+        if moves { s.peak_in(Some(&from_low)).map_or(f64::NAN, |p| p.0) } else { f64::NAN }
+    };
     let mut motion_peak_hz = [f64::NAN; 3];
     let mut spectra = Vec::new();
     for (c, ch) in MotionChannel::ALL.iter().enumerate() {
         let s = spectrum(&motion[c])?;
-        motion_peak_hz[c] = s.peak_in(Some(&band)).map_or(f64::NAN, |p| p.0);
+        motion_peak_hz[c] = peak_of(&s, &motion[c]);
         spectra.push((ch.name().to_string(), s));
     }
     let force = measured.unwrap_or(&fl_direct);
     let fs = spectrum(force)?;
-    let force_peak_hz = fs.peak_in(Some(&band)).map_or(f64::NAN, |p| p.0);
+    let force_peak_hz = peak_of(&fs, force);
     spectra.push((if measured.is_some() { "measured force" } else { "FL force" }.to_string(), fs));
     let t_row = match OutputSel::parse(&model, "total_force")? {
         OutputSel::Row(i) => i,
@@ -211,21 +222,37 @@ pub fn answer(setup: &ModelSetup, inputs: &StudyInputs, run: &RunResult, report:
         peak_daf_hz: daf.peak_daf_hz,
     };
     let max_daf = daf_at_motion_peak.iter().copied().filter(|d| d.is_finite()).fold(0.0, f64::max);
+    let at = |f: f64| {
+        if !f.is_finite() {
+            "- (no motion)".to_string()
+        } else if f > band.high_hz {
+            format!("{f:.3} Hz (above the {}-{} Hz band)", band.low_hz, band.high_hz)
+        } else {
+            format!("{f:.3} Hz")
+        }
+    };
+    let daf_text = |d: f64| if d.is_finite() { format!("{d:.4}") } else { "-".to_string() };
     report.note(format!(
-        "Question 2 (which excitation frequency amplifies most): the first mode ({}, {:.4} Hz, damping ratio {:.3}); the total force's dynamic amplification (its ratio to the quasi-static response) peaks at {:.2} near {:.3} Hz. This record's motions carry their energy at surge {:.3} Hz, heave {:.3} Hz, pitch {:.3} Hz and its force at {:.3} Hz, where the amplification is surge {:.4}, heave {:.4}, pitch {:.4}: {}.",
+        "Question 2 (which excitation frequency amplifies most): the first mode ({}, {:.4} Hz, damping ratio {:.3}); the total force's dynamic amplification (its ratio to the quasi-static response) peaks at {:.2} near {:.3} Hz. This record's motions carry their energy at surge {}, heave {}, pitch {} and its force at {}, where the amplification is surge {}, heave {}, pitch {}: {}.",
         m1.dominant_dof,
         m1.frequency_hz,
         m1.damping_ratio,
         daf.peak_daf,
         daf.peak_daf_hz,
-        motion_peak_hz[0],
-        motion_peak_hz[1],
-        motion_peak_hz[2],
-        force_peak_hz,
-        daf_at_motion_peak[0],
-        daf_at_motion_peak[1],
-        daf_at_motion_peak[2],
-        if max_daf < 1.1 { "the record's excitation lies far below the first mode and the response is quasi-static" } else { "the record's excitation is amplified" }
+        at(motion_peak_hz[0]),
+        at(motion_peak_hz[1]),
+        at(motion_peak_hz[2]),
+        at(force_peak_hz),
+        daf_text(daf_at_motion_peak[0]),
+        daf_text(daf_at_motion_peak[1]),
+        daf_text(daf_at_motion_peak[2]),
+        if max_daf >= 1.1 {
+            "the record's excitation is amplified"
+        } else if motion_peak_hz.iter().filter(|f| f.is_finite()).all(|&f| f < 0.5 * m1.frequency_hz) {
+            "the record's excitation lies far below the first mode and the response is quasi-static"
+        } else {
+            "the record's excitation is not amplified"
+        }
     ));
     report.figure(frf_figure(&frf, t_row, &motion_peak_hz, &grid));
     report.figure(
