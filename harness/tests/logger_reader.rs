@@ -301,7 +301,7 @@ fn channels_that_start_late_stop_early_or_read_what_no_hang_off_can_are_pointed_
     let text = steady(0, 30).replace(",45,1\n", ",-46.1,1\n").replace(",0.5,1\n", ",25,1\n") + &logged("PHOCT.Heave", 31.0, 0.1).replace(",1\n", ",0\n");
     let note = read(&text).unwrap().note().unwrap();
     assert!(note.contains("load cell `load_cell_1` reads below zero in 30 of 30 samples (down to -452.1 kN): a rope cannot push"), "{note}");
-    assert!(note.contains("pitch channel `pitch` reaches 25.0 degrees, beyond any pipelay operation"), "{note}");
+    assert!(note.contains("pitch channel `pitch` reaches 0.4363 rad (25.0 degrees), beyond any pipelay operation"), "{note}");
     assert!(note.contains("1 samples of channel `heave` were left out for their status flag"), "{note}");
     let note = read(&(steady(0, 30) + &logged("PHOCT.Surge", 30.5, 1e300))).unwrap().note().unwrap();
     assert!(note.contains("surge channel `surge` reaches 1.0000e300 m, beyond any ship's motion"), "{note}");

@@ -191,7 +191,7 @@ fn static_refuses_an_equilibrium_the_linear_model_cannot_describe() {
     std::fs::write(&floating, text).unwrap();
     let (ok, _, err) = hangoff(&["static", floating.to_str().unwrap()]);
     assert!(!ok && err.contains("floating.toml: at the static equilibrium a rope segment would push with"), "{err}");
-    assert!(err.contains("with water_level = 4 m and water_density = 1025 kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density)"), "{err}");
+    assert!(err.contains("with water_level = 4 m and water_density = 1025 kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density, then the points)"), "{err}");
     // The bundled vessels are fine.
     for v in ["audacia.toml", "coastal_lay.toml", "examples/paper.toml"] {
         let (ok, _, err) = hangoff(&["static", vessel(v).to_str().unwrap()]);

@@ -417,7 +417,7 @@ fn a_motion_record_with_pitch_in_degrees_is_noted() {
         let (ok, _, err) = hangoff(&["run", reeving.to_str().unwrap(), name, "--set", "adjusted", "--report", &format!("rep_{name}")], dir.path());
         assert!(ok, "{err}");
         // The sampled sine's largest value: 5 sin(0.4 pi) at t = 1 s.
-        let said = err.contains(&format!("{name}: column pitch reaches 4.7553 rad (272.5 degrees), beyond any pipelay operation: is it in degrees?"));
+        let said = err.contains(&format!("{name}: column pitch reaches 4.7553 rad (272.5 degrees), beyond any pipelay operation: check its unit (degrees or radians)"));
         assert!(err.contains("column pitch reaches") == noted, "{name}: {err}");
         assert_eq!(said, noted, "{name}: {err}");
     }

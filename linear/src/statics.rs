@@ -91,16 +91,16 @@ impl std::fmt::Display for UnfitEquilibrium {
 
 impl UnfitEquilibrium {
     /// What to check in `model` (its reeving file or the parameters set) against this
-    /// problem: for a rope that pushes, the points, or, when part of the stinger is under
-    /// water, the buoyancy that lifts it off its cables (the water level, density and
+    /// problem: for a rope that pushes, the points, and when part of the stinger is under
+    /// water first the buoyancy that lifts it off its cables (the water level, density and
     /// displaced volumes); for a rotation far off or numbers that overflow, the masses,
-    /// stiffnesses and g. The FMU adds the inputs it started from.
+    /// stiffnesses, g and the points. The FMU adds the inputs it started from.
     pub fn remedy(&self, model: &crate::LinearModel) -> String {
         let in_water = model.water_density > 0.0
             && model.buoyancy.iter().any(|part| crate::buoyancy::submerged(part, model.water_level).is_some());
         match self {
             UnfitEquilibrium::SegmentPushes { .. } if in_water => format!(
-                "the cables must hold the stinger up, and with water_level = {} m and water_density = {} kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density)",
+                "the cables must hold the stinger up, and with water_level = {} m and water_density = {} kg/m3 its buoyancy lifts it off them (check the displaced volumes, the water level and the density, then the points)",
                 crate::Shown(model.water_level),
                 crate::Shown(model.water_density)
             ),

@@ -65,6 +65,9 @@ use switching::{build_hybrid, Hybrid, Switching};
 
 /// Number of inputs (model.md).
 pub const N_INPUTS: usize = 9;
+
+/// What a master can do about a step whose outputs overflow.
+const STEP_REMEDY: &str = "restore an earlier FMU state or reset";
 /// First value reference of each group (docs/generated-code.md).
 pub const VR_OUTPUTS: u32 = 100;
 pub const VR_PARAMETERS: u32 = 1000;
@@ -381,10 +384,17 @@ impl<S: VesselSpec> HangoffModel<S> {
         // model would start it flying off its slack ropes.
         hangoff_linear::check_equilibrium(&n.model, &q, &u).map_err(|problem| {
             let mut hint = problem.remedy(&n.model);
-            // The inputs at the start are as likely a cause of a rotation far off as the
-            // parameters (a pitch given in degrees).
-            if matches!(problem, hangoff_linear::UnfitEquilibrium::FarFromReference { .. }) {
-                hint += &format!(", and the inputs at the start time (surge {} m, heave {} m, pitch {} rad)", Shown(u[0]), Shown(u[1]), Shown(u[2]));
+            // The inputs at the start are as likely a cause of a rotation far off (or of
+            // numbers that overflow) as the parameters: a pitch given in degrees. Those that
+            // move the equilibrium are named (surge and heave displacements do not).
+            if !matches!(problem, hangoff_linear::UnfitEquilibrium::SegmentPushes { .. }) {
+                hint += &format!(
+                    ", and the inputs at the start time (pitch {} rad, surge_acc {} m/s2, heave_acc {} m/s2, pitch_acc {} rad/s2)",
+                    Shown(u[2]),
+                    Shown(u[6]),
+                    Shown(u[7]),
+                    Shown(u[8])
+                );
             }
             format!("no hanging equilibrium for these parameters and inputs: {problem}: {hint}")
         })?;
@@ -538,13 +548,8 @@ impl<S: VesselSpec> HangoffModel<S> {
 
     /// The discard of a step whose output `k` (index into `values`) is not finite.
     #[cold]
-    fn non_finite_output(&self, k: usize, slopes: &[f64; N_INPUTS]) -> ModelError {
-        ModelError::discard(format!(
-            "output {} is no longer finite (inputs {:?}, slopes {:?}); restore an earlier FMU state or reset",
-            self.output_name(k),
-            self.u,
-            slopes
-        ))
+    fn non_finite_output(&self, k: usize, slopes: &[f64; N_INPUTS], remedy: &str) -> ModelError {
+        ModelError::discard(format!("output {} is no longer finite (inputs {:?}, slopes {:?}); {remedy}", self.output_name(k), self.u, slopes))
     }
 
     /// The discard of a step at whose end input values `u_end` are not all finite.
@@ -722,7 +727,10 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         if !self.outputs_finite && ((rows && !all_finite(head)) || (min && !all_finite(tail))) {
             let k = self.values.iter().position(|v| !v.is_finite()).expect("a value is not finite");
             let slopes = self.step_slopes();
-            return Err(self.non_finite_output(k, &slopes));
+            let e = self.non_finite_output(k, &slopes, "set inputs the model can take, or restore an earlier FMU state");
+            // Not fresh: the next read computes them again and is refused again.
+            self.invalidate();
+            return Err(e);
         }
         Ok(())
     }
@@ -919,7 +927,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
         if !surely_finite {
             self.compute_all_values();
             if let Some(k) = self.values.iter().position(|v| !v.is_finite()) {
-                let e = self.non_finite_output(k, &slopes);
+                let e = self.non_finite_output(k, &slopes, STEP_REMEDY);
                 let n = self.numerics.as_mut().expect("stepped above");
                 n.propagator.as_mut().expect("linear numerics").undo_step();
                 self.put_back_inputs(inputs_before);

@@ -109,7 +109,7 @@ impl<S: VesselSpec> HangoffModel<S> {
         self.invalidate();
         self.compute_all_values();
         if let Some(k) = self.values.iter().position(|v| !v.is_finite()) {
-            let e = self.non_finite_output(k, &slopes);
+            let e = self.non_finite_output(k, &slopes, super::STEP_REMEDY);
             let hy = self.numerics.as_mut().and_then(|n| n.hybrid.as_mut()).expect("stepped above");
             hy.propagator.restore_state(&before, &inputs_before.0).expect("a state of this propagator restores");
             hy.peak = peak_before;

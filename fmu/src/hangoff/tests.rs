@@ -496,7 +496,7 @@ fn a_start_far_off_the_reference_geometry_names_the_start_inputs() {
     m.enter_initialization(&Experiment::default()).unwrap();
     m.set_real(var("pitch"), 5.0);
     let e = m.exit_initialization().expect_err("a 286 degree stinger is no state of the linear model");
-    assert!(e.message.contains("far outside the few degrees") && e.message.contains("and the inputs at the start time (surge 0 m, heave 0 m, pitch 5 rad)"), "{}", e.message);
+    assert!(e.message.contains("far outside the few degrees") && e.message.contains("and the inputs at the start time (pitch 5 rad, surge_acc 0 m/s2, heave_acc 0 m/s2, pitch_acc 0 rad/s2)"), "{}", e.message);
 }
 
 /// With friction and sheave inertia a long step's switch search can halve its way down to
@@ -514,7 +514,7 @@ fn a_step_whose_switch_search_would_not_end_is_discarded_not_hung() {
     let before = m.state().unwrap();
     let e = m.do_step(0.0, 200.0).expect_err("a search past its work bound is refused");
     assert_eq!(e.status, crate::fmi2::Status::Discard, "{}", e.message);
-    assert!(e.message.contains("ran out of its work bound") && e.message.contains("take shorter steps"), "{}", e.message);
+    assert!(e.message.contains("ran out of their bound of work") && e.message.contains("take shorter steps"), "{}", e.message);
     assert_eq!(m.state().unwrap(), before, "the instance is put back where the step started");
     m.do_step(0.0, 0.5).expect("a shorter step from the same state");
 }
@@ -551,7 +551,11 @@ fn outputs_made_infinite_by_the_inputs_are_a_discard_when_read() {
         m.request_output(var("peak_tension"));
         let e = m.update_outputs().expect_err("a pitch of 1e308 has no finite outputs");
         assert_eq!(e.status, crate::fmi2::Status::Discard, "slack {slack}: {}", e.message);
-        assert!(e.message.contains("is no longer finite") && e.message.contains("1e308"), "slack {slack}: {}", e.message);
+        assert!(e.message.contains("is no longer finite") && e.message.contains("1e308") && e.message.contains("set inputs the model can take"), "slack {slack}: {}", e.message);
+        // Read again: refused again (the first read left the values fresh, and the second
+        // handed out the infinities with fmi2OK).
+        m.request_output(var("peak_tension"));
+        assert!(m.update_outputs().is_err(), "slack {slack}: a second read hands out no infinities");
         m.set_real(var("pitch"), 0.0);
         m.request_output(var("peak_tension"));
         m.update_outputs().expect("finite inputs again: finite outputs");

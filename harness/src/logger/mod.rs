@@ -188,6 +188,21 @@ pub struct LoggerData {
     pub stats: ReadStats,
 }
 
+/// The note on a displacement no ship's record holds, read at `place` ("pitch channel
+/// `p`", "column pitch") with `largest` its largest magnitude [m, or rad for a pitch]: a
+/// pitch beyond [`PLAUSIBLE_PITCH_DEG`], a surge or heave beyond [`PLAUSIBLE_MOTION_M`],
+/// which point at a unit or scale slip. The logger reader and `run` on a motion record say
+/// the same.
+pub fn implausible_displacement(pitch: bool, place: &str, largest: f64) -> Option<String> {
+    if pitch {
+        (largest.to_degrees() > PLAUSIBLE_PITCH_DEG).then(|| {
+            format!("{place} reaches {largest:.4} rad ({:.1} degrees), beyond any pipelay operation: check its unit (degrees or radians) and scale", largest.to_degrees())
+        })
+    } else {
+        (largest > PLAUSIBLE_MOTION_M).then(|| format!("{place} reaches {largest:.4e} m, beyond any ship's motion: check its unit and scale"))
+    }
+}
+
 impl LoggerData {
     /// What a user should be told about the record read: [`ReadStats::note`]; each
     /// channel's longest time without a sample when it is longer than [`LONG_GAP_S`], also
@@ -259,12 +274,10 @@ impl LoggerData {
                     });
                     Some([pushes, spiked].into_iter().flatten().collect::<Vec<_>>().join("; ")).filter(|s| !s.is_empty())
                 }
-                Role::Pitch => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| v.to_degrees() > PLAUSIBLE_PITCH_DEG).map(|v| {
-                    format!("pitch channel `{}` reaches {:.1} degrees, beyond any pipelay operation: check the channel's unit (degrees or radians) and scale", ch.spec.name, v.to_degrees())
-                }),
-                Role::Surge | Role::Heave => ch.samples.iter().map(|s| s.value.abs()).reduce(f64::max).filter(|v| *v > PLAUSIBLE_MOTION_M).map(|v| {
-                    format!("{} channel `{}` reaches {v:.4e} m, beyond any ship's motion: check the channel's unit and scale", ch.spec.role.name(), ch.spec.name)
-                }),
+                Role::Surge | Role::Heave | Role::Pitch => {
+                    let largest = ch.samples.iter().map(|s| s.value.abs()).fold(0.0, f64::max);
+                    implausible_displacement(ch.spec.role == Role::Pitch, &format!("{} channel `{}`", ch.spec.role.name(), ch.spec.name), largest)
+                }
                 _ => None,
             };
             parts.extend(implausible);

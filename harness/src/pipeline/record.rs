@@ -47,18 +47,14 @@ impl MotionRecord {
     /// [`crate::logger::PLAUSIBLE_MOTION_M`]), as the logger reader notes them: a column
     /// written in degrees or millimetres. `None` when every column is plausible.
     pub fn implausible_motions(&self) -> Option<String> {
-        let largest = |k: usize| self.inputs[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut parts = Vec::new();
-        for (k, name) in [(0, "surge"), (1, "heave")] {
-            let v = largest(k);
-            if v > crate::logger::PLAUSIBLE_MOTION_M {
-                parts.push(format!("column {name} reaches {v:.4e} m, beyond any ship's motion: check its unit (metres) and scale"));
-            }
-        }
-        let pitch = largest(2);
-        if pitch.to_degrees() > crate::logger::PLAUSIBLE_PITCH_DEG {
-            parts.push(format!("column pitch reaches {pitch:.4} rad ({:.1} degrees), beyond any pipelay operation: is it in degrees? (motion records give pitch in radians)", pitch.to_degrees()));
-        }
+        let parts: Vec<String> = ["surge", "heave", "pitch"]
+            .iter()
+            .enumerate()
+            .filter_map(|(k, name)| {
+                let largest = self.inputs[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                crate::logger::implausible_displacement(k == 2, &format!("column {name}"), largest)
+            })
+            .collect();
         (!parts.is_empty()).then(|| parts.join("; "))
     }
 

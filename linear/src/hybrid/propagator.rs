@@ -202,7 +202,7 @@ impl HybridPropagator {
         let budget = std::cell::Cell::new(super::search::MAX_SEARCH_WORK_PER_STEP);
         let exhausted = |t: f64, events: usize| {
             LinearError::StepTooLong(format!(
-                "the switch search of this step of {} s ran out of its work bound (some 5 s) {} s into it, after {events} switches (fast sheave modes near a switching level); take shorter steps",
+                "the switch and peak searches of this step of {} s ran out of their bound of work in the stretch from {} s into it, after {events} switches (fast sheave modes near a switching level); take shorter steps",
                 crate::Shown(h),
                 crate::Shown(t)
             ))

@@ -61,9 +61,9 @@ impl InputMap {
         // the sheaves, and the sheaves are some 1e4 times more compliant than the stinger.
         let mut residual = unit.clone();
         let mut chosen: Vec<usize> = Vec::new();
-        // The triangular factor of the selection: unit column a = sum_k r[k][a] q_k, plus
-        // what is left below the tolerance for the columns not chosen.
-        let mut r: Vec<Vec<f64>> = Vec::new();
+        // The triangular factor of the selection: unit column a = sum_k factor[k][a] q_k,
+        // plus what is left below the tolerance for the columns not chosen.
+        let mut factor: Vec<Vec<f64>> = Vec::new();
         loop {
             let best = (0..na)
                 .filter(|a| !chosen.contains(a))
@@ -77,19 +77,19 @@ impl InputMap {
                 break;
             }
             let q = residual.column(pick) / norm;
-            let mut row = vec![0.0; na];
-            row[pick] = norm;
+            let mut projections = vec![0.0; na];
+            projections[pick] = norm;
             for a in 0..na {
                 if !chosen.contains(&a) && a != pick {
                     // Twice, for orthogonality to rounding level (Kahan's "twice is enough").
                     for _ in 0..2 {
                         let c = q.dot(&residual.column(a));
                         residual.column_mut(a).axpy(-c, &q, 1.0);
-                        row[a] += c;
+                        projections[a] += c;
                     }
                 }
             }
-            r.push(row);
+            factor.push(projections);
             chosen.push(pick);
         }
         let rank = chosen.len();
@@ -98,7 +98,7 @@ impl InputMap {
             basis.set_column(k, &unit.column(a));
         }
         // Coefficients of each active column in the chosen ones: the least-squares solution
-        // from the triangular factor (back substitution on the chosen columns' part of r,
+        // from the triangular factor (back substitution on the chosen columns' part of it,
         // whose diagonal is each pick's residual norm, above the tolerance). The normal
         // equations squared the condition of a basis with a nearly dependent column (a
         // residual of 3e-9 in Audacia's quasi-static split): their Cholesky factorisation
@@ -112,8 +112,8 @@ impl InputMap {
             }
             let mut x = vec![0.0; rank];
             for j in (0..rank).rev() {
-                let tail: f64 = (j + 1..rank).map(|l| r[j][chosen[l]] * x[l]).sum();
-                x[j] = (r[j][a] - tail) / r[j][chosen[j]];
+                let tail: f64 = (j + 1..rank).map(|l| factor[j][chosen[l]] * x[l]).sum();
+                x[j] = (factor[j][a] - tail) / factor[j][chosen[j]];
             }
             for k in 0..rank {
                 w[k * na + a] = x[k] * norms[a];

@@ -24,7 +24,7 @@ pub(super) struct OutputMap {
     /// `None`: every row is stored at its own index.
     pub(super) source: Option<Vec<usize>>,
     /// If every `|[state; u_active]|` entry is below this, every row is finite (see
-    /// [`Propagator::outputs_surely_finite`]).
+    /// [`super::Propagator::outputs_surely_finite`]).
     pub(super) finite_below: f64,
 }
 

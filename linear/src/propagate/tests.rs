@@ -198,9 +198,10 @@ fn cache_keeps_the_most_recent_step_sizes() {
 
 /// The input compression reproduces every forcing column from the chosen ones, also when
 /// a chosen column is nearly dependent on the others (a residual of 1e-9, as the pitch
-/// acceleration has in Audacia's quasi-static split). The normal equations' Cholesky
-/// factorisation failed there, and every column not chosen (here the heave acceleration,
-/// parallel to gravity) was mapped to zero: heave did nothing.
+/// acceleration has in Audacia's quasi-static split). The normal equations square the
+/// basis's condition: on this basis they lost 4e-10 of a column not chosen, and on
+/// Audacia's split their Cholesky factorisation failed outright, which mapped every column
+/// not chosen (the heave acceleration, parallel to gravity, among them) to zero.
 #[test]
 fn input_compression_reproduces_every_column_with_a_nearly_dependent_basis() {
     let n = 6;
@@ -216,7 +217,7 @@ fn input_compression_reproduces_every_column_with_a_nearly_dependent_basis() {
     b.set_column(7, &(&gravity * 0.01));
     b.set_column(6, &(&gravity * 2.0 - &v2 * 4.0));
     let (map, basis) = InputMap::new(&gravity, &b);
-    assert_eq!(map.rank, 4, "gravity, v, v2 and the nearly dependent column are independent");
+    assert_eq!(map.rank, 4, "gravity, v, v2 and the nearly dependent column span four directions");
     let column = |slot: usize| if slot == 0 { gravity.clone() } else { b.column(slot - 1).into_owned() };
     for (a, &slot) in map.active.iter().enumerate() {
         let coefficients = DVector::from_fn(map.rank, |k, _| map.w[k * map.active.len() + a]);
