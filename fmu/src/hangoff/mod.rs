@@ -68,6 +68,7 @@ pub const N_INPUTS: usize = 9;
 
 /// What a master can do about a step whose outputs overflow.
 const STEP_REMEDY: &str = "restore an earlier FMU state or reset";
+
 /// First value reference of each group (docs/generated-code.md).
 pub const VR_OUTPUTS: u32 = 100;
 pub const VR_PARAMETERS: u32 = 1000;
