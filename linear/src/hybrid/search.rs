@@ -93,8 +93,8 @@ impl<'a> Interval<'a> {
         Interval { sys, z0, b0, b1, w0, w1, threshold, budget, cost }
     }
 
-    /// Modal coordinates at time t after the interval's start (one evaluation of the
-    /// step's budget).
+    /// Modal coordinates at time t after the interval's start (drawing one evaluation's
+    /// work from the step's budget).
     pub fn z_at(&self, t: f64, out: &mut [Complex64]) {
         self.budget.set(self.budget.get().saturating_sub(self.cost));
         for (k, o) in out.iter_mut().enumerate() {
