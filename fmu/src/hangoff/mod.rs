@@ -537,14 +537,20 @@ impl<S: VesselSpec> HangoffModel<S> {
     #[inline]
     fn output_range(&self, first: usize, n: usize) -> Option<Range<usize>> {
         let last = first.checked_add(n.checked_sub(1)?)?;
-        let at = |r: &Role| match *r {
+        let (j, l) = (self.value_index(*self.roles.get(first)?)?, self.value_index(*self.roles.get(last)?)?);
+        (l == j + n - 1 && l < self.values.len()).then_some(j..l + 1)
+    }
+
+    /// Where a Real output's value is kept in `values`: the propagator rows (contract rows,
+    /// phi) in order, then min_tension and peak_tension; `None` for any other role.
+    #[inline]
+    fn value_index(&self, role: Role) -> Option<usize> {
+        match role {
             Role::Output(j) => Some(j),
             Role::MinTension => self.values.len().checked_sub(2),
             Role::PeakTension => self.values.len().checked_sub(1),
             _ => None,
-        };
-        let (j, l) = (at(self.roles.get(first)?)?, at(self.roles.get(last)?)?);
-        (l == j + n - 1 && l < self.values.len()).then_some(j..l + 1)
+        }
     }
 
     /// The discard of a step whose output `k` (index into `values`) is not finite.
@@ -568,18 +574,7 @@ impl<S: VesselSpec> HangoffModel<S> {
 
     /// The name of the output at index `k` of `values`.
     fn output_name(&self, k: usize) -> &'static str {
-        let n = self.values.len();
-        Self::spec()
-            .variables
-            .iter()
-            .zip(&self.roles)
-            .find(|(_, r)| match r {
-                Role::Output(j) => *j == k,
-                Role::MinTension => k + 2 == n,
-                Role::PeakTension => k + 1 == n,
-                _ => false,
-            })
-            .map_or("?", |(v, _)| v.name)
+        Self::spec().variables.iter().zip(&self.roles).find(|(_, r)| self.value_index(**r) == Some(k)).map_or("?", |(v, _)| v.name)
     }
 }
 
