@@ -563,13 +563,18 @@ impl<S: VesselSpec> HangoffModel<S> {
     #[cold]
     fn overflowing_input(&self, u_end: &[f64; N_INPUTS], slopes: &[f64; N_INPUTS], h: f64) -> ModelError {
         let k = u_end.iter().position(|v| !v.is_finite()).unwrap_or(0);
-        let name = Self::spec().variables.iter().find(|v| v.vr == k as u32).map_or("?", |v| v.name);
+        let name = Self::input_variable(k).map_or("?", |v| v.name);
         ModelError::discard(format!(
             "input {name} = {} with slope {} would not be finite at the end of the step of {} s; take shorter steps or set a smaller derivative",
             Shown(self.u[k]),
             Shown(slopes[k]),
             Shown(h)
         ))
+    }
+
+    /// Input `k`'s variable (its value reference is `k`, docs/generated-code.md).
+    fn input_variable(k: usize) -> Option<&'static Variable> {
+        Self::spec().variables.iter().find(|v| v.vr == k as u32)
     }
 
     /// The name of the output at index `k` of `values`.
@@ -656,13 +661,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             integrator: 0,
             switching: Switching::DEFAULT,
             n_slack: 0,
-            u: std::array::from_fn(|i| {
-                spec.variables
-                    .iter()
-                    .find(|v| v.vr == i as u32)
-                    .and_then(|v| v.start)
-                    .unwrap_or(0.0)
-            }),
+            u: std::array::from_fn(|i| Self::input_variable(i).and_then(|v| v.start).unwrap_or(0.0)),
             du: [0.0; N_INPUTS],
             value_set: [false; N_INPUTS],
             slope_set: [false; N_INPUTS],
