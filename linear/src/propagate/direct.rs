@@ -31,6 +31,12 @@ pub(super) struct DirectDisc {
 }
 
 impl DirectCore {
+    /// The discretisation for step `h` [s], from the cache or made and kept there.
+    pub(super) fn discretisation(&mut self, h: f64) -> Result<&DirectDisc, LinearError> {
+        let DirectCore { cache, a_hat, b_hat, omega_scale } = self;
+        cache.get_or_insert(h, |h| direct_disc(a_hat, b_hat, *omega_scale, h))
+    }
+
     pub(super) fn new(model: &LinearModel, basis: &DMatrix<f64>) -> Result<Self, LinearError> {
         crate::modes::check_pair(&model.mass, &model.stiffness)?;
         let n = model.n_dof();

@@ -45,7 +45,7 @@ mod modal;
 mod outputs;
 
 use cache::Cache;
-use direct::{direct_disc, DirectCore};
+use direct::DirectCore;
 use inputs::{InputMap, INPUT_SLOTS};
 use modal::{m_disc, ModalCore};
 use outputs::{min_of, OutputMap, SUBSET_CHUNK};
@@ -271,18 +271,7 @@ impl Propagator {
                 .cache
                 .get_or_insert(h, |h| m_disc(&m.omega, &m.zeta, h))
                 .map(|_| ()),
-            Core::Direct(d) => {
-                let DirectCore {
-                    cache,
-                    a_hat,
-                    b_hat,
-                    omega_scale,
-                    ..
-                } = d;
-                cache
-                    .get_or_insert(h, |h| direct_disc(a_hat, b_hat, *omega_scale, h))
-                    .map(|_| ())
-            }
+            Core::Direct(d) => d.discretisation(h).map(|_| ()),
         }
     }
 
@@ -329,14 +318,7 @@ impl Propagator {
                 );
             }
             Core::Direct(d) => {
-                let DirectCore {
-                    cache,
-                    a_hat,
-                    b_hat,
-                    omega_scale,
-                    ..
-                } = d;
-                let c = cache.get_or_insert(h, |h| direct_disc(a_hat, b_hat, *omega_scale, h))?;
+                let c = d.discretisation(h)?;
                 let mut w = [0.0; 2 * INPUT_SLOTS];
                 w[..r].copy_from_slice(&w0[..r]);
                 w[r..2 * r].copy_from_slice(&w1[..r]);

@@ -62,29 +62,15 @@ fn compose(a: &OscillatorFoh, t: f64) -> OscillatorFoh {
     }
 }
 
+/// The eight coefficients of a hold, in one order.
+fn coefficients(f: &OscillatorFoh) -> [f64; 8] {
+    [f.phi[0][0], f.phi[0][1], f.phi[1][0], f.phi[1][1], f.g0[0], f.g0[1], f.g1[0], f.g1[1]]
+}
+
 fn max_diff(a: &OscillatorFoh, b: &OscillatorFoh) -> f64 {
-    let x = [
-        a.phi[0][0],
-        a.phi[0][1],
-        a.phi[1][0],
-        a.phi[1][1],
-        a.g0[0],
-        a.g0[1],
-        a.g1[0],
-        a.g1[1],
-    ];
-    let y = [
-        b.phi[0][0],
-        b.phi[0][1],
-        b.phi[1][0],
-        b.phi[1][1],
-        b.g0[0],
-        b.g0[1],
-        b.g1[0],
-        b.g1[1],
-    ];
-    x.iter()
-        .zip(y)
+    coefficients(a)
+        .iter()
+        .zip(coefficients(b))
         .map(|(p, q)| (p - q).abs() / q.abs().max(1.0))
         .fold(0.0, f64::max)
 }
