@@ -18,6 +18,7 @@
 #[cfg(panic = "abort")]
 compile_error!("hangoff-fmu must be built with panic = \"unwind\" (Cargo's default): its FMI functions catch panics and report fmi2Fatal");
 
+mod bytes;
 pub mod descriptors;
 pub mod fmi2;
 pub mod hangoff;

@@ -36,6 +36,7 @@ use super::model::{CoSimModel, Experiment};
 use super::state::{self, MachineState, Mask};
 use super::types::*;
 use hangoff_linear::Shown;
+use crate::bytes::ByteReader;
 use crate::descriptors::{Causality, VarType, Variability, Variable};
 
 /// The instance behind `c`, if `c` is non-NULL and looks like one of ours.
@@ -946,11 +947,11 @@ struct DecodedState<'a> {
 }
 
 fn decode_state<M: CoSimModel>(b: &[u8]) -> Result<DecodedState<'_>, String> {
-    let mut r = Reader { b, at: 0 };
+    let mut r = ByteReader::new(b, "serialised state");
     if r.take(8)? != STATE_TAG {
         return Err("not a serialised state of a hangoff FMU (bad header)".into());
     }
-    let n = u32::from_le_bytes(r.take(4)?.try_into().unwrap()) as usize;
+    let n = r.u32()? as usize;
     let guid = r.take(n)?;
     if guid != M::GUID.as_bytes() {
         return Err(format!(
@@ -997,31 +998,8 @@ fn decode_state<M: CoSimModel>(b: &[u8]) -> Result<DecodedState<'_>, String> {
             stop_time: has_stop.then_some(stop),
             tolerance: has_tol.then_some(tol),
         },
-        model: &b[r.at..],
+        model: r.rest(),
     })
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        if self.b.len() - self.at < n {
-            return Err(format!(
-                "serialised state truncated at byte {} of {}",
-                self.at,
-                self.b.len()
-            ));
-        }
-        let s = &self.b[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
-    }
-    fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
-    }
 }
 
 /// Where in `inst.saved_states` the state behind `s` is, if it is one this instance made

@@ -8,9 +8,10 @@ use hangoff_linear::switching::SwitchingState;
 use nalgebra::DVector;
 
 use super::switching::Switching;
+use crate::bytes::ByteReader;
 use super::{linear_error, HangoffModel, Numerics, Phase, Role, VesselSpec, N_INPUTS};
 
-/// Little-endian writer/reader for snapshots.
+/// Little-endian writer for snapshots (read with [`ByteReader`]).
 struct Bytes(Vec<u8>);
 impl Bytes {
     fn f64s(&mut self, v: &[f64]) {
@@ -24,43 +25,6 @@ impl Bytes {
     }
     fn flags(&mut self, v: &[bool]) {
         self.0.extend(v.iter().map(|b| *b as u8));
-    }
-}
-
-struct Cursor<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        if self.b.len() - self.at < n {
-            return Err(format!(
-                "model state truncated at byte {} of {}",
-                self.at,
-                self.b.len()
-            ));
-        }
-        let s = &self.b[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
-    }
-    fn i32(&mut self) -> Result<i32, String> {
-        Ok(i32::from_le_bytes(self.take(4)?.try_into().unwrap()))
-    }
-    fn f64s(&mut self) -> Result<Vec<f64>, String> {
-        let n = self.u32()? as usize;
-        let raw = self.take(n.checked_mul(8).ok_or("model state length overflow")?)?;
-        Ok(raw
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-            .collect())
-    }
-    fn flags<const N: usize>(&mut self) -> Result<[bool; N], String> {
-        let raw = self.take(N)?;
-        Ok(std::array::from_fn(|i| raw[i] != 0))
     }
 }
 
@@ -180,7 +144,7 @@ impl<S: VesselSpec> HangoffModel<S> {
     /// refused. What only the numerics can tell (a propagator state of the wrong size for
     /// the vessel) is left to [`CoSimModel::restore`].
     pub(super) fn parse_snapshot(bytes: &[u8]) -> Result<Snapshot, String> {
-        let mut c = Cursor { b: bytes, at: 0 };
+        let mut c = ByteReader::new(bytes, "model state");
         let version = c.take(1)?[0];
         if version != SNAPSHOT_VERSION {
             return Err(format!(
@@ -228,7 +192,7 @@ impl<S: VesselSpec> HangoffModel<S> {
             0 => None,
             1 if !switching.on() => Some(Saved::Linear(c.f64s()?)),
             k @ (2 | 3) if switching.on() && (k == 2) == sheave_inertia => {
-                let bearings = |c: &mut Cursor| -> Result<Vec<Bearing>, String> {
+                let bearings = |c: &mut ByteReader| -> Result<Vec<Bearing>, String> {
                     let n_b = c.u32()? as usize;
                     c.take(n_b)?
                         .iter()
@@ -264,12 +228,12 @@ impl<S: VesselSpec> HangoffModel<S> {
             }
             k => return Err(format!("invalid propagator state kind {k} for slack = {slack}, friction = {friction}")),
         };
-        if c.at != bytes.len() {
-            let extra = bytes.len() - c.at;
+        if c.position() != bytes.len() {
+            let extra = bytes.len() - c.position();
             return Err(format!(
                 "{extra} unexpected byte{} at the end of the model state (it ends at byte {})",
                 if extra == 1 { "" } else { "s" },
-                c.at
+                c.position()
             ));
         }
         // What fmi2Set* would have refused, and a phase that does not go with the saved
