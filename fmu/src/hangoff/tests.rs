@@ -31,6 +31,18 @@ fn drive(m: &mut Fmu, k: usize) {
     m.do_step(t, 1.0).unwrap();
 }
 
+/// Step `a` and `b` with the inputs of step `k` and check that outputs `outs` are the same
+/// bits in both.
+fn step_both_alike(a: &mut Fmu, b: &mut Fmu, k: usize, outs: &[usize]) {
+    drive(a, k);
+    drive(b, k);
+    a.update_outputs().unwrap();
+    b.update_outputs().unwrap();
+    for &i in outs {
+        assert_eq!(a.get_real(i).to_bits(), b.get_real(i).to_bits(), "step {k} var {i}");
+    }
+}
+
 fn outputs() -> Vec<usize> {
     Fmu::variables()
         .iter()
@@ -222,13 +234,7 @@ fn with_options_off_the_tolerances_change_nothing() {
     let mut b = started(&[("slack", false), ("friction", false)], &[("event_tolerance", 1e-3), ("peak_tolerance", 5.0)]);
     assert!(b.slack_segments().is_none());
     for k in 0..40 {
-        drive(&mut a, k);
-        drive(&mut b, k);
-        a.update_outputs().unwrap();
-        b.update_outputs().unwrap();
-        for &i in &outs {
-            assert_eq!(a.get_real(i).to_bits(), b.get_real(i).to_bits(), "step {k} var {i}");
-        }
+        step_both_alike(&mut a, &mut b, k, &outs);
         assert_eq!((b.get_integer(var("slack_segments")), b.get_boolean(var("any_slack"))), (0, false));
     }
 }
@@ -478,13 +484,7 @@ fn snapshots_continue_bit_for_bit_with_lazy_outputs() {
     let mut b = Fmu::new();
     b.restore(&snap).unwrap();
     for k in 10..30 {
-        drive(&mut a, k);
-        drive(&mut b, k);
-        a.update_outputs().unwrap();
-        b.update_outputs().unwrap();
-        for &i in &outs {
-            assert_eq!(a.get_real(i).to_bits(), b.get_real(i).to_bits());
-        }
+        step_both_alike(&mut a, &mut b, k, &outs);
     }
 }
 
