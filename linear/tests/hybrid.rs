@@ -96,6 +96,24 @@ fn a_dropped_rope_slackens_flies_and_snaps_as_the_closed_form_says() {
 }
 
 #[test]
+fn a_coarse_time_tolerance_still_finds_every_switch() {
+    // At 5 ms the final bracket of a switch (64 tolerances, 0.32 s) holds a whole free
+    // flight of the mass (0.08 s) and more: the search must still find the slack and taut
+    // switches in order, each within the tolerance of where a fine tolerance puts it.
+    let tol = 5e-3;
+    let (reference, _) = drop_run(0.01, 3.0, 1e-7);
+    assert!(reference.len() > 10, "the mass bounces repeatedly: {reference:?}");
+    for h in [0.25, 1.0] {
+        let (events, _) = drop_run(h, 3.0, tol);
+        let kinds = |e: &[Event]| e.iter().map(|e| e.kind).collect::<Vec<_>>();
+        assert_eq!(kinds(&events), kinds(&reference), "{h} s steps");
+        for (a, b) in events.iter().zip(&reference) {
+            assert!((a.time - b.time).abs() < 2.0 * tol, "{h} s steps: {a:?} vs {b:?}");
+        }
+    }
+}
+
+#[test]
 fn switch_times_and_peaks_do_not_depend_on_the_communication_step() {
     let tol = 1e-6;
     let (coarse, (peak_coarse, _)) = drop_run(1.0, 3.0, tol);

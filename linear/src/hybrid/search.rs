@@ -13,9 +13,10 @@
 //! input drift of its value at `t_a`. A sub-interval whose bounds keep every guard
 //! positive holds no switch; any other is halved, down to the time tolerance. A guard
 //! found negative at a sub-interval's end is bracketed and its zero found by the Illinois
-//! method. The bound is rigorous, so a switch is missed only when a guard dips below zero
-//! and comes back inside the final bracket of another guard's switch (at most
-//! `BRACKET_TOLERANCES` time tolerances long).
+//! method; the bracket (at most `BRACKET_TOLERANCES` time tolerances long) may hold more
+//! than one crossing, so the part of it before the zero found is searched again the same
+//! way. The bound is rigorous, so a switch is missed only when a guard dips below zero and
+//! comes back within one time tolerance.
 
 use nalgebra::DVector;
 use num_complex::Complex64;
@@ -193,10 +194,27 @@ impl<'a> Interval<'a> {
         }
         let any_crossed = (0..ng).any(|i| self.crossed(i, vb[i]));
         if any_crossed && delta <= BRACKET_TOLERANCES * tol {
-            return (0..ng)
+            let (before, (hit, i)) = (0..ng)
                 .filter(|&i| self.crossed(i, vb[i]))
-                .map(|i| (self.root(i, ta, va[i], tb, vb[i], tol), i))
-                .min_by(|a, b| a.0.total_cmp(&b.0));
+                .map(|i| {
+                    let (a, b) = self.root(i, ta, va[i], tb, vb[i], tol);
+                    (a, (b, i))
+                })
+                .min_by(|x, y| x.1 .0.total_cmp(&y.1 .0))?;
+            // The bracket can hold more than the crossing found: a guard that dips below
+            // zero and comes back, or one that crosses three times (a whole slack episode
+            // of a stiff rope inside 64 coarse tolerances), where the Illinois method may
+            // settle on a later root. So what lies before the root's bracket is searched
+            // with the same bounds, and an earlier switch found there comes first.
+            if before > ta {
+                let mut z = vec![Complex64::new(0.0, 0.0); za.len()];
+                self.z_at(before, &mut z);
+                let v = self.values(0..ng, &z, before);
+                if let Some(earlier) = self.search(ta, za, va, before, &v, tol) {
+                    return Some(earlier);
+                }
+            }
+            return Some((hit, i));
         }
         if !any_crossed && delta <= tol {
             return None;
@@ -216,9 +234,10 @@ impl<'a> Interval<'a> {
         self.search(mid, &zm, &vm, tb, vb, tol)
     }
 
-    /// Illinois iteration for the zero of row i between a (not crossed) and b (crossed);
-    /// returns a crossed time within `tol` of the zero.
-    fn root(&self, i: usize, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64, tol: f64) -> f64 {
+    /// Illinois iteration for a zero of row i between a (not crossed) and b (crossed);
+    /// returns the final bracket: a time not crossed and a crossed one within `tol` of it
+    /// (the zero between them).
+    fn root(&self, i: usize, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64, tol: f64) -> (f64, f64) {
         let row = &self.sys.rows[i];
         let mut z = vec![Complex64::new(0.0, 0.0); self.z0.len()];
         let mut side = 0i8;
@@ -250,7 +269,7 @@ impl<'a> Interval<'a> {
                 side = 1;
             }
         }
-        b
+        (a, b)
     }
 
     /// The largest tension row value over [0, horizon], to within `tol_value` (or the time
