@@ -4,7 +4,8 @@
 //! `t_s = asin(g / (w v)) / w`, the mass flies freely for `2 v cos(w t_s) / g` (its one rope
 //! slack: nothing holds it), and the rope, taking load at the relative speed
 //! `v_r = v cos(w t_s)`, stretches to `g/w^2 + sqrt((g/w^2)^2 + (v_r/w)^2)` (energy balance),
-//! which is the snap-load peak. Also: too many switches in a step is an error naming it, and an
+//! which is the snap-load peak. Also: a step with too many switches is done in halves with
+//! the same result, or is an error naming it where halving cannot separate them, and an
 //! output map that does not reproduce the model's output rows is refused.
 //!
 //! The mass is no stinger: its rope's elongation follows the heave, which the quasi-static
@@ -171,14 +172,47 @@ fn recording_every_few_samples_keeps_the_events_and_takes_the_peak_since_the_las
 }
 
 #[test]
-fn a_step_with_more_switches_than_allowed_is_an_error_naming_the_step() {
-    // One 0.5 s step holds a slack and a taut switch, at different times; one is allowed.
-    let options = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, ..Default::default() };
+fn a_step_with_more_switches_than_allowed_is_done_again_in_halves_with_the_same_result() {
+    // Each 0.5 s step of the first holds a slack and a taut switch (0.02 s and 0.10 s into
+    // the record, and again later), one is allowed: the first step is refused and done in
+    // halves down to 0.0625 s, where they fall into pieces of their own. The exact
+    // propagator gives what one step with no limit gives, to the event tolerance.
+    let tol = 1e-7;
+    let limited = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, event_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+    let unlimited = SwitchingOptions { max_events_per_step: 10_000, ..limited.clone() };
+    let rec = drop_record(0.5, 1.0);
+    let split = model(&limited).run(&rec, 1, &|_, _| {}).unwrap();
+    let whole = model(&unlimited).run(&rec, 1, &|_, _| {}).unwrap();
+    assert!(split.switches.len() >= 4, "{:?}", split.switches);
+    assert_eq!(split.switches.len(), whole.switches.len());
+    for (a, b) in split.switches.iter().zip(&whole.switches) {
+        assert_eq!(a.kind, b.kind);
+        assert!((a.time - b.time).abs() < 3.0 * tol, "{a:?} vs {b:?}");
+    }
+    // And the closed form's first slack instant and free flight, as in the one-step run.
+    let (ts, tf, peak) = closed_form();
+    let e = &split.slack_events[0];
+    assert!((e.start_s - ts).abs() < 3.0 * tol && (e.end_s.unwrap() - ts - tf).abs() < 4.0 * tol, "{e:?}");
+    assert!((e.snap_peak_n.unwrap() - peak).abs() < 1e-4 * peak + 2.0, "{e:?}");
+    for name in ["load_cell_rope", "phi", "peak_tension"] {
+        let (a, b) = (split.output(name).unwrap(), whole.output(name).unwrap());
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= 1e-6 * y.abs().max(1.0) + 1.0, "{name} at sample {k}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn a_step_that_halving_cannot_separate_is_an_error_naming_the_step_and_the_pieces() {
+    // With a 5 ms tolerance pieces are not split below 0.1 s, and [0, 0.125 s] holds both
+    // the slack (0.02 s) and the taut switch (0.10 s), 0.08 s apart: more than ten
+    // tolerances, so not chattering, but two where one is allowed.
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, event_tolerance: 5e-3, ..Default::default() };
     let e = model(&options).run(&drop_record(0.5, 1.0), 1, &|_, _| {}).unwrap_err().to_string();
     assert!(
         e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s")
-            && e.contains("the step is too long: more than 1 switches in one step of 0.5 s, the last 2 spread over")
-            && e.contains("(not chattering); take shorter steps"),
+            && e.contains("the step is too long: more than 1 switches in one step of 0.125 s, the last 2 spread over")
+            && e.contains("(not chattering); take shorter steps (split in halves down to pieces of 0.125 s, which the time tolerance of 0.005 s allows no shorter)"),
         "{e}"
     );
 }

@@ -346,7 +346,7 @@ impl SwitchingModel {
     }
 
     fn propagator(&self) -> Engine {
-        Engine(self.fresh.clone())
+        Engine::new(self.fresh.clone())
     }
 
     /// Run over `record` (inputs linear between its samples, one propagator step per
@@ -389,8 +389,8 @@ impl SwitchingModel {
             let u1 = record.input_row(i + 1);
             let du: [f64; 9] = std::array::from_fn(|c| (u1[c] - u0[c]) / h);
             let saved = prop.save();
-            prop.step(&u0, &du, h).map_err(|e| anyhow::anyhow!("the switching model ({what}) failed in the step from t = {t} s to {} s: {e}", t + h))?;
-            for (time, kind) in prop.switches() {
+            prop.step(&saved, &u0, &du, h).map_err(|e| anyhow::anyhow!("the switching model ({what}) failed in the step from t = {t} s to {} s: {e}", t + h))?;
+            for &(time, kind) in prop.switches() {
                 let at = t + time;
                 switches.push(Switch { time: at, kind });
                 tracker.switch(kind, at, at + self.snap_window_s, t_end);
@@ -427,7 +427,8 @@ impl SwitchingModel {
                 for &s1 in &cuts {
                     let us: [f64; 9] = std::array::from_fn(|c| u0[c] + s0 * du[c]);
                     let ue: [f64; 9] = std::array::from_fn(|c| u0[c] + s1 * du[c]);
-                    p.step(&us, &du, s1 - s0)
+                    let before = p.save();
+                    p.step(&before, &us, &du, s1 - s0)
                         .map_err(|e| anyhow::anyhow!("the switching model ({what}) failed repeating the step from t = {} s to {} s for a snap-load peak: {e}", t + s0, t + s1))?;
                     let piece = p.peak(t + s0).max(max_of(&p.tensions(&ue), t + s1));
                     let (pa, pb) = (s0, s1);
@@ -471,67 +472,126 @@ impl SwitchingModel {
 }
 
 /// The propagator (either sheave model), behind the few calls this module makes of it.
-struct Engine(SwitchingPropagator);
+///
+/// A step the propagator refuses as too long to walk ([`LinearError::StepTooLong`]: more
+/// switches than `max_events_per_step`, or more search work than it allows, while the
+/// switches are not chattering) is done again from its saved state in two halves, each of
+/// them split again if it is refused too, down to pieces of [`SHORTEST_PIECE_TOLERANCES`]
+/// time tolerances. The propagator is exact between switches and locates each one to the
+/// tolerance whatever the step, so the pieces reach what one step would have (the library's
+/// tests: 1 s and 0.1 s steps give the same switches to 1e-6 s); the FMU leaves that to its
+/// master instead (a discard). The switches and the largest tension of the pieces are
+/// gathered as those of the one step.
+struct Engine {
+    prop: SwitchingPropagator,
+    time_tolerance: f64,
+    /// The last step's switches: (time from its start [s], what).
+    switches: Vec<(f64, SwitchKind)>,
+    /// The last step's largest segment tension, its time from the step's start [s].
+    peak: Peak,
+    /// The shortest piece [s] the last step was split into (for the message when it is
+    /// still refused).
+    shortest_piece: f64,
+}
+
+/// Pieces of a refused step are not split below this many time tolerances: switches
+/// closer than ten tolerances are chattering to the propagator, and pieces this short
+/// cannot separate switches any further.
+const SHORTEST_PIECE_TOLERANCES: f64 = 20.0;
 
 /// A state of the [`Engine`] saved to repeat a step from.
 struct Saved(SwitchingState);
 
 impl Engine {
-    /// At static equilibrium `q` (velocities zero) for the inputs `u`.
-    fn start(&mut self, q: &DVector<f64>, u: &[f64; 9]) -> Result<(), LinearError> {
-        self.0.set_state(q, &DVector::zeros(q.len()), u)
+    fn new(prop: SwitchingPropagator) -> Self {
+        let time_tolerance = prop.options().time_tolerance;
+        Engine { prop, time_tolerance, switches: Vec::new(), peak: Peak::NONE, shortest_piece: f64::NAN }
     }
 
-    /// Advance by `h` [s] with the inputs `u0 + s du`.
-    fn step(&mut self, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
-        self.0.step(u0, du, h)
+    /// At static equilibrium `q` (velocities zero) for the inputs `u`.
+    fn start(&mut self, q: &DVector<f64>, u: &[f64; 9]) -> Result<(), LinearError> {
+        self.prop.set_state(q, &DVector::zeros(q.len()), u)
+    }
+
+    /// Advance by `h` [s] with the inputs `u0 + s du` from the state `before` (which is
+    /// the engine's state now), in pieces where one step is refused as too long.
+    fn step(&mut self, before: &Saved, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
+        self.switches.clear();
+        self.peak = Peak::NONE;
+        self.shortest_piece = h;
+        self.piece(before, u0, du, 0.0, h).map_err(|e| match e {
+            LinearError::StepTooLong(m) if self.shortest_piece < h => {
+                LinearError::StepTooLong(format!("{m} (split in halves down to pieces of {} s, which the time tolerance of {} s allows no shorter)", hangoff_linear::Shown(self.shortest_piece), hangoff_linear::Shown(self.time_tolerance)))
+            }
+            e => e,
+        })
+    }
+
+    /// The part `[a, b]` [s] of the step whose inputs are `u0 + s du`, from the state
+    /// `before` at `a`.
+    fn piece(&mut self, before: &Saved, u0: &[f64; 9], du: &[f64; 9], a: f64, b: f64) -> Result<(), LinearError> {
+        let ua: [f64; 9] = std::array::from_fn(|c| u0[c] + a * du[c]);
+        match self.prop.step(&ua, du, b - a) {
+            Ok(()) => {
+                self.switches.extend(self.prop.last_events().iter().map(|e| (a + e.time, switch_kind(e.kind))));
+                let (tension, segment) = self.prop.last_peak_tension();
+                self.peak = self.peak.max(Peak { tension, segment, time: a + self.prop.last_peak_time() });
+                Ok(())
+            }
+            Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE_TOLERANCES * self.time_tolerance => {
+                self.prop.restore_state(&before.0, &ua)?;
+                let mid = a + (b - a) / 2.0;
+                self.shortest_piece = self.shortest_piece.min(mid - a);
+                self.piece(before, u0, du, a, mid)?;
+                let at_mid = self.save();
+                self.piece(&at_mid, u0, du, mid, b)
+            }
+            Err(e) => Err(e),
+        }
     }
 
     /// The switches of the last step: (time from the step's start [s], what).
-    fn switches(&self) -> Vec<(f64, SwitchKind)> {
-        self.0
-            .last_events()
-            .iter()
-            .map(|e| {
-                let kind = match e.kind {
-                    EventKind::Slack(j) => SwitchKind::Slack { segment: j },
-                    EventKind::Taut(j) => SwitchKind::Taut { segment: j },
-                    EventKind::Stick(b) => SwitchKind::Stick { bearing: b },
-                    EventKind::Slip(b, d) => SwitchKind::Slip { bearing: b, direction: d },
-                };
-                (e.time, kind)
-            })
-            .collect()
+    fn switches(&self) -> &[(f64, SwitchKind)] {
+        &self.switches
     }
 
     /// The largest segment tension during the last step, which started at `t0` [s].
     fn peak(&self, t0: f64) -> Peak {
-        let (tension, segment) = self.0.last_peak_tension();
-        Peak { tension, segment, time: t0 + self.0.last_peak_time() }
+        Peak { time: t0 + self.peak.time, ..self.peak }
     }
 
     /// Every segment's tension [N] now (0 when slack).
     fn tensions(&self, u: &[f64; 9]) -> Vec<f64> {
-        self.0.tensions(u)
+        self.prop.tensions(u)
     }
 
     /// Which segments are slack now.
     fn slack(&self) -> Vec<bool> {
-        self.0.slack_segments()
+        self.prop.slack_segments()
     }
 
     /// The stinger's rotation [rad] now.
     fn phi(&self) -> f64 {
-        self.0.phi()
+        self.prop.phi()
     }
 
     fn save(&self) -> Saved {
-        Saved(self.0.state())
+        Saved(self.prop.state())
     }
 
     /// Back to a saved state (the inputs `u` at its time).
     fn restore(&mut self, s: &Saved, u: &[f64; 9]) -> Result<(), LinearError> {
-        self.0.restore_state(&s.0, u)
+        self.prop.restore_state(&s.0, u)
+    }
+}
+
+/// The harness's name for a switch of the library's.
+fn switch_kind(kind: EventKind) -> SwitchKind {
+    match kind {
+        EventKind::Slack(j) => SwitchKind::Slack { segment: j },
+        EventKind::Taut(j) => SwitchKind::Taut { segment: j },
+        EventKind::Stick(b) => SwitchKind::Stick { bearing: b },
+        EventKind::Slip(b, d) => SwitchKind::Slip { bearing: b, direction: d },
     }
 }
 
