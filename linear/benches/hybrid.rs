@@ -7,17 +7,46 @@
 //! `cargo bench -p hangoff-linear --bench hybrid` runs one minute of record by default:
 //! the 3-hour record (`HANGOFF_BENCH_HOURS=3`) is far beyond reach of this method on a
 //! model of this size (docs/performance.md). `HANGOFF_BENCH_TRACE=1` prints every step,
-//! `HANGOFF_BENCH_PEAK_TOL` sets the peak tolerance [N].
+//! `HANGOFF_BENCH_PEAK_TOL` sets the peak tolerance [N]. A step the propagator refuses as
+//! too long (with friction, its bound of search work) is done again in halves from the
+//! state before it, as `hangoff run` does (harness/src/models/switching.rs); the time of
+//! the refused attempts counts.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::hybrid::{Event, EventKind, HybridModel, HybridOptions, HybridPropagator};
 use hangoff_linear::synthetic::{chain_model, thesis_table_7_15_damping, ChainSpec};
-use hangoff_linear::{static_equilibrium, DampingModel};
+use hangoff_linear::{static_equilibrium, DampingModel, LinearError};
 use nalgebra::DVector;
 
 const H: f64 = 1.0;
+
+/// Pieces of a refused step are not split below this [s].
+const SHORTEST_PIECE: f64 = 1e-3;
+
+/// The step [a, b] of the inputs `u0 + s du`, in halves where it is refused as too long:
+/// its events (times from `a`) and largest tension are added to `events` and `peak`;
+/// `splits` counts the halvings.
+fn step_in_pieces(p: &mut HybridPropagator, u0: &[f64; 9], du: &[f64; 9], a: f64, b: f64, out: &mut (Vec<Event>, f64, usize)) -> Result<(), LinearError> {
+    let ua: [f64; 9] = std::array::from_fn(|c| u0[c] + a * du[c]);
+    let (q, qd, pattern) = (p.q().clone(), p.qd().clone(), p.pattern().clone());
+    match p.step(&ua, du, b - a) {
+        Ok(()) => {
+            out.0.extend(p.last_events().iter().map(|e| Event { time: a + e.time, kind: e.kind }));
+            out.1 = out.1.max(p.last_peak_tension().0);
+            Ok(())
+        }
+        Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE => {
+            p.restore_state(&q, &qd, pattern)?;
+            out.2 += 1;
+            let mid = a + (b - a) / 2.0;
+            step_in_pieces(p, u0, du, a, mid, out)?;
+            step_in_pieces(p, u0, du, mid, b, out)
+        }
+        Err(e) => Err(e),
+    }
+}
 
 fn main() {
     let hours: f64 = std::env::var("HANGOFF_BENCH_HOURS").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0 / 60.0);
@@ -44,24 +73,27 @@ fn main() {
         let options = HybridOptions { slack: true, friction, max_events_per_step: std::env::var("HANGOFF_BENCH_MAX_EVENTS").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000), peak_tolerance: std::env::var("HANGOFF_BENCH_PEAK_TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(100.0), ..Default::default() };
         let mut p = HybridPropagator::new(hm.clone(), options).unwrap();
         p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
-        let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
+        let (mut switches, mut slack_events, mut peak, mut splits) = (0usize, 0usize, 0f64, 0usize);
         let start = Instant::now();
         for i in 0..steps {
             let t = i as f64 * H;
             let (a, b) = (u(t), u(t + H));
             let du: [f64; 9] = std::array::from_fn(|c| (b[c] - a[c]) / H);
             let t0 = Instant::now();
-            p.step(&a, &du, H).unwrap();
+            let mut step = (Vec::new(), 0.0, 0);
+            step_in_pieces(&mut p, &a, &du, 0.0, H, &mut step).unwrap();
+            let (events, step_peak, step_splits) = step;
             if std::env::var("HANGOFF_BENCH_TRACE").is_ok() {
-                eprintln!("step {i}: {:.1} ms, {} events, {} patterns, slack {}", t0.elapsed().as_secs_f64() * 1e3, p.last_events().len(), p.patterns_built(), p.pattern().n_slack());
+                eprintln!("step {i}: {:.1} ms, {} events, {step_splits} halvings, {} patterns, slack {}", t0.elapsed().as_secs_f64() * 1e3, events.len(), p.patterns_built(), p.pattern().n_slack());
             }
-            switches += p.last_events().len();
-            slack_events += p.last_events().iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
-            peak = peak.max(p.last_peak_tension().0);
+            switches += events.len();
+            slack_events += events.iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
+            peak = peak.max(step_peak);
+            splits += step_splits;
         }
         let wall = start.elapsed().as_secs_f64();
         println!(
-            "slack{}: {hours} h at {H} s steps: {:.1} ms ({:.0}x real time, {:.2} us/step), {switches} switches, {slack_events} segments went slack, {} patterns decomposed, peak tension {:.0} kN",
+            "slack{}: {hours} h at {H} s steps: {:.1} ms ({:.0}x real time, {:.2} us/step), {switches} switches, {slack_events} segments went slack, {} patterns decomposed, {splits} steps halved, peak tension {:.0} kN",
             if friction { " + friction" } else { "" },
             wall * 1e3,
             hours * 3600.0 / wall,
