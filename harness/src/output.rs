@@ -83,8 +83,16 @@ impl Staged {
 /// the temporary file (which the user never asked for), or says "File exists" of a folder
 /// that a file is in the way of.
 pub fn why_not_writable(dir: &Path, error: &std::io::Error) -> String {
-    match dir.ancestors().find(|a| a.exists()) {
-        Some(a) if !a.is_dir() => format!("{} is a file, not a folder", a.display()),
+    // A relative path's last ancestor is the empty path, which is the working folder.
+    fn here(a: &Path) -> &Path {
+        if a.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            a
+        }
+    }
+    match dir.ancestors().find(|a| here(a).exists()) {
+        Some(a) if !here(a).is_dir() => format!("{} is a file, not a folder", a.display()),
         Some(a) if a != dir => format!("the folder {} does not exist", dir.display()),
         _ => match error.kind() {
             std::io::ErrorKind::NotFound => format!("the folder {} takes no new files", dir.display()),
@@ -137,4 +145,22 @@ pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&str, Option<
         distinct(target, &others)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_folder_is_named_missing_also_on_a_relative_path() {
+        let not_found = std::io::Error::from(std::io::ErrorKind::NotFound);
+        // A relative path's ancestors end in the empty path (the working folder), which
+        // `exists()` calls missing: that once gave "takes no new files".
+        for dir in ["no_such_folder_for_hangoff", "no_such_folder_for_hangoff/below"] {
+            assert_eq!(why_not_writable(Path::new(dir), &not_found), format!("the folder {dir} does not exist"));
+        }
+        let file = tempfile::NamedTempFile::new().unwrap();
+        let below = file.path().join("x");
+        assert_eq!(why_not_writable(&below, &not_found), format!("{} is a file, not a folder", file.path().display()));
+    }
 }
