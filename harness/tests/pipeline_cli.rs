@@ -34,6 +34,12 @@ fn preprocess_finds_the_channel_map_beside_the_export_as_run_does() {
     assert!(ok, "{err}");
     let (ok, _, err) = hangoff(&["preprocess", "log.csv", "-o", "beside.csv"], dir.path());
     assert!(!ok && err.contains("log.csv: a logger export needs a channel map: give --channels <map.toml> (looked for log.channels.toml)"), "{err}");
+    // An export that is not there is missing, with or without a map beside it.
+    for args in [&["preprocess", "gone.csv", "-o", "gone_out.csv"][..], &["preprocess", "gone.csv", "--channels", map.to_str().unwrap(), "-o", "gone_out.csv"]] {
+        let (ok, _, err) = hangoff(args, dir.path());
+        assert!(!ok && err.contains("gone.csv: cannot open") && err.contains("No such file") && !err.contains("channel map"), "{err}");
+        assert!(!dir.path().join("gone_out.csv").exists());
+    }
     std::fs::copy(&map, dir.path().join("log.channels.toml")).unwrap();
     let (ok, _, err) = hangoff(&["preprocess", "log.csv", "-o", "beside.csv"], dir.path());
     assert!(ok, "{err}");
@@ -216,19 +222,32 @@ fn logger_options_with_a_motion_record_are_refused_not_ignored() {
 }
 
 #[test]
-fn a_band_above_the_records_nyquist_frequency_is_refused_when_upsampling() {
+fn a_band_above_the_records_nyquist_frequency_is_clipped_there_also_when_upsampling() {
     // The bundled export resampled at 1 s has nothing above 0.5 Hz; upsampled, a band up to
-    // 0.8 Hz would pass only the spline's artefacts.
+    // 0.8 Hz would pass only the spline's artefacts there, so it is clipped to 0.5 Hz, with
+    // a note: the same record as asked for with 0.5 Hz.
     let dir = tempfile::tempdir().unwrap();
     let log = root().join("data/logger/synthetic_audacia.csv");
     let map = root().join("data/logger/synthetic_audacia.channels.toml");
-    let args = |high: &'static str| vec!["preprocess".to_string(), log.display().to_string(), "--channels".into(), map.display().to_string(), "-o".into(), "m.csv".into(), "--upsample".into(), "4".into(), "--band-high".into(), high.into()];
+    let args = |high: &'static str, out: &'static str| vec!["preprocess".to_string(), log.display().to_string(), "--channels".into(), map.display().to_string(), "-o".into(), out.into(), "--upsample".into(), "4".into(), "--band-high".into(), high.into()];
     let run = |a: Vec<String>| hangoff(&a.iter().map(String::as_str).collect::<Vec<_>>(), dir.path());
-    let (ok, _, err) = run(args("0.8"));
-    assert!(!ok && err.contains("the band's upper edge 0.8 Hz is above the Nyquist frequency 0.5 Hz of the record resampled at 1 s"), "{err}");
-    assert!(!dir.path().join("m.csv").exists());
-    let (ok, _, err) = run(args("0.5"));
-    assert!(ok, "up to the Nyquist frequency is fine: {err}");
+    let (ok, _, err) = run(args("0.8", "high.csv"));
+    assert!(ok, "{err}");
+    assert!(err.contains("the band's upper edge 0.8 Hz is above the Nyquist frequency 0.5 Hz of the record resampled at 1 s, which upsampling adds nothing above: the band is 0.04-0.5 Hz"), "{err}");
+    let (ok, _, err) = run(args("0.5", "nyquist.csv"));
+    assert!(ok && !err.contains("Nyquist"), "up to the Nyquist frequency is fine, without a note: {err}");
+    assert_eq!(std::fs::read(dir.path().join("high.csv")).unwrap(), std::fs::read(dir.path().join("nyquist.csv")).unwrap());
+    // So `run` takes the default band at a coarse --dt, which it upsamples, and says so
+    // in its report.
+    let reeving = root().join("vessels/audacia.toml");
+    let rep = dir.path().join("rep");
+    let (ok, _, err) = hangoff(
+        &["run", reeving.to_str().unwrap(), log.to_str().unwrap(), "--channels", map.to_str().unwrap(), "--set", "base", "--slack", "--dt", "3", "--report", rep.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let report = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(report.contains("the band&#39;s upper edge 0.2 Hz is above the Nyquist frequency 0.1667 Hz") || report.contains("the band's upper edge 0.2 Hz is above the Nyquist frequency 0.1667 Hz"), "{err}");
 }
 
 #[test]

@@ -319,10 +319,11 @@ impl PipelineCommand {
                 crate::output::distinct(&output, &[("logger export it is made from", &logger), ("channel map", &channels)])?;
                 let map = ChannelMap::load(&channels)?;
                 let data = read_logger_file(&logger, &map, &ReadOptions { skip_malformed, header_lines: 0 })?;
-                if let Some(note) = data.note() {
+                let options = filter.options()?;
+                for note in data.note().into_iter().chain(options.band_note()) {
                     eprintln!("{}: {note}", logger.display());
                 }
-                let record = preprocess(&data, &filter.options()?).with_context(|| format!("preprocessing {}", logger.display()))?;
+                let record = preprocess(&data, &options).with_context(|| format!("preprocessing {}", logger.display()))?;
                 record.write_csv(&output)?;
                 println!("wrote {} ({} samples at {} s)", output.display(), record.len(), record.dt);
             }

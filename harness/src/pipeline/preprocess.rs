@@ -34,6 +34,27 @@ pub struct PreprocessOptions {
     pub taper: Window,
 }
 
+impl PreprocessOptions {
+    /// A note when the pass band reaches above the Nyquist frequency of the resampling
+    /// interval, where [`preprocess`] clips it.
+    pub fn band_note(&self) -> Option<String> {
+        let nyquist = 0.5 / self.dt;
+        // Frequencies to 4 decimals, without trailing zeros (1/6 Hz is 0.1667 Hz).
+        let hz = |f: f64| format!("{f:.4}").trim_end_matches('0').trim_end_matches('.').to_string();
+        (self.band.high_hz > nyquist * (1.0 + 1e-12) && self.band.low_hz < nyquist).then(|| {
+            format!(
+                "the band's upper edge {} Hz is above the Nyquist frequency {} Hz of the record resampled at {} s, which {}: the band is {}-{} Hz (resample finer with --dt for more)",
+                hz(self.band.high_hz),
+                hz(nyquist),
+                hangoff_linear::Shown(self.dt),
+                if self.upsample > 1 { "upsampling adds nothing above" } else { "holds nothing above" },
+                hz(self.band.low_hz),
+                hz(nyquist)
+            )
+        })
+    }
+}
+
 impl Default for PreprocessOptions {
     fn default() -> Self {
         PreprocessOptions { dt: 1.0, interpolation: Interpolation::Logger, upsample: 1, band: Band::default(), taper: Window::Rectangular }
@@ -54,16 +75,11 @@ pub fn preprocess(data: &LoggerData, options: &PreprocessOptions) -> Result<Moti
     if options.upsample == 0 {
         bail!("upsample factor must be at least 1");
     }
-    // Upsampling adds no content above the resampled record's Nyquist frequency: a band
-    // reaching above it would pass only the spline's interpolation artefacts there.
-    let nyquist = 0.5 / options.dt;
-    if options.upsample > 1 && options.band.high_hz > nyquist * (1.0 + 1e-12) {
-        bail!(
-            "the band's upper edge {} Hz is above the Nyquist frequency {nyquist} Hz of the record resampled at {} s: upsampling adds nothing there (lower --band-high, or resample finer with --dt)",
-            options.band.high_hz,
-            options.dt
-        );
-    }
+    // The band is clipped to the resampled record's Nyquist frequency, also when the record
+    // is upsampled after: upsampling adds no content above it, and a band reaching there
+    // would pass only the spline's interpolation artefacts ([`PreprocessOptions::band_note`]
+    // says so).
+    let band = options.band.clipped_to_nyquist(options.dt).context("the pass band (--band-low, --band-high)")?;
     let resampled = data.resample(options.dt, options.interpolation).context("resampling the logger channels")?;
     // The record holds nine inputs and the measured forces at the upsampled rate, and the
     // run its predictions beside them: a budget for all of it together, not per channel
@@ -90,7 +106,7 @@ pub fn preprocess(data: &LoggerData, options: &PreprocessOptions) -> Result<Moti
             Ok(t)
         }
     };
-    let filter = FilterOptions { band: options.band, keep_mean: false, taper: options.taper };
+    let filter = FilterOptions { band, keep_mean: false, taper: options.taper };
     let mut inputs = vec![Vec::new(); 9];
     let mut grid = None;
     for (c, role) in [Role::Surge, Role::Heave, Role::Pitch].into_iter().enumerate() {

@@ -22,6 +22,8 @@ use crate::signal::Trace;
 /// The channel map of logger export `path`: `channels` if given, else `<stem>.channels.toml`
 /// beside the export (as `hangoff synth` writes it), which must exist.
 pub fn channel_map_for(path: &Path, channels: Option<&Path>) -> Result<PathBuf> {
+    // An export that is not there is said to be missing, not to lack its map.
+    std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
     if let Some(c) = channels {
         return Ok(c.to_path_buf());
     }
@@ -93,7 +95,8 @@ impl InputSource {
             InputSource::Logger { path, channels, skip_malformed } => {
                 let map = ChannelMap::load(channels)?;
                 let data = read_logger_file(path, &map, &ReadOptions { skip_malformed: *skip_malformed, header_lines: 0 })?;
-                let note = data.note().map(|n| format!("{}: {n}", path.display()));
+                let notes: Vec<String> = data.note().into_iter().chain(options.band_note()).collect();
+                let note = (!notes.is_empty()).then(|| format!("{}: {}", path.display(), notes.join("; ")));
                 Ok((preprocess(&data, options).with_context(|| format!("preprocessing {}", path.display()))?, note))
             }
         }
