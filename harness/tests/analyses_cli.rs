@@ -206,7 +206,9 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--amplitudes", "pitch=abc"], "--amplitudes item 'pitch=abc': 'abc' is not a number (with m, rad or deg after it, or none)");
     fails_with(&["frf", &a, "--amplitudes", "roll=1"], "--amplitudes: unknown motion 'roll'");
     // Sizes that would run for hours without adding accuracy.
-    fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "100001"], "--monte-carlo 100001: at most 100000 realisations");
+    let (ok, _, err) = hangoff(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "100001"]);
+    assert!(!ok && err.trim() == "error: --monte-carlo 100001: at most 100000 realisations (they resolve a probability to within +-0.003 at 95 %; more only take longer)", "named once, without other flags: {err}");
+    fails_with(&["uplift", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--threshold", "17000", "--duration", "1", "--monte-carlo", "2", "--dt", "0"], "error: --dt 0: must be a positive number of seconds");
     fails_with(&["synth", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--duration", "60", "--components", "100001", "-o", &dir.path().join("never.csv").display().to_string()], "100001 components: at most 100000");
     assert!(!dir.path().join("never.csv").exists());
     // A negative value taken for an option: clap's tip (`-- -1`) does not work for a value;
@@ -655,5 +657,37 @@ fn missing_derivatives_are_taken_band_passed_by_default() {
     };
     let default = run(&[]);
     assert_eq!(default, run(&["--band", "0.04:0.2"]));
-    assert_ne!(default, run(&["--band", "none"]));
+    let unfiltered = run(&["--band", "none"]);
+    assert_ne!(default, unfiltered);
+
+    // A record with all nine columns is used as written; a band, or `none`, replaces its
+    // derivative columns (here zeros) as it fills a bare record's.
+    let mut text = String::from("time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc\n");
+    for (t, p) in time.iter().zip(table.column("pitch").unwrap()) {
+        text.push_str(&format!("{t},0,0,{p},0,0,0,0,0,0\n"));
+    }
+    let full = write(dir.path(), "full.csv", &text);
+    let run_full = |extra: &[&str]| -> String {
+        let mut args = vec!["sensitivity", a.as_str(), full.as_str(), "--set", "base", "--skip", "200", "--json"];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = hangoff(&args);
+        assert!(ok, "{err}");
+        out
+    };
+    let strip = |json: &str| json.replace(&full, "").replace(&bare, "");
+    assert_eq!(strip(&run_full(&["--band", "none"])), strip(&unfiltered));
+    assert_eq!(strip(&run_full(&["--band", "0.04:0.2"])), strip(&default));
+    assert_ne!(strip(&run_full(&[])), strip(&unfiltered), "the zero derivatives as written");
+}
+
+#[test]
+fn synth_names_every_file_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let at = |name: &str| dir.path().join(name).display().to_string();
+    let (ok, _, err) = hangoff(&["synth", &audacia(), "--rao", &rao(), "--hs", "1.5", "--tp", "11", "--duration", "60", "-o", &at("l.csv"), "--truth", &at("t.csv")]);
+    assert!(ok, "{err}");
+    assert!(err.contains(&format!("wrote {}, {} and {}", at("l.csv"), at("l.channels.toml"), at("t.csv"))), "{err}");
+    for name in ["l.csv", "l.channels.toml", "t.csv"] {
+        assert!(dir.path().join(name).is_file(), "{name}");
+    }
 }

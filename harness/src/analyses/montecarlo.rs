@@ -452,6 +452,19 @@ pub fn monte_carlo(
 /// [`monte_carlo`] with the FMU of `model` for [`McMethod::Fmu`] (see
 /// [`super::fmu_drive::check_parameters`] for an FMU from elsewhere). The FMU method runs
 /// the realisations one after another, the others in parallel.
+/// Refuse a number of realisations (`--monte-carlo`) below 1 or above [`MAX_REALISATIONS`].
+pub fn check_realisations(n: usize) -> Result<()> {
+    if n == 0 {
+        return Err(AnalysisError::InvalidValue { name: "--monte-carlo".into(), value: 0.0, reason: "needs at least one realisation".into() });
+    }
+    if n > MAX_REALISATIONS {
+        return Err(AnalysisError::Invalid(format!(
+            "--monte-carlo {n}: at most {MAX_REALISATIONS} realisations (they resolve a probability to within +-0.003 at 95 %; more only take longer)"
+        )));
+    }
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn monte_carlo_with(
     model: &LinearModel,
@@ -463,15 +476,7 @@ pub fn monte_carlo_with(
     options: &McOptions,
     fmu: Option<&Fmu>,
 ) -> Result<McResult> {
-    if options.realisations == 0 {
-        return Err(AnalysisError::InvalidValue { name: "--monte-carlo".into(), value: 0.0, reason: "needs at least one realisation".into() });
-    }
-    if options.realisations > MAX_REALISATIONS {
-        return Err(AnalysisError::Invalid(format!(
-            "--monte-carlo {}: at most {MAX_REALISATIONS} realisations (they resolve a probability to within +-0.003 at 95 %; more only take longer)",
-            options.realisations
-        )));
-    }
+    check_realisations(options.realisations)?;
     let prepared = Prepared::new(model, output, rao, spectrum, duration_s, options.dt, options.method, fmu.is_some())?;
     let statistics = |series: Vec<Vec<f64>>| -> (bool, usize, f64) {
         let min: Vec<f64> = if series.len() == 1 {

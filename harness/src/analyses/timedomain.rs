@@ -69,15 +69,18 @@ pub struct MotionRecord {
     pub source: String,
 }
 
-/// How the velocities and accelerations of a motion file are obtained when the file does
-/// not give them.
+/// How the velocities and accelerations of a motion file are obtained.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Derivatives {
-    /// Frequency-domain differentiation of the displacement as given (thesis eq. 5.6,
-    /// no filtering).
+    /// The file's own velocity and acceleration columns where it has them, the missing
+    /// ones by frequency-domain differentiation of the displacement as given (thesis eq.
+    /// 5.6, no filtering).
     Spectral,
+    /// Every velocity and acceleration by frequency-domain differentiation of the
+    /// displacement as given, the file's own columns replaced (`--band none`).
+    Unfiltered,
     /// Band-pass the displacements in the band (keeping their mean) and differentiate in
-    /// the same pass (thesis 5.3-5.4).
+    /// the same pass (thesis 5.3-5.4), the file's own derivative columns replaced.
     BandPassed(Band),
 }
 
@@ -113,9 +116,10 @@ impl MotionRecord {
     }
 
     /// From a table with columns `surge` [m], `heave` [m], `pitch` [rad] and optionally
-    /// the `_vel` and `_acc` columns. Missing derivatives are derived as `derivatives`
-    /// says (needs uniform sampling). With [`Derivatives::BandPassed`] the displacements
-    /// are band-passed as well, so that the nine inputs stay consistent.
+    /// the `_vel` and `_acc` columns. The derivatives are derived as `derivatives` says
+    /// (needs uniform sampling): only the missing ones with [`Derivatives::Spectral`],
+    /// all of them otherwise. With [`Derivatives::BandPassed`] the displacements are
+    /// band-passed as well, so that the nine inputs stay consistent.
     ///
     /// Errors name the file and the missing column, or the non-uniform interval.
     pub fn from_table(table: &InputTable, derivatives: Derivatives) -> Result<MotionRecord> {
@@ -142,10 +146,11 @@ impl MotionRecord {
         }
         let band = match derivatives {
             Derivatives::BandPassed(b) => Some(b),
-            Derivatives::Spectral => None,
+            Derivatives::Spectral | Derivatives::Unfiltered => None,
         };
+        let replace = derivatives != Derivatives::Spectral;
         let missing = cols.iter().any(Option::is_none);
-        if missing || band.is_some() {
+        if missing || replace {
             let dt = uniform_interval(&time, &origin)?;
             for c in 0..3 {
                 // A record too short for the band (or sampled too coarsely for it) is the
@@ -159,10 +164,10 @@ impl MotionRecord {
                     cols[c + 3] = Some(band_pass_derivative(&disp, &options, 1).map_err(in_file)?.values);
                     cols[c + 6] = Some(band_pass_derivative(&disp, &options, 2).map_err(in_file)?.values);
                 } else {
-                    if cols[c + 3].is_none() {
+                    if replace || cols[c + 3].is_none() {
                         cols[c + 3] = Some(differentiate(&disp, 1).map_err(in_file)?.values);
                     }
-                    if cols[c + 6].is_none() {
+                    if replace || cols[c + 6].is_none() {
                         cols[c + 6] = Some(differentiate(&disp, 2).map_err(in_file)?.values);
                     }
                 }

@@ -18,7 +18,7 @@ use serde_json::json;
 use crate::analyses::calibrate::{calibrate, parse_fit, CalibrationOptions, MeasuredRecord, Objective};
 use crate::analyses::frf::{amplification, compute_frf, governing_motion, transfer_unit, FrfGrid, TypicalAmplitudes};
 use crate::analyses::fmu_drive::{drive, fmu_output, vessel_fmu};
-use crate::analyses::montecarlo::{monte_carlo_with, McMethod, McOptions};
+use crate::analyses::montecarlo::{check_realisations, monte_carlo_with, McMethod, McOptions};
 use crate::analyses::operability::{operability, GridRange};
 use crate::analyses::optimise::NelderMeadOptions;
 use crate::analyses::plot::{check_plot_path, frf_plot, operability_plot};
@@ -300,8 +300,10 @@ pub enum AnalysesCommand {
         /// point so far is reported, as not converged, when they run out.
         #[arg(long, default_value_t = 400)]
         max_evaluations: usize,
-        /// How missing velocities/accelerations are derived: band-passed in `low:high` Hz
+        /// How the velocities/accelerations are derived: band-passed in `low:high` Hz
         /// (default, when any is missing: the thesis's 0.04:0.2), or `none` (unfiltered).
+        /// Given, it replaces the record's own derivative columns; without it a record
+        /// with all nine columns is used as written.
         #[arg(long)]
         band: Option<String>,
         #[arg(long, default_value = DEFAULT_HOLD, help = concat!("Input hold between samples", hold_help!()))]
@@ -333,7 +335,7 @@ pub enum AnalysesCommand {
         /// Seconds of a motion record left out (start-up) [default: 0].
         #[arg(long)]
         skip: Option<f64>,
-        /// How missing velocities/accelerations of a motion record are derived, as for
+        /// How the velocities/accelerations of a motion record are derived, as for
         /// `calibrate --band`.
         #[arg(long)]
         band: Option<String>,
@@ -426,15 +428,15 @@ pub enum AnalysesCommand {
     },
 }
 
-/// How a motion record's missing velocities and accelerations are derived (`--band`):
+/// How a motion record's velocities and accelerations are derived (`--band`):
 /// band-passed in the given band, or the thesis's 0.04-0.2 Hz when none is given and any
 /// is missing (thesis 5.4 differentiates after filtering: unfiltered, the record's end
 /// jump rings through the derivatives and the logger's resolution noise is amplified by
 /// (2 pi f)^2), or unfiltered with `none`. A record with all nine columns is used as it is
-/// unless a band is given.
+/// unless `--band` is given (a band or `none`), which replaces its derivative columns.
 fn derivatives_for(table: &InputTable, band: Option<&str>) -> anyhow::Result<Derivatives> {
     Ok(match band {
-        Some("none") => Derivatives::Spectral,
+        Some("none") => Derivatives::Unfiltered,
         Some(text) => Derivatives::BandPassed(parse_band(text, "--band")?),
         None if hangoff_linear::INPUT_NAMES.iter().all(|n| table.column(n).is_some()) => Derivatives::Spectral,
         None => Derivatives::BandPassed(Band::default()),
@@ -793,6 +795,11 @@ impl AnalysesCommand {
                 let bounds = if sel == OutputSel::MinTension { Some(min_tension_bounds(estimates.clone())?) } else { None };
                 let mc_result = match mc {
                     Some(n) => {
+                        // Named here by their flags, before the context of the run below.
+                        check_realisations(n)?;
+                        if let Some(d) = dt.filter(|d| !(d.is_finite() && *d > 0.0)) {
+                            bail!("--dt {d}: must be a positive number of seconds");
+                        }
                         let dt = match (method, dt) {
                             (McMethod::Fmu, given) => {
                                 let finest = fmu_dt(&model)?;

@@ -449,7 +449,10 @@ impl SynthCommand {
             for ch in &result.channels {
                 eprintln!("{:<14} {:>6} lines, {:>5} unchanged samples not logged ({})", ch.name, ch.lines, ch.gaps, ch.tag);
             }
-            eprintln!("wrote {} and {}", plan.output.display(), plan.channel_map.display());
+            match &plan.truth {
+                Some(t) => eprintln!("wrote {}, {} and {}", plan.output.display(), plan.channel_map.display(), t.display()),
+                None => eprintln!("wrote {} and {}", plan.output.display(), plan.channel_map.display()),
+            }
             return Ok(());
         }
         let SynthCommand::RaoExample { output } = self else { unreachable!("plan() is None only for rao-example") };
