@@ -733,9 +733,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     fn get_real(&self, var: usize) -> f64 {
         match self.roles[var] {
             Role::Input(i) => self.u[i],
-            Role::Output(j) => self.values[j],
-            Role::MinTension => self.values[self.values.len() - 2],
-            Role::PeakTension => self.values[self.values.len() - 1],
+            r @ (Role::Output(_) | Role::MinTension | Role::PeakTension) => self.values[self.value_index(r).expect("an output's place in values")],
             Role::Parameter(i) => self.params[i],
             Role::DampingModel => self.damping_model as f64,
             Role::Integrator => self.integrator as f64,
