@@ -449,9 +449,6 @@ pub fn monte_carlo(
     monte_carlo_with(model, output, rao, spectrum, threshold, duration_s, options, None)
 }
 
-/// [`monte_carlo`] with the FMU of `model` for [`McMethod::Fmu`] (see
-/// [`super::fmu_drive::check_parameters`] for an FMU from elsewhere). The FMU method runs
-/// the realisations one after another, the others in parallel.
 /// Refuse a number of realisations (`--monte-carlo`) below 1 or above [`MAX_REALISATIONS`].
 pub fn check_realisations(n: usize) -> Result<()> {
     if n == 0 {
@@ -465,6 +462,9 @@ pub fn check_realisations(n: usize) -> Result<()> {
     Ok(())
 }
 
+/// [`monte_carlo`] with the FMU of `model` for [`McMethod::Fmu`] (see
+/// [`super::fmu_drive::check_parameters`] for an FMU from elsewhere). The FMU method runs
+/// the realisations one after another, the others in parallel.
 #[allow(clippy::too_many_arguments)]
 pub fn monte_carlo_with(
     model: &LinearModel,
