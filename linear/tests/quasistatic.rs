@@ -616,3 +616,46 @@ fn a_step_of_hours_settles_and_one_of_decades_is_refused() {
         assert!(e.contains("half-periods of the stinger's oscillation") && e.contains("take shorter steps"), "{e}");
     }
 }
+
+/// The largest tension of a step is at least every tension the step passes through, also
+/// at a coarse time tolerance, where the switch states resolved at the step's start can
+/// move the tensions at the same psi (a stick limit within the tolerance of zero slips
+/// its sheave) and psi may then move away from that largest one at once. Each step is
+/// compared with the tension 1 ns into the same step taken from its saved state.
+#[test]
+fn the_peak_of_a_step_holds_the_tensions_right_after_its_start() {
+    let mut model = chain(4, 0.02);
+    model.friction_coefficient = 0.5;
+    model.bore_diameter = 0.25;
+    let options = HybridOptions { slack: true, friction: true, time_tolerance: 1e-2, ..Default::default() };
+    let mut p = propagator(&model, options.clone());
+    let mut probe = propagator(&model, options);
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    p.set_state(&q0, &DVector::zeros(q0.len()), &[0.0; 9]).unwrap();
+    // Pitch piecewise linear between knots 5 s apart on 6 deg at 7 s plus 2 deg at 11 s,
+    // stepped every 0.01 s.
+    let f = |t: f64| 6f64.to_radians() * (2.0 * PI * t / 7.0).sin() + 2f64.to_radians() * (2.0 * PI * t / 11.0).sin();
+    let (h, knot) = (0.01, 5.0);
+    let mut events = 0usize;
+    for i in 0..3000 {
+        let t = i as f64 * h;
+        let k = (t / knot + 1e-9).floor();
+        let s = (f((k + 1.0) * knot) - f(k * knot)) / knot;
+        let mut u = [0.0; 9];
+        u[PITCH] = f(k * knot) + (t - k * knot) * s;
+        u[5] = s;
+        let mut du = [0.0; 9];
+        du[PITCH] = s;
+        let saved = p.state();
+        p.step(&u, &du, h).unwrap();
+        events += p.last_events().len();
+        let peak = p.last_peak_tension().0;
+        probe.restore_state(&saved, &u).unwrap();
+        probe.step(&u, &du, 1e-9).unwrap();
+        let u1: [f64; 9] = std::array::from_fn(|c| u[c] + 1e-9 * du[c]);
+        let at_start = probe.tensions(&u1).into_iter().fold(f64::NEG_INFINITY, f64::max);
+        // Within 1 ns the tension moves by far less than a newton.
+        assert!(at_start <= peak + 1.0, "step at {t} s: {at_start} N 1 ns in, peak {peak} N");
+    }
+    assert!(events > 1000, "the bearings stick and slip: {events} switches");
+}

@@ -325,7 +325,7 @@ impl QuasiStaticPropagator {
         if self.options.friction || self.options.slack {
             let (mm, dd, kk, f0, _) = self.equation(u0, du);
             let accel = (f0 - dd * self.phi_rate - kk * self.phi) / mm;
-            self.resolve(self.psi(), self.phi_rate - du[PITCH], accel, 0.0, None)?;
+            self.resolve_tracking_peak(self.psi(), self.phi_rate - du[PITCH], accel, 0.0, None)?;
         }
         let tol = self.options.time_tolerance;
         let mut t = 0.0;
@@ -477,7 +477,7 @@ impl QuasiStaticPropagator {
                     self.switch(r, g, psi_e, t)?;
                     // Only rope r changed; a level another rope reached at the same psi is
                     // the next stretch's switch at its start.
-                    self.resolve(psi_e, rate, accel, t, Some(r))?;
+                    self.resolve_tracking_peak(psi_e, rate, accel, t, Some(r))?;
                     continue;
                 }
                 Stop::Reversal => {
@@ -497,7 +497,21 @@ impl QuasiStaticPropagator {
                     self.coefficients = None;
                 }
             }
-            self.resolve(psi_e, rate, accel, t, None)?;
+            self.resolve_tracking_peak(psi_e, rate, accel, t, None)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::resolve`], and the largest tension again where it switched something: a
+    /// switch at its level leaves every tension where it was, but one resolved within the
+    /// time tolerance ahead of its level (a stick limit a little short of zero, at a coarse
+    /// tolerance) moves them at this psi, and psi may move away from the new largest at
+    /// once (at a 10 ms tolerance it was 10 % above the step's peak found without this).
+    fn resolve_tracking_peak(&mut self, psi: f64, rate: f64, accel: f64, t: f64, only: Option<usize>) -> Result<(), LinearError> {
+        let before = self.events.len();
+        self.resolve(psi, rate, accel, t, only)?;
+        if self.events.len() > before {
+            self.track_peak(psi, t);
         }
         Ok(())
     }
