@@ -266,3 +266,57 @@ fn without_switches_the_hybrid_propagator_is_the_linear_one() {
         assert!((qd[0] - hyb.qd()[0]).abs() < 1e-9, "{} vs {}", qd[0], hyb.qd()[0]);
     }
 }
+
+#[test]
+fn the_peak_is_found_to_the_peak_tolerance_also_at_a_coarse_time_tolerance() {
+    // A mass on a taut rope released 5 mm above static equilibrium vibrates freely (no
+    // switch in 0.3 s): its largest tension is m g + k A, half a period (0.099 s) in.
+    let (m, k, a) = (1000.0, 1.0e6, 5e-3);
+    let exact = m * G + k * a;
+    for tol in [1e-2, 5e-3, 1e-6] {
+        let (model, ks) = hanging_mass(m, k, 1e-7);
+        let options = HybridOptions { slack: true, time_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+        let mut p = start(&model, &ks, options, Vec::new());
+        p.set_state(&DVector::from_element(1, -m * G / k + a), &DVector::zeros(1), &[0.0; 9]).unwrap();
+        p.step(&[0.0; 9], &[0.0; 9], 0.3).unwrap();
+        assert!(p.last_events().is_empty(), "{:?}", p.last_events());
+        let peak = p.last_peak_tension().0;
+        assert!((p.last_peak_time() - PI * (m / k).sqrt()).abs() < 1e-3, "at {} s", p.last_peak_time());
+        // Attained, so at most the exact value (the 1e-7 damping ratio takes some 1e-4 N
+        // off it), and within the peak tolerance below it.
+        assert!(peak <= exact + 1e-3 && peak >= exact - 1.0, "time tolerance {tol}: peak {peak} vs {exact}");
+    }
+}
+
+#[test]
+fn a_coarse_time_tolerance_does_not_engage_a_stiff_rope_late() {
+    // A mass 2 mm above its static equilibrium on a stiff rope (k = 1e7 N/m, static
+    // stretch 0.98 mm) falls freely 1.02 mm, hits the rope at v = sqrt(2 g s0) and
+    // stretches it to g/w^2 + sqrt((g/w^2)^2 + (v/w)^2) (energy balance): 27 019 N. A
+    // retightening placed up to a time tolerance late lets the mass into the rope by v tol
+    // before the rope engages (1.4 mm at 10 ms: up to 14 kN more; 74 N more measured when
+    // the zero was located to the tolerance itself), so the switch is located well inside
+    // the tolerance: to the 1 N peak tolerance here.
+    let (m, k) = (1000.0f64, 1.0e7f64);
+    let w = (k / m).sqrt();
+    let s = G / (w * w);
+    let v = (2.0 * G * (2e-3 - s)).sqrt();
+    let exact = k * (s + (s * s + (v / w).powi(2)).sqrt());
+    assert!((exact - 27_019.0).abs() < 1.0, "{exact}");
+    for (tol, h) in [(1e-2, 0.3f64), (1e-2, 0.05), (5e-3, 0.3), (1e-7, 0.3)] {
+        let (model, ks) = hanging_mass(m, k, 1e-7);
+        let options = HybridOptions { slack: true, time_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
+        let mut p = start(&model, &ks, options, Vec::new());
+        p.set_state(&DVector::from_element(1, -s + 2e-3), &DVector::zeros(1), &[0.0; 9]).unwrap();
+        let mut first_peak = 0.0f64;
+        let mut t = 0.0;
+        // Up to the first retightening's largest stretch (the fall takes 14.4 ms, the
+        // swing to the largest stretch some 20 ms more), before the mass leaves the rope.
+        while t < 0.06 - 1e-12 {
+            p.step(&[0.0; 9], &[0.0; 9], h.min(0.06 - t)).unwrap();
+            first_peak = first_peak.max(p.last_peak_tension().0);
+            t += h.min(0.06 - t);
+        }
+        assert!((first_peak - exact).abs() < 2.0, "tolerance {tol}, steps {h} s: snap {first_peak} N vs {exact} N");
+    }
+}

@@ -37,6 +37,22 @@ const ROUNDING_ULPS: f64 = 64.0 * f64::EPSILON;
 /// Bracketing stops at this many time tolerances; the Illinois iteration takes over.
 const BRACKET_TOLERANCES: f64 = 64.0;
 
+/// The zero of a crossed guard is located to this fraction of the time tolerance: the
+/// Illinois method converges superlinearly, so a few evaluations more, and a switch placed
+/// up to a whole tolerance late lets a mass into a stiff rope by its speed times the
+/// tolerance before the rope engages (a 1e7 N/m rope hit at 0.14 m/s, 10 ms: up to 14 kN
+/// on a 27 kN snap, and energy gained at every bounce). The time tolerance still sets how
+/// far apart switches must be to be told apart (the bracket, chattering).
+const ROOT_TOLERANCE_FRACTION: f64 = 1e-3;
+
+/// The peak search halves sub-intervals down to this [s] at most, whatever the time
+/// tolerance: its bounds are first order in the sub-interval's length, so near a peak
+/// they prove `peak_tolerance` only on short ones, and a peak left in an unproven one of
+/// a coarse time tolerance's length was missed by `T'' (tol/2)^2 / 2` (9.6 N of a 1 N
+/// peak tolerance at a 10 ms tolerance on a mass on a rope). Over 1e-6 s a tension moves
+/// from its peak by `T'' 1e-12 / 8`, far below a newton for any rope here.
+const PEAK_TIME_FLOOR: f64 = 1e-6;
+
 /// The work one step may spend on its switch and peak searches, counted per evaluation of
 /// the modal state ([`Interval::z_at`]) as (modes + 1) x (rows + 1), about what it and the
 /// guard values after it cost: measured on Audacia's full model with friction, some 25 ns
@@ -197,7 +213,7 @@ impl<'a> Interval<'a> {
             let (before, (hit, i)) = (0..ng)
                 .filter(|&i| self.crossed(i, vb[i]))
                 .map(|i| {
-                    let (a, b) = self.root(i, ta, va[i], tb, vb[i], tol);
+                    let (a, b) = self.root(i, ta, va[i], tb, vb[i], tol * ROOT_TOLERANCE_FRACTION);
                     (a, (b, i))
                 })
                 .min_by(|x, y| x.1 .0.total_cmp(&y.1 .0))?;
@@ -272,9 +288,10 @@ impl<'a> Interval<'a> {
         (a, b)
     }
 
-    /// The largest tension row value over [0, horizon], to within `tol_value` (or the time
-    /// tolerance): (value, row index, time [s] it is reached), or None when no tension row
-    /// exists; [`Exhausted`] when the step's search work ran out first.
+    /// The largest tension row value over [0, horizon], to within `tol_value` (sub-intervals
+    /// are not halved below the smaller of `tol_time` and [`PEAK_TIME_FLOOR`]): (value, row
+    /// index, time [s] it is reached), or None when no tension row exists; [`Exhausted`]
+    /// when the step's search work ran out first.
     pub fn peak_tension(&self, horizon: f64, tol_value: f64, tol_time: f64) -> Result<Option<(f64, usize, f64)>, Exhausted> {
         let peak = self.peak_tension_within_budget(horizon, tol_value, tol_time);
         if self.exhausted() {
@@ -299,13 +316,14 @@ impl<'a> Interval<'a> {
                 best = (v, rows.start + k % rows.len(), if k < rows.len() { 0.0 } else { horizon });
             }
         }
+        let floor = tol_time.min(PEAK_TIME_FLOOR);
         let mut stack = vec![(0.0, self.z0.clone(), va, horizon, vb)];
         while let Some((ta, za, va, tb, vb)) = stack.pop() {
             let delta = tb - ta;
             if self.exhausted() {
                 break;
             }
-            if delta <= tol_time {
+            if delta <= floor {
                 continue;
             }
             let dev = self.deviation(&za, ta, delta);
