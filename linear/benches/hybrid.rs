@@ -9,8 +9,8 @@
 //! model of this size (docs/performance.md). `HANGOFF_BENCH_TRACE=1` prints every step,
 //! `HANGOFF_BENCH_PEAK_TOL` sets the peak tolerance [N]. A step the propagator refuses as
 //! too long (with friction, its bound of search work) is done again in halves from the
-//! state before it, as `hangoff run` does (harness/src/models/switching.rs); the time of
-//! the refused attempts counts.
+//! state before it, as `hangoff run` does (harness/src/models/switching.rs; without its
+//! cap of 32 refusals a step); the time of the refused attempts counts.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -22,24 +22,35 @@ use nalgebra::DVector;
 
 const H: f64 = 1.0;
 
-/// Pieces of a refused step are not split below this [s].
-const SHORTEST_PIECE: f64 = 1e-3;
+/// Pieces of a refused step are not split below this many time tolerances (as in
+/// `hangoff run`).
+const SHORTEST_PIECE_TOLERANCES: f64 = 20.0;
 
-/// The step [a, b] of the inputs `u0 + s du`, in halves where it is refused as too long:
-/// its events (times from `a`) and largest tension are added to `events` and `peak`;
-/// `splits` counts the halvings.
-fn step_in_pieces(p: &mut HybridPropagator, u0: &[f64; 9], du: &[f64; 9], a: f64, b: f64, out: &mut (Vec<Event>, f64, usize)) -> Result<(), LinearError> {
+/// What one step did, gathered over its pieces.
+#[derive(Default)]
+struct StepOutcome {
+    /// Switches, their times from the step's start [s].
+    events: Vec<Event>,
+    /// The largest segment tension [N].
+    peak: f64,
+    /// Pieces refused as too long and done again in halves.
+    halvings: usize,
+}
+
+/// The part [a, b] [s] of the step of inputs `u0 + s du`, in halves where it is refused as
+/// too long, gathered into `out`.
+fn step_in_pieces(p: &mut HybridPropagator, u0: &[f64; 9], du: &[f64; 9], a: f64, b: f64, out: &mut StepOutcome) -> Result<(), LinearError> {
     let ua: [f64; 9] = std::array::from_fn(|c| u0[c] + a * du[c]);
     let (q, qd, pattern) = (p.q().clone(), p.qd().clone(), p.pattern().clone());
     match p.step(&ua, du, b - a) {
         Ok(()) => {
-            out.0.extend(p.last_events().iter().map(|e| Event { time: a + e.time, kind: e.kind }));
-            out.1 = out.1.max(p.last_peak_tension().0);
+            out.events.extend(p.last_events().iter().map(|e| Event { time: a + e.time, kind: e.kind }));
+            out.peak = out.peak.max(p.last_peak_tension().0);
             Ok(())
         }
-        Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE => {
+        Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE_TOLERANCES * p.options().time_tolerance => {
             p.restore_state(&q, &qd, pattern)?;
-            out.2 += 1;
+            out.halvings += 1;
             let mid = a + (b - a) / 2.0;
             step_in_pieces(p, u0, du, a, mid, out)?;
             step_in_pieces(p, u0, du, mid, b, out)
@@ -80,16 +91,15 @@ fn main() {
             let (a, b) = (u(t), u(t + H));
             let du: [f64; 9] = std::array::from_fn(|c| (b[c] - a[c]) / H);
             let t0 = Instant::now();
-            let mut step = (Vec::new(), 0.0, 0);
+            let mut step = StepOutcome::default();
             step_in_pieces(&mut p, &a, &du, 0.0, H, &mut step).unwrap();
-            let (events, step_peak, step_splits) = step;
             if std::env::var("HANGOFF_BENCH_TRACE").is_ok() {
-                eprintln!("step {i}: {:.1} ms, {} events, {step_splits} halvings, {} patterns, slack {}", t0.elapsed().as_secs_f64() * 1e3, events.len(), p.patterns_built(), p.pattern().n_slack());
+                eprintln!("step {i}: {:.1} ms, {} events, {} halvings, {} patterns, slack {}", t0.elapsed().as_secs_f64() * 1e3, step.events.len(), step.halvings, p.patterns_built(), p.pattern().n_slack());
             }
-            switches += events.len();
-            slack_events += events.iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
-            peak = peak.max(step_peak);
-            splits += step_splits;
+            switches += step.events.len();
+            slack_events += step.events.iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
+            peak = peak.max(step.peak);
+            splits += step.halvings;
         }
         let wall = start.elapsed().as_secs_f64();
         println!(

@@ -270,7 +270,8 @@ fn without_switches_the_hybrid_propagator_is_the_linear_one() {
 #[test]
 fn the_peak_is_found_to_the_peak_tolerance_also_at_a_coarse_time_tolerance() {
     // A mass on a taut rope released 5 mm above static equilibrium vibrates freely (no
-    // switch in 0.3 s): its largest tension is m g + k A, half a period (0.099 s) in.
+    // switch in 0.2 s): its largest tension is m g + k A, half a period (0.099 s) in (the
+    // next maximum, 0.298 s in, is outside the step).
     let (m, k, a) = (1000.0, 1.0e6, 5e-3);
     let exact = m * G + k * a;
     for tol in [1e-2, 5e-3, 1e-6] {
@@ -278,7 +279,7 @@ fn the_peak_is_found_to_the_peak_tolerance_also_at_a_coarse_time_tolerance() {
         let options = HybridOptions { slack: true, time_tolerance: tol, peak_tolerance: 1.0, ..Default::default() };
         let mut p = start(&model, &ks, options, Vec::new());
         p.set_state(&DVector::from_element(1, -m * G / k + a), &DVector::zeros(1), &[0.0; 9]).unwrap();
-        p.step(&[0.0; 9], &[0.0; 9], 0.3).unwrap();
+        p.step(&[0.0; 9], &[0.0; 9], 0.2).unwrap();
         assert!(p.last_events().is_empty(), "{:?}", p.last_events());
         let peak = p.last_peak_tension().0;
         assert!((p.last_peak_time() - PI * (m / k).sqrt()).abs() < 1e-3, "at {} s", p.last_peak_time());

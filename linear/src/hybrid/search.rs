@@ -37,13 +37,17 @@ const ROUNDING_ULPS: f64 = 64.0 * f64::EPSILON;
 /// Bracketing stops at this many time tolerances; the Illinois iteration takes over.
 const BRACKET_TOLERANCES: f64 = 64.0;
 
-/// The zero of a crossed guard is located to this fraction of the time tolerance: the
-/// Illinois method converges superlinearly, so a few evaluations more, and a switch placed
-/// up to a whole tolerance late lets a mass into a stiff rope by its speed times the
-/// tolerance before the rope engages (a 1e7 N/m rope hit at 0.14 m/s, 10 ms: up to 14 kN
-/// on a 27 kN snap, and energy gained at every bounce). The time tolerance still sets how
-/// far apart switches must be to be told apart (the bracket, chattering).
-const ROOT_TOLERANCE_FRACTION: f64 = 1e-3;
+/// The zero of a crossed guard is located to this [s] at most, whatever the time
+/// tolerance: a switch placed up to a coarse tolerance late lets a mass into a stiff rope
+/// by its speed times the delay before the rope engages (a 1e7 N/m rope hit at 0.14 m/s,
+/// 10 ms: up to 14 kN on a 27 kN snap, and energy gained at every bounce); the Illinois
+/// method converges superlinearly, so from a coarse tolerance's bracket this takes a few
+/// evaluations more. The time tolerance still sets how far apart switches must be to be
+/// told apart (the bracket, chattering). Not finer than this: at the default tolerance
+/// (the same 1e-6 s) a thousandth of it changed the sequence of patterns of the hybrid
+/// bench with friction (1820 decomposed instead of 1523, some 25 % longer) for no
+/// accuracy that matters.
+const ROOT_TIME_FLOOR: f64 = 1e-6;
 
 /// The peak search halves sub-intervals down to this [s] at most, whatever the time
 /// tolerance: its bounds are first order in the sub-interval's length, so near a peak
@@ -213,7 +217,7 @@ impl<'a> Interval<'a> {
             let (before, (hit, i)) = (0..ng)
                 .filter(|&i| self.crossed(i, vb[i]))
                 .map(|i| {
-                    let (a, b) = self.root(i, ta, va[i], tb, vb[i], tol * ROOT_TOLERANCE_FRACTION);
+                    let (a, b) = self.root(i, ta, va[i], tb, vb[i], tol.min(ROOT_TIME_FLOOR));
                     (a, (b, i))
                 })
                 .min_by(|x, y| x.1 .0.total_cmp(&y.1 .0))?;
