@@ -194,6 +194,15 @@ fn a_step_with_more_switches_than_allowed_is_done_again_in_halves_with_the_same_
     let e = &split.slack_events[0];
     assert!((e.start_s - ts).abs() < 3.0 * tol && (e.end_s.unwrap() - ts - tf).abs() < 4.0 * tol, "{e:?}");
     assert!((e.snap_peak_n.unwrap() - peak).abs() < 1e-4 * peak + 2.0, "{e:?}");
+    // The snap peaks at the same times, within the 0.35 ms that the 1 N peak tolerance
+    // leaves the search near the top of a swing (linear/tests/hybrid.rs). (These windows
+    // start inside steps, so their peaks come from the steps' repeated pieces; the times
+    // of a step done in halves are checked in harness/src/models/switching.rs's tests.)
+    assert_eq!(split.slack_events.len(), whole.slack_events.len());
+    for (a, b) in split.slack_events.iter().zip(&whole.slack_events) {
+        let (ta, tb) = (a.snap_peak_time_s.unwrap(), b.snap_peak_time_s.unwrap());
+        assert!((ta - tb).abs() < 1e-3, "snap peak at {ta} s vs {tb} s");
+    }
     for name in ["load_cell_rope", "phi", "peak_tension"] {
         let (a, b) = (split.output(name).unwrap(), whole.output(name).unwrap());
         for (k, (x, y)) in a.iter().zip(b).enumerate() {
@@ -212,9 +221,15 @@ fn a_step_that_halving_cannot_separate_is_an_error_naming_the_step_and_the_piece
     assert!(
         e.contains("the switching model (slack on, friction off, sheave inertia) failed in the step from t = 0 s to 0.5 s")
             && e.contains("the step is too long: more than 1 switches in one step of 0.125 s, the last 2 spread over")
-            && e.contains("(not chattering); take shorter steps (split in halves down to pieces of 0.125 s, which the time tolerance of 0.005 s allows no shorter)"),
+            && e.contains("(not chattering) (in the piece from 0 s to 0.125 s into the step, whose start these times count from: the step was done again in halves down to pieces of 0.125 s, the shortest the time tolerance of 0.005 s allows (20 tolerances))")
+            && !e.contains("take shorter steps"),
         "{e}"
     );
+    // A 20 s step of the bouncing mass holds dozens of switches, one allowed: the halving
+    // gives up after its most refusals, naming them.
+    let options = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step: 1, ..Default::default() };
+    let e = model(&options).run(&drop_record(20.0, 20.0), 1, &|_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("failed in the step from t = 0 s to 20 s") && e.contains("after 32 pieces refused as too long, the most one step may take"), "{e}");
 }
 
 #[test]

@@ -474,10 +474,11 @@ impl SwitchingModel {
 /// The propagator (either sheave model), behind the few calls this module makes of it.
 ///
 /// A step the propagator refuses as too long to walk ([`LinearError::StepTooLong`]: more
-/// switches than `max_events_per_step`, or more search work than it allows, while the
-/// switches are not chattering) is done again from its saved state in two halves, each of
-/// them split again if it is refused too, down to pieces of [`SHORTEST_PIECE_TOLERANCES`]
-/// time tolerances. The propagator is exact between switches and locates each one to the
+/// switches than `max_events_per_step` spread over it, more search work than it allows, or
+/// a stretch of more half-periods than it walks) is done again from its saved state in two
+/// halves, each of them split again if it is refused too, down to pieces of
+/// [`SHORTEST_PIECE_TOLERANCES`] time tolerances and at most [`MAX_REFUSED_PIECES`]
+/// refusals a step. The propagator is exact between switches and locates each one to the
 /// tolerance whatever the step, so the pieces reach what one step would have (the library's
 /// tests: 1 s and 0.1 s steps give the same switches to 1e-6 s); the FMU leaves that to its
 /// master instead (a discard). The switches and the largest tension of the pieces are
@@ -489,15 +490,23 @@ struct Engine {
     switches: Vec<(f64, SwitchKind)>,
     /// The last step's largest segment tension, its time from the step's start [s].
     peak: Peak,
-    /// The shortest piece [s] the last step was split into (for the message when it is
-    /// still refused).
+    /// The pieces of the last step refused as too long, and the shortest one [s].
+    refused: usize,
     shortest_piece: f64,
+    /// The piece [s from the step's start] that failed, for the message.
+    failed: Option<(f64, f64)>,
 }
 
-/// Pieces of a refused step are not split below this many time tolerances: switches
-/// closer than ten tolerances are chattering to the propagator, and pieces this short
-/// cannot separate switches any further.
+/// Pieces of a refused step are not split below this many time tolerances: twice the
+/// spacing below which the propagator calls switches chattering (ten tolerances apart on
+/// average), so that the halves of a piece can still hold switches that are not.
 const SHORTEST_PIECE_TOLERANCES: f64 = 20.0;
+
+/// At most this many refusals in one step. A refusal for search work costs the whole
+/// work bound of a step (some seconds with `--sheave-inertia`), so the halving of one step
+/// takes at most some minutes before the run is given up; a refusal for too many switches
+/// costs milliseconds.
+const MAX_REFUSED_PIECES: usize = 32;
 
 /// A state of the [`Engine`] saved to repeat a step from.
 struct Saved(SwitchingState);
@@ -505,7 +514,7 @@ struct Saved(SwitchingState);
 impl Engine {
     fn new(prop: SwitchingPropagator) -> Self {
         let time_tolerance = prop.options().time_tolerance;
-        Engine { prop, time_tolerance, switches: Vec::new(), peak: Peak::NONE, shortest_piece: f64::NAN }
+        Engine { prop, time_tolerance, switches: Vec::new(), peak: Peak::NONE, refused: 0, shortest_piece: f64::NAN, failed: None }
     }
 
     /// At static equilibrium `q` (velocities zero) for the inputs `u`.
@@ -514,16 +523,24 @@ impl Engine {
     }
 
     /// Advance by `h` [s] with the inputs `u0 + s du` from the state `before` (which is
-    /// the engine's state now), in pieces where one step is refused as too long.
-    fn step(&mut self, before: &Saved, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<(), LinearError> {
+    /// the engine's state now), in pieces where one step is refused as too long. A failure
+    /// in a piece names the piece, whose start the propagator's times are counted from.
+    fn step(&mut self, before: &Saved, u0: &[f64; 9], du: &[f64; 9], h: f64) -> Result<()> {
         self.switches.clear();
         self.peak = Peak::NONE;
-        self.shortest_piece = h;
-        self.piece(before, u0, du, 0.0, h).map_err(|e| match e {
-            LinearError::StepTooLong(m) if self.shortest_piece < h => {
-                LinearError::StepTooLong(format!("{m} (split in halves down to pieces of {} s, which the time tolerance of {} s allows no shorter)", hangoff_linear::Shown(self.shortest_piece), hangoff_linear::Shown(self.time_tolerance)))
-            }
-            e => e,
+        (self.refused, self.shortest_piece, self.failed) = (0, h, None);
+        self.piece(before, u0, du, 0.0, h).map_err(|e| {
+            let Some((a, b)) = self.failed.filter(|&(a, b)| a > 0.0 || b < h) else { return anyhow!("{e}") };
+            let shown = |v: f64| hangoff_linear::Shown(v);
+            let why = if self.refused >= MAX_REFUSED_PIECES {
+                format!("after {MAX_REFUSED_PIECES} pieces refused as too long, the most one step may take")
+            } else {
+                format!("the shortest the time tolerance of {} s allows ({SHORTEST_PIECE_TOLERANCES} tolerances)", shown(self.time_tolerance))
+            };
+            // The library's advice to take shorter steps has been followed already.
+            let e = e.to_string();
+            let e = e.strip_suffix("; take shorter steps").unwrap_or(&e);
+            anyhow!("{e} (in the piece from {} s to {} s into the step, whose start these times count from: the step was done again in halves down to pieces of {} s, {why})", shown(a), shown(b), shown(self.shortest_piece))
         })
     }
 
@@ -538,7 +555,8 @@ impl Engine {
                 self.peak = self.peak.max(Peak { tension, segment, time: a + self.prop.last_peak_time() });
                 Ok(())
             }
-            Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE_TOLERANCES * self.time_tolerance => {
+            Err(LinearError::StepTooLong(_)) if (b - a) / 2.0 >= SHORTEST_PIECE_TOLERANCES * self.time_tolerance && self.refused < MAX_REFUSED_PIECES => {
+                self.refused += 1;
                 self.prop.restore_state(&before.0, &ua)?;
                 let mid = a + (b - a) / 2.0;
                 self.shortest_piece = self.shortest_piece.min(mid - a);
@@ -546,7 +564,10 @@ impl Engine {
                 let at_mid = self.save();
                 self.piece(&at_mid, u0, du, mid, b)
             }
-            Err(e) => Err(e),
+            Err(e) => {
+                self.failed.get_or_insert((a, b));
+                Err(e)
+            }
         }
     }
 
@@ -832,5 +853,45 @@ impl SwitchingRun {
             sheave_inertia: self.options.sheave_inertia,
             events: self.slack_events.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A step done in halves reports its switches and its largest tension at the step's
+    /// times, as one step with no limit does: the mass on a rope whose top moves down at
+    /// 0.5 m/s from static equilibrium (harness/tests/switching_model.rs) goes slack, taut
+    /// and slack again in half a second, its largest tension at 0.17 s, in the fourth of
+    /// the pieces the halving makes with one switch allowed.
+    #[test]
+    fn a_step_done_in_halves_reports_its_switches_and_peak_at_the_steps_times() {
+        let model = hangoff_linear::synthetic::hanging_mass(1000.0, 1.0e6, 1e-7);
+        let engine = |max_events_per_step| {
+            let o = SwitchingOptions { slack: true, sheave_inertia: true, max_events_per_step, event_tolerance: 1e-7, peak_tolerance: 1.0, ..Default::default() };
+            Engine::new(SwitchingPropagator::new(&model, o.hybrid(), o.sheave_model()).unwrap())
+        };
+        let (mut u0, mut du) = ([0.0; 9], [0.0; 9]);
+        (u0[4], du[1]) = (-0.5, -0.5);
+        let q0 = hangoff_linear::static_equilibrium(&model, &DVector::from_row_slice(&u0)).unwrap();
+        let mut run = |e: &mut Engine| {
+            e.start(&q0, &u0).unwrap();
+            let before = e.save();
+            e.step(&before, &u0, &du, 0.5).unwrap();
+        };
+        let (mut split, mut whole) = (engine(1), engine(10_000));
+        run(&mut split);
+        run(&mut whole);
+        assert!(split.refused >= 3 && whole.refused == 0, "{} {}", split.refused, whole.refused);
+        assert!(whole.switches().len() >= 3, "{:?}", whole.switches());
+        assert_eq!(split.switches().len(), whole.switches().len());
+        for (a, b) in split.switches().iter().zip(whole.switches()) {
+            assert!(a.1 == b.1 && (a.0 - b.0).abs() < 3e-7, "{a:?} vs {b:?}");
+        }
+        let (ps, pw) = (split.peak(10.0), whole.peak(10.0));
+        assert!((ps.tension - pw.tension).abs() < 2.0 && ps.segment == pw.segment, "{ps:?} vs {pw:?}");
+        // Within the 0.35 ms the 1 N peak tolerance leaves near the top of the swing.
+        assert!((ps.time - pw.time).abs() < 1e-3 && (pw.time - 10.17).abs() < 0.01, "{ps:?} vs {pw:?}");
     }
 }

@@ -20,9 +20,9 @@ use crate::review::{review, ReviewOptions, ReviewReport};
 use crate::signal::Trace;
 
 /// The channel map of logger export `path`: `channels` if given, else `<stem>.channels.toml`
-/// beside the export (as `hangoff synth` writes it), which must exist.
+/// beside the export (as `hangoff synth` writes it), which must exist. The export itself
+/// must open (a missing one is said to be missing, not to lack its map).
 pub fn channel_map_for(path: &Path, channels: Option<&Path>) -> Result<PathBuf> {
-    // An export that is not there is said to be missing, not to lack its map.
     std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
     if let Some(c) = channels {
         return Ok(c.to_path_buf());
