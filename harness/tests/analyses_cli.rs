@@ -648,16 +648,16 @@ fn missing_derivatives_are_taken_band_passed_by_default() {
     }
     let bare = write(dir.path(), "bare.csv", &text);
     let a = audacia();
-    let run = |extra: &[&str]| -> String {
-        let mut args = vec!["sensitivity", a.as_str(), bare.as_str(), "--set", "base", "--skip", "200", "--json"];
+    let run = |file: &str, extra: &[&str]| -> String {
+        let mut args = vec!["sensitivity", a.as_str(), file, "--set", "base", "--skip", "200", "--json"];
         args.extend_from_slice(extra);
         let (ok, out, err) = hangoff(&args);
         assert!(ok, "{err}");
         out
     };
-    let default = run(&[]);
-    assert_eq!(default, run(&["--band", "0.04:0.2"]));
-    let unfiltered = run(&["--band", "none"]);
+    let default = run(&bare, &[]);
+    assert_eq!(default, run(&bare, &["--band", "0.04:0.2"]));
+    let unfiltered = run(&bare, &["--band", "none"]);
     assert_ne!(default, unfiltered);
 
     // A record with all nine columns is used as written; a band, or `none`, replaces its
@@ -667,17 +667,10 @@ fn missing_derivatives_are_taken_band_passed_by_default() {
         text.push_str(&format!("{t},0,0,{p},0,0,0,0,0,0\n"));
     }
     let full = write(dir.path(), "full.csv", &text);
-    let run_full = |extra: &[&str]| -> String {
-        let mut args = vec!["sensitivity", a.as_str(), full.as_str(), "--set", "base", "--skip", "200", "--json"];
-        args.extend_from_slice(extra);
-        let (ok, out, err) = hangoff(&args);
-        assert!(ok, "{err}");
-        out
-    };
     let strip = |json: &str| json.replace(&full, "").replace(&bare, "");
-    assert_eq!(strip(&run_full(&["--band", "none"])), strip(&unfiltered));
-    assert_eq!(strip(&run_full(&["--band", "0.04:0.2"])), strip(&default));
-    assert_ne!(strip(&run_full(&[])), strip(&unfiltered), "the zero derivatives as written");
+    assert_eq!(strip(&run(&full, &["--band", "none"])), strip(&unfiltered));
+    assert_eq!(strip(&run(&full, &["--band", "0.04:0.2"])), strip(&default));
+    assert_ne!(strip(&run(&full, &[])), strip(&unfiltered), "the zero derivatives as written");
 }
 
 #[test]
