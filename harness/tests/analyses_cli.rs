@@ -396,7 +396,7 @@ fn calibrate_recovers_a_known_factor_from_a_file(dir: &Path) {
     }
     let motions_only = write(dir, "calibrate_motions.csv", &text);
     let setup = ModelSetup::load(Path::new(&audacia()), Some("base")).unwrap();
-    let motions = MotionRecord::read_csv(Path::new(&motions_only), Derivatives::Spectral).unwrap();
+    let motions = MotionRecord::read_csv(Path::new(&motions_only), Derivatives::AsWritten).unwrap();
     let mut truth = setup.values.clone();
     truth[setup.parameter_index("K2", "test").unwrap()] *= 1.3;
     let record = MeasuredRecord { motions, output: "total_force".into(), measured: vec![] };
@@ -635,7 +635,7 @@ fn missing_derivatives_are_taken_band_passed_by_default() {
         let a: f64 = mid.map(|i| exact(time[i]).1.powi(2)).sum();
         (e / a).sqrt()
     };
-    let (filtered, unfiltered) = (error(Derivatives::BandPassed(Band::default())), error(Derivatives::Spectral));
+    let (filtered, unfiltered) = (error(Derivatives::BandPassed(Band::default())), error(Derivatives::AsWritten));
     // Unfiltered, the rounding noise is amplified by (2 pi f)^2 up to the Nyquist frequency
     // and the record's end jump rings through the whole record.
     assert!(filtered < 0.03 && unfiltered > 2.0 * filtered, "rms error band-passed {filtered}, unfiltered {unfiltered}");

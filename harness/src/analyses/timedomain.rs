@@ -72,10 +72,10 @@ pub struct MotionRecord {
 /// How the velocities and accelerations of a motion file are obtained.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Derivatives {
-    /// The file's own velocity and acceleration columns where it has them, the missing
-    /// ones by frequency-domain differentiation of the displacement as given (thesis eq.
-    /// 5.6, no filtering).
-    Spectral,
+    /// The file's own velocity and acceleration columns as written where it has them, the
+    /// missing ones by frequency-domain differentiation of the displacement as given
+    /// (thesis eq. 5.6, no filtering).
+    AsWritten,
     /// Every velocity and acceleration by frequency-domain differentiation of the
     /// displacement as given, the file's own columns replaced (`--band none`).
     Unfiltered,
@@ -117,7 +117,7 @@ impl MotionRecord {
 
     /// From a table with columns `surge` [m], `heave` [m], `pitch` [rad] and optionally
     /// the `_vel` and `_acc` columns. The derivatives are derived as `derivatives` says
-    /// (needs uniform sampling): only the missing ones with [`Derivatives::Spectral`],
+    /// (needs uniform sampling): only the missing ones with [`Derivatives::AsWritten`],
     /// all of them otherwise. With [`Derivatives::BandPassed`] the displacements are
     /// band-passed as well, so that the nine inputs stay consistent.
     ///
@@ -146,9 +146,9 @@ impl MotionRecord {
         }
         let band = match derivatives {
             Derivatives::BandPassed(b) => Some(b),
-            Derivatives::Spectral | Derivatives::Unfiltered => None,
+            Derivatives::AsWritten | Derivatives::Unfiltered => None,
         };
-        let replace = derivatives != Derivatives::Spectral;
+        let replace = derivatives != Derivatives::AsWritten;
         let missing = cols.iter().any(Option::is_none);
         if missing || replace {
             let dt = uniform_interval(&time, &origin)?;

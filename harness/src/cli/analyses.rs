@@ -438,7 +438,7 @@ fn derivatives_for(table: &InputTable, band: Option<&str>) -> anyhow::Result<Der
     Ok(match band {
         Some("none") => Derivatives::Unfiltered,
         Some(text) => Derivatives::BandPassed(parse_band(text, "--band")?),
-        None if hangoff_linear::INPUT_NAMES.iter().all(|n| table.column(n).is_some()) => Derivatives::Spectral,
+        None if hangoff_linear::INPUT_NAMES.iter().all(|n| table.column(n).is_some()) => Derivatives::AsWritten,
         None => Derivatives::BandPassed(Band::default()),
     })
 }

@@ -875,7 +875,7 @@ mod tests {
         let (mut u0, mut du) = ([0.0; 9], [0.0; 9]);
         (u0[4], du[1]) = (-0.5, -0.5);
         let q0 = hangoff_linear::static_equilibrium(&model, &DVector::from_row_slice(&u0)).unwrap();
-        let mut run = |e: &mut Engine| {
+        let run = |e: &mut Engine| {
             e.start(&q0, &u0).unwrap();
             let before = e.save();
             e.step(&before, &u0, &du, 0.5).unwrap();
