@@ -82,6 +82,26 @@ fn non_increasing_frequency_names_line_and_column() {
     assert!(e.contains(":2:") && e.contains("positive"), "{e}");
 }
 
+/// A phase of many turns is unwrapped by whole turns at once (a loop of one turn at a time
+/// took minutes at 1e13 degrees), and one beyond a million degrees, which holds no angle,
+/// is refused at its line and column.
+#[test]
+fn phases_of_many_turns_are_unwrapped_and_absurd_ones_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // Heave phase 10 deg, then 2000 turns plus 30 deg: a jump of 20 deg after unwrapping.
+    let text = format!("{HEADER}\n0.5,1,0,1,10,0.01,-90\n0.6,1,0,1,720030,0.01,-90\n");
+    let p = write(dir.path(), &text);
+    let t = RaoTable::load(&p).unwrap();
+    let step = (t.phase[1][1] - t.phase[1][0]).to_degrees();
+    assert!((step - 20.0).abs() < 1e-6, "unwrapped jump {step} deg");
+    let h = t.at(Motion::Heave, 0.55).unwrap();
+    assert!((h.arg().to_degrees() - 20.0).abs() < 1e-6, "midway phase {} deg", h.arg().to_degrees());
+    let text = format!("{HEADER}\n0.5,1,0,1,10,0.01,-90\n0.6,1,0,1,1e308,0.01,-90\n");
+    let (e, p, _d) = load_err(&text);
+    assert!(e.starts_with(&format!("{}:3:", p.display())), "{e}");
+    assert!(e.contains("`heave_phase [deg]` (5)") && e.contains("holds no angle"), "{e}");
+}
+
 #[test]
 fn bad_fields_name_line_and_column() {
     let text = format!("{HEADER}\n0.5,1,0,1,0,abc,-90\n");

@@ -134,7 +134,11 @@ impl RaoTable {
                     return Err(table.error(row, a_col, "an RAO amplitude must not be negative (put the sign in the phase)"));
                 }
                 amplitude[k].push(a * a_scale);
-                phase[k].push(table.number(row, p_col)?.to_radians());
+                let p = table.number(row, p_col)?;
+                if p.abs() > MAX_PHASE_DEG {
+                    return Err(table.error(row, p_col, &format!("a phase beyond +-{MAX_PHASE_DEG:e} degrees ({} turns) holds no angle to speak of (give it within a turn or unwrapped)", MAX_PHASE_DEG / 360.0)));
+                }
+                phase[k].push(p.to_radians());
             }
         }
         if n == 1 {
@@ -213,17 +217,20 @@ fn fmt_sig(x: f64) -> String {
     }
 }
 
-/// Remove jumps of more than pi between consecutive phases [rad].
+/// The largest phase an RAO file may give [deg]: an unwrapped phase spans a few turns over
+/// a table's frequencies, and beyond some thousand turns the float holds little of the
+/// angle (at 1e15 degrees nothing; the phase is then noise, not a lead).
+const MAX_PHASE_DEG: f64 = 1e6;
+
+/// Remove jumps of more than pi between consecutive phases [rad], by whole turns.
 fn unwrap(mut p: Vec<f64>) -> Vec<f64> {
     for i in 1..p.len() {
-        let mut d = p[i] - p[i - 1];
-        while d > PI {
-            p[i] -= 2.0 * PI;
-            d -= 2.0 * PI;
-        }
-        while d < -PI {
-            p[i] += 2.0 * PI;
-            d += 2.0 * PI;
+        // The fewest whole turns that bring the jump d into [-pi, pi].
+        let d = p[i] - p[i - 1];
+        if d > PI {
+            p[i] -= 2.0 * PI * ((d - PI) / (2.0 * PI)).ceil();
+        } else if d < -PI {
+            p[i] += 2.0 * PI * ((-PI - d) / (2.0 * PI)).ceil();
         }
     }
     p
