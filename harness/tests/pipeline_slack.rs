@@ -410,6 +410,29 @@ fn with_slack_on_and_nothing_slack_the_report_says_so() {
     assert!(column(&report.join("predictions.csv"), "fl_slack_segments").iter().all(|&x| x == 0.0));
 }
 
+/// Without `--slack` the linear FMU's ropes push where the real ones go slack: the run says
+/// so (on stderr and in the report), with the share of samples and the smallest tension,
+/// which are those of its own `fl_min_tension` column; a calm record gets no such note.
+#[test]
+fn a_run_without_slack_says_when_the_linear_models_ropes_push() {
+    let dir = tempfile::tempdir().unwrap();
+    let (violent, calm) = (heave_record(dir.path(), 2.5, 20.0), heave_record(dir.path(), 0.5, 20.0));
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let (code, _, err) = hangoff(&["run", s(&reeving()), s(&violent), "--report", s(&a)]);
+    assert_eq!(code, Some(0), "{err}");
+    let min = column(&a.join("predictions.csv"), "fl_min_tension");
+    let below = min.iter().filter(|&&v| v < 0.0).count();
+    let lowest = min.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(below > 0, "the heave lifts the stinger: smallest tension {lowest} N");
+    let said = format!("ropes push in {below} of {} samples", min.len());
+    assert!(err.contains(&said) && err.contains(&format!("{:.1} kN", lowest / 1e3)) && err.contains("--slack"), "{said} in:\n{err}");
+    assert!(std::fs::read_to_string(a.join("index.html")).unwrap().contains(&said), "the report's notes");
+    let (code, _, err) = hangoff(&["run", s(&reeving()), s(&calm), "--report", s(&b)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(column(&b.join("predictions.csv"), "fl_min_tension").iter().all(|&v| v > 0.0));
+    assert!(!err.contains("ropes push"), "{err}");
+}
+
 /// Both options off: the tolerances change nothing, byte for byte, and nothing of the
 /// switching model appears. With slack on and nothing slack the switching model gives the
 /// linear FMU's outputs (same inputs, same static start).

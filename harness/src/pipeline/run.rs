@@ -259,6 +259,26 @@ pub fn predict_fl(fmu: &Fmu, record: &MotionRecord, output_dt: f64) -> Result<Ve
         .collect())
 }
 
+/// A note when the linear model's ropes push (its `min_tension` below zero somewhere): the
+/// real ropes are slack then, which only the switching model (`--slack`) follows, so the
+/// linear prediction there is not the system's. `None` when no rope pushes (or the FMU has
+/// no `min_tension`).
+fn pushing_ropes_note(fl: &[Series], t0: f64, dt: f64) -> Option<String> {
+    let min = &fl.iter().find(|s| s.name == "min_tension")?.values;
+    let below = min.iter().filter(|&&v| v < 0.0).count();
+    if below == 0 {
+        return None;
+    }
+    let (at, lowest) = min.iter().copied().enumerate().fold((0, f64::INFINITY), |b, (i, v)| if v < b.1 { (i, v) } else { b });
+    Some(format!(
+        "The linear FL model's ropes push in {below} of {} samples ({:.1} %; the smallest rope tension {:.1} kN at t = {} s):          real ropes go slack there, and the linear prediction around those times is not the system's.          `--slack` follows the ropes through it (docs/hybrid.md).",
+        min.len(),
+        100.0 * below as f64 / min.len() as f64,
+        lowest / 1e3,
+        t0 + at as f64 * dt
+    ))
+}
+
 /// What `hangoff run` does besides reading its inputs: the preprocessing, the FL model and
 /// the review.
 #[derive(Debug, Clone, Default)]
@@ -393,7 +413,9 @@ pub fn run_with_progress(
                 }
             };
             let described = format!("{whose} (GUID {})", fmu.model_description().guid);
-            (predict_fl(&fmu, &fine, record.dt)?, None, described)
+            let fl = predict_fl(&fmu, &fine, record.dt)?;
+            notes.extend(pushing_ropes_note(&fl, record.t0, record.dt));
+            (fl, None, described)
         }
         Some(m) => {
             let what = m.options().describe();
