@@ -404,6 +404,7 @@ fn with_slack_on_and_nothing_slack_the_report_says_so() {
     let sw = &json(&report.join("summary.json"))["switching"];
     assert_eq!((sw["slack_events"].as_u64(), sw["switches"].as_u64()), (Some(0), Some(0)));
     assert_eq!(sw["largest_snap_peak_n"], Value::Null);
+    assert_eq!((&sw["friction_coefficient"], &sw["bore_diameter_m"]), (&Value::Null, &Value::Null), "friction off: no constants in effect");
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(html.contains("no rope segment went slack during the record"), "the note");
     assert!(html.contains("None: no rope segment went slack during the record."), "the table's place");
@@ -539,8 +540,12 @@ fn friction_is_reported_with_either_sheave_model_and_a_refused_run_leaves_no_rep
     ok(&["run", s(&reeving()), s(&still), "--report", s(&report), "--friction"]);
     let sw = &json(&report.join("summary.json"))["switching"];
     assert_eq!((sw["friction"].as_bool(), sw["slack"].as_bool(), sw["switches"].as_u64()), (Some(true), Some(false), Some(0)));
+    // The constants it ran with (the reeving's defaults: no [friction] table in the file).
+    let constants = (sw["friction_coefficient"].as_f64(), sw["bore_diameter_m"].as_f64());
+    assert_eq!(constants, (Some(hangoff_linear::DEFAULT_FRICTION_COEFFICIENT), Some(hangoff_linear::DEFAULT_BORE_DIAMETER)), "{sw}");
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(html.contains("Bearing friction on (--friction") && html.contains("0 stick and 0 slip switches"), "the note");
+    assert!(html.contains(&format!("friction coefficient {} and bore diameter {} m", hangoff_linear::DEFAULT_FRICTION_COEFFICIENT, hangoff_linear::DEFAULT_BORE_DIAMETER)), "the constants in the note");
     assert!(html.contains("Slack ropes off: the ropes cannot go slack in this run"));
     let cell = column(&report.join("predictions.csv"), "fl_load_cell_main");
     assert!(cell.iter().all(|&x| x == cell[0]), "at rest the sheaves stick and nothing moves");

@@ -255,6 +255,10 @@ pub struct SwitchingRun {
     /// Start and end of the record [s].
     pub t_start: f64,
     pub t_end: f64,
+    /// The bearings' Coulomb friction coefficient [-] and bore diameter [m] the run used
+    /// (the reeving's `[friction]` constants; in effect only with friction on).
+    pub friction_coefficient: f64,
+    pub bore_diameter_m: f64,
 }
 
 impl SwitchingRun {
@@ -463,6 +467,8 @@ impl SwitchingModel {
             segment_names: (0..n_seg).map(|j| self.segment_name(j)).collect(),
             t_start: record.t0,
             t_end,
+            friction_coefficient: self.linear.friction_coefficient,
+            bore_diameter_m: self.linear.bore_diameter,
         })
     }
 
@@ -802,6 +808,9 @@ impl SlackTracker {
 pub struct SwitchingSummary {
     pub slack: bool,
     pub friction: bool,
+    /// With friction on: the bearings' friction coefficient [-] and bore diameter [m].
+    pub friction_coefficient: Option<f64>,
+    pub bore_diameter_m: Option<f64>,
     pub event_tolerance_s: f64,
     pub peak_tolerance_n: f64,
     pub max_events_per_step: usize,
@@ -836,6 +845,8 @@ impl SwitchingRun {
         SwitchingSummary {
             slack: self.options.slack,
             friction: self.options.friction,
+            friction_coefficient: self.options.friction.then_some(self.friction_coefficient),
+            bore_diameter_m: self.options.friction.then_some(self.bore_diameter_m),
             event_tolerance_s: self.options.event_tolerance,
             peak_tolerance_n: self.options.peak_tolerance,
             max_events_per_step: self.options.max_events_per_step,

@@ -169,7 +169,9 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
     let span = sw.t_end - sw.t_start;
     if sw.options.friction {
         report.note(format!(
-            "Bearing friction on (--friction; the reeving's friction coefficient and bore diameter, thesis eq. 7.51-7.53): {stick} stick and {slip} slip switches of the sheave bearings over the record."
+            "Bearing friction on (--friction; thesis eq. 7.51-7.53, with the reeving's friction coefficient {} and bore diameter {} m): {stick} stick and {slip} slip switches of the sheave bearings over the record.",
+            sw.friction_coefficient,
+            sw.bore_diameter_m
         ));
     }
     if !sw.options.slack {
