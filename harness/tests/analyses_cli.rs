@@ -606,6 +606,29 @@ fn a_result_is_never_written_over_an_input_or_another_result() {
     assert!(!std::path::Path::new(&svg).exists());
 }
 
+/// `build-fmu` finds out that its .fmu cannot be written before it builds (the check came
+/// after minutes of compiling): from a workspace whose fmu crate cannot build at all, the
+/// message is the output's, and a missing folder below a writable one is no obstacle up
+/// to the build (it is created when the archive is written).
+#[test]
+fn build_fmu_refuses_an_unwritable_output_before_building() {
+    let dir = tempfile::tempdir().unwrap();
+    let workspace = dir.path().join("ws");
+    std::fs::create_dir_all(workspace.join("fmu")).unwrap();
+    std::fs::write(workspace.join("fmu/Cargo.toml"), "this is not a manifest\n").unwrap();
+    std::fs::write(workspace.join("Cargo.toml"), "this is not a manifest either\n").unwrap();
+    let file = dir.path().join("plain.txt");
+    std::fs::write(&file, "").unwrap();
+    let ws = workspace.display().to_string();
+    let under_file = file.join("x.fmu").display().to_string();
+    fails_with(&["build-fmu", &audacia(), "-o", &under_file, "--workspace", &ws], &format!("{under_file}: cannot be written: {} is a file, not a folder", file.display()));
+    // Past the check, the broken workspace is what stops it: no folder made, no archive.
+    let missing = dir.path().join("new/x.fmu").display().to_string();
+    let (ok, _, err) = hangoff(&["build-fmu", &audacia(), "-o", &missing, "--workspace", &ws]);
+    assert!(!ok && !err.contains("cannot be written"), "{err}");
+    assert!(!dir.path().join("new").exists(), "nothing written before the build");
+}
+
 #[test]
 fn missing_derivatives_are_taken_band_passed_by_default() {
     use hangoff::analyses::timedomain::{Derivatives, MotionRecord};
