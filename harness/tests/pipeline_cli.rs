@@ -212,6 +212,9 @@ fn logger_options_with_a_motion_record_are_refused_not_ignored() {
         (&["--band-high", "0.3", "--band-low", "0.05"][..], "--band-low, --band-high apply"),
         (&["--skip-malformed"][..], "--skip-malformed applies"),
         (&["--upsample", "4", "--dt", "2"][..], "--upsample, --dt apply"),
+        // Given at their defaults they are given all the same (they were let through).
+        (&["--dt", "1", "--band-low", "0.04"][..], "--dt, --band-low apply"),
+        (&["--resample", "logger"][..], "--resample applies"),
     ] {
         let mut args = vec!["run", reeving.to_str().unwrap(), "m.csv", "--report", "rep"];
         args.extend_from_slice(flags);

@@ -17,57 +17,49 @@ use crate::signal::filter::Band;
 use crate::signal::resample::Interpolation;
 use crate::signal::Trace;
 
-/// Resampling and filtering options shared by `preprocess` and `run`.
+/// Resampling and filtering options shared by `preprocess` and `run`. Each is `None` when
+/// not given (its default then applies), so that a motion record, which is used as
+/// written, refuses any of them given, whatever the value.
 #[derive(Args, Debug, Clone)]
 pub struct FilterArgs {
-    /// Resampling interval [s].
-    #[arg(long, default_value_t = 1.0)]
-    pub dt: f64,
-    /// Resampling method: logger (thesis 5.2: nearest stamp within dt/2, else the previous value), linear or cubic.
-    #[arg(long, default_value = "logger")]
-    pub resample: String,
+    /// Resampling interval [s] [default: 1].
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Resampling method: logger (thesis 5.2: nearest stamp within dt/2, else the previous value), linear or cubic [default: logger].
+    #[arg(long)]
+    pub resample: Option<String>,
     /// Upsample by this factor (cubic) before filtering and differentiating. `run` chooses it
     /// from the model's first natural frequency unless given.
     #[arg(long)]
     pub upsample: Option<usize>,
-    /// Lower edge of the pass band [Hz].
-    #[arg(long, default_value_t = 0.04)]
-    pub band_low: f64,
-    /// Upper edge of the pass band [Hz] (clipped to Nyquist).
-    #[arg(long, default_value_t = 0.2)]
-    pub band_high: f64,
+    /// Lower edge of the pass band [Hz] [default: 0.04].
+    #[arg(long)]
+    pub band_low: Option<f64>,
+    /// Upper edge of the pass band [Hz] (clipped to Nyquist) [default: 0.2].
+    #[arg(long)]
+    pub band_high: Option<f64>,
 }
 
 impl FilterArgs {
-    /// The preprocessing flags given other values than their defaults: a motion record is
-    /// used as it was written, so with one these would be ignored.
-    fn changed(&self) -> Vec<&'static str> {
-        // The defaults as clap has them, so that the two cannot drift apart.
-        #[derive(clap::Parser)]
-        struct Defaults {
-            #[command(flatten)]
-            filter: FilterArgs,
-        }
-        let d = <Defaults as clap::Parser>::parse_from(["defaults"]).filter;
-        let mut out = Vec::new();
-        for (flag, differs) in [
+    /// The preprocessing flags given: a motion record is used as it was written, so with
+    /// one these would be ignored.
+    fn given(&self) -> Vec<&'static str> {
+        [
             ("--upsample", self.upsample.is_some()),
-            ("--dt", self.dt != d.dt),
-            ("--resample", self.resample != d.resample),
-            ("--band-low", self.band_low != d.band_low),
-            ("--band-high", self.band_high != d.band_high),
-        ] {
-            if differs {
-                out.push(flag);
-            }
-        }
-        out
+            ("--dt", self.dt.is_some()),
+            ("--resample", self.resample.is_some()),
+            ("--band-low", self.band_low.is_some()),
+            ("--band-high", self.band_high.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
     }
 
     /// Refuse the logger-export options for a motion record (instead of ignoring them).
     pub fn check_for(&self, source: &InputSource, channels: Option<&Path>, skip_malformed: bool) -> Result<()> {
         if let InputSource::Motions(path) = source {
-            let mut given = self.changed();
+            let mut given = self.given();
             if channels.is_some() {
                 given.push("--channels");
             }
@@ -83,16 +75,20 @@ impl FilterArgs {
     }
 
     pub fn options(&self) -> Result<PreprocessOptions> {
-        let interpolation = match self.resample.as_str() {
-            "logger" => Interpolation::Logger,
-            "linear" => Interpolation::Linear,
-            "cubic" => Interpolation::CubicSpline,
-            other => bail!("--resample {other}: expected logger, linear or cubic"),
+        let d = PreprocessOptions::default();
+        let interpolation = match self.resample.as_deref() {
+            None => d.interpolation,
+            Some("logger") => Interpolation::Logger,
+            Some("linear") => Interpolation::Linear,
+            Some("cubic") => Interpolation::CubicSpline,
+            Some(other) => bail!("--resample {other}: expected logger, linear or cubic"),
         };
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            bail!("--dt {}: must be a positive number of seconds", self.dt);
+        let dt = self.dt.unwrap_or(d.dt);
+        if !(dt.is_finite() && dt > 0.0) {
+            bail!("--dt {dt}: must be a positive number of seconds");
         }
-        Ok(PreprocessOptions { dt: self.dt, interpolation, upsample: self.upsample.unwrap_or(1), band: Band::new(self.band_low, self.band_high), ..PreprocessOptions::default() })
+        let band = Band::new(self.band_low.unwrap_or(d.band.low_hz), self.band_high.unwrap_or(d.band.high_hz));
+        Ok(PreprocessOptions { dt, interpolation, upsample: self.upsample.unwrap_or(1), band, ..d })
     }
 }
 
