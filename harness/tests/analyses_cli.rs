@@ -217,6 +217,12 @@ fn bad_inputs_are_named() {
     fails_with(&["frf", &a, "--fmin", "-1"], "unexpected argument '-1': a negative value must be joined to its option with '=' (--option=-1)");
     fails_with(&["frf", &a, "--points", "2.5"], "invalid value '2.5' for '--points <POINTS>': not a whole number (0 or more)");
     fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--check-hours=-1"], "--check-hours -1: must be a number of hours");
+    // Flags of a part not asked for are refused, not ignored.
+    fails_with(&["force-spectrum", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--seed", "3"], "--seed is the check record's: it goes with --check-hours h");
+    let motions = write(dir.path(), "still.csv", "time,surge,heave,pitch\n0,0,0,0\n1,0,0,0\n2,0,0,0\n");
+    let study = dir.path().join("study_never").display().to_string();
+    fails_with(&["study", &a, &motions, "--report", &study, "--duration", "5"], "--duration is the uplift's and needs a sea state");
+    assert!(!std::path::Path::new(&study).exists());
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--output", "tension"], "unknown output 'tension'");
     fails_with(&["frf", &a, "--plot", "/tmp/x.svg", "--plot-output", "min_tension"], "only the linear outputs can be plotted");
     // Non-increasing RAO frequencies (the RAO reader's message, with file and line).

@@ -158,9 +158,9 @@ pub enum AnalysesCommand {
         /// Length of the check record [h] (0: no check): motions synthesised from the sea state (random phases, seeded) and run through the exact propagator or the FMU (--check-method).
         #[arg(long, default_value_t = 0.0)]
         check_hours: f64,
-        /// Seed of the check record's phases.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        /// Seed of the check record's phases (with --check-hours) [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
         /// Run the check record through `propagator` (exact propagator) or `fmu` (the
         /// vessel's FMU, built unless --fmu is given).
         #[arg(long, default_value = "propagator")]
@@ -388,9 +388,9 @@ pub enum AnalysesCommand {
         /// Uplift threshold [kN] (with a sea state).
         #[arg(long)]
         threshold: Option<f64>,
-        /// Uplift duration [h] (with a sea state).
-        #[arg(long, default_value_t = 3.0)]
-        duration: f64,
+        /// Uplift duration [h] (with a sea state) [default: 3].
+        #[arg(long)]
+        duration: Option<f64>,
         /// Replace an existing report directory.
         #[arg(long)]
         overwrite: bool,
@@ -692,6 +692,10 @@ impl AnalysesCommand {
                 if (fmu.is_some() && !through_fmu) || (through_fmu && !(check_hours > 0.0)) {
                     bail!("--fmu and --check-method fmu go with --check-hours h (a check record run through the FMU)");
                 }
+                if seed.is_some() && !(check_hours > 0.0) {
+                    bail!("--seed is the check record's: it goes with --check-hours h");
+                }
+                let seed = seed.unwrap_or(1);
                 let check = if check_hours > 0.0 {
                     let dt = if through_fmu { default_dt(&[st], &rao).min(fmu_dt(&model)?) } else { default_dt(&[st], &rao) };
                     let synth = MotionSynthesis::new(&spectrum, &rao, SynthesisOptions { seed, ..SynthesisOptions::default() })?;
@@ -1063,9 +1067,11 @@ impl AnalysesCommand {
                 crate::report::check_inputs_outside(&report, &inputs)?;
                 let switching = switching.options()?;
                 let sea = match (sea.given(), threshold) {
+                    (false, None) if duration.is_some() => bail!("--duration is the uplift's and needs a sea state (--rao with --hs and --tp, or --spectrum) and --threshold"),
                     (false, None) => None,
                     (false, Some(_)) => bail!("--threshold needs a sea state (--rao with --hs and --tp, or --spectrum)"),
                     (true, threshold) => {
+                        let duration = duration.unwrap_or(3.0);
                         // What the sea state lacks first, then the threshold it is for.
                         let (rao, spectrum) = sea.resolve()?;
                         let t = threshold.context("a sea state in the study needs --threshold [kN] for the uplift probability")?;
