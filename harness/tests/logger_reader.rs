@@ -271,6 +271,11 @@ fn samples_far_out_of_order_are_pointed_out_and_a_year_out_of_range_and_an_overf
     // A value that the unit conversion takes beyond any number (1e306 t in N).
     let e = read(&(steady(0, 2) + &logged("SHS.LoadCell1", 3.0, 1e306))).unwrap_err().to_string();
     assert!(e.starts_with("x.csv:9: malformed line: value `") && e.ends_with("` of channel `load_cell_1` is beyond any number in N (its unit, scale and offset)"), "{e}");
+    // One that stays a number but is beyond any force (1e12 t: 9.8e15 N), also at its line
+    // (it overflowed later, in the filter, which named no line).
+    let e = read(&(steady(0, 2) + &logged("SHS.LoadCell1", 3.0, 1e12))).unwrap_err().to_string();
+    assert!(e.starts_with("x.csv:9: malformed line: value `1000000000000` of channel `load_cell_1` is 9.80665e15 N") && e.contains("beyond 1e15"), "{e}");
+    assert!(read(&(steady(0, 2) + &logged("SHS.LoadCell1", 3.0, 1e10))).is_ok(), "1e10 t (1e14 N) is absurd but left to the plausibility notes");
     // A byte-order mark at the start of a later line (exports concatenated) is not part of
     // the tag: the sample is read, not dropped as an unmapped channel.
     let d = read(&(steady(0, 2) + "\u{feff}" + &logged("PHOCT.Heave", 3.0, 0.5))).unwrap();
@@ -303,8 +308,11 @@ fn channels_that_start_late_stop_early_or_read_what_no_hang_off_can_are_pointed_
     assert!(note.contains("load cell `load_cell_1` reads below zero in 30 of 30 samples (down to -452.1 kN): a rope cannot push"), "{note}");
     assert!(note.contains("pitch channel `pitch` reaches 0.4363 rad (25.0 degrees), beyond any pipelay operation"), "{note}");
     assert!(note.contains("1 samples of channel `heave` were left out for their status flag"), "{note}");
-    let note = read(&(steady(0, 30) + &logged("PHOCT.Surge", 30.5, 1e300))).unwrap().note().unwrap();
-    assert!(note.contains("surge channel `surge` reaches 1.0000e300 m, beyond any ship's motion"), "{note}");
+    let note = read(&(steady(0, 30) + &logged("PHOCT.Surge", 30.5, 1e6))).unwrap().note().unwrap();
+    assert!(note.contains("surge channel `surge` reaches 1.0000e6 m, beyond any ship's motion"), "{note}");
+    // Beyond 1e15 (m, here) a value is refused at its line: the filter overflowed on it.
+    let e = read(&(steady(0, 30) + &logged("PHOCT.Surge", 30.5, 1e300))).unwrap_err().to_string();
+    assert!(e.contains("of channel `surge` is 1e300 m (its unit, scale and offset): beyond 1e15"), "{e}");
     // A logger's error value in a load cell (9999 t against 45 t): the filter would spread it.
     let note = read(&(steady(0, 30) + &logged("SHS.LoadCell1", 30.5, 9999.0))).unwrap().note().unwrap();
     assert!(note.contains("load cell `load_cell_1` reads more than 20 times its usual 441.3 kN (90 % of its samples read less) in 1 of 31 samples (up to 9.8057e4 kN, first at 2015-01-05 00:00:30.500)"), "{note}");

@@ -176,6 +176,12 @@ pub const PLAUSIBLE_MOTION_M: f64 = 30.0;
 /// the whole record.
 pub const PLAUSIBLE_LOAD_CELL_PEAK: f64 = 20.0;
 
+/// The largest magnitude a logged value may have in SI units (m, rad, N, ...): 1e15, far
+/// beyond any motion or force (the plausibility notes above flag much smaller ones), and
+/// far below where sums of squares in the filter overflow. A value beyond it is an error at
+/// its line: a channel map's scale or offset gone wrong.
+pub const MAX_SI_VALUE: f64 = 1e15;
+
 /// The channels read from one or more logger files.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoggerData {
@@ -541,6 +547,14 @@ impl<'m> Reader<'m> {
         let value = channel.spec.to_si(raw);
         if !value.is_finite() {
             return Err(format!("value `{raw_value}` of channel `{}` is beyond any number in {} (its unit, scale and offset)", channel.spec.name, channel.si_unit));
+        }
+        // Finite but beyond anything a ship's motion or a rope's force comes near (a scale
+        // of 1e300 passed here and overflowed in the filter, which named no line).
+        if value.abs() > MAX_SI_VALUE {
+            return Err(format!(
+                "value `{raw_value}` of channel `{}` is {value:e} {} (its unit, scale and offset): beyond {MAX_SI_VALUE:e}, more than any motion or force this program reads",
+                channel.spec.name, channel.si_unit
+            ));
         }
         if let Some(last) = channel.samples.last() {
             // The same stamp logged twice with two values: which one holds is unknown.
