@@ -198,3 +198,39 @@ fn static_refuses_an_equilibrium_the_linear_model_cannot_describe() {
         assert!(ok, "{v}: {err}");
     }
 }
+
+/// `static` says what the static buoyancy amounts to: the paper reeving's tip (at
+/// P2 = (-70, 3), 20 m aft of the hinge A = (-50, ..)) displacing 0.2 m3 below a water level
+/// of 4 m carries rho g V = 1025 x 9.81 x 0.2 = 2011.05 N upward, a moment about A of
+/// -rho g V (-20) = +40 221 N m on phi (by hand, as in tests/rigid_links_moment_balance.rs).
+/// With the water below the tip it adds nothing and says so; without displaced volumes there
+/// is nothing to say.
+#[test]
+fn static_reports_the_static_buoyancy() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(vessel("examples/paper.toml")).unwrap();
+    let tip = "name = \"tip\"\nmass = \"m2\"\nat = \"P2\"";
+    assert!(paper.contains(tip));
+    let with_water = |level: f64| paper.replace(tip, &format!("{tip}\ndisplaced_volume = 0.2")) + &format!("\n[buoyancy]\nwater_level = {level}\nwater_density = 1025.0\n");
+    let wet = dir.path().join("wet.toml");
+    std::fs::write(&wet, with_water(4.0)).unwrap();
+    let (ok, out, err) = hangoff(&["static", wet.to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let b = &v["buoyancy"];
+    assert_eq!((b["water_level_m"].as_f64(), b["water_density_kg_m3"].as_f64()), (Some(4.0), Some(1025.0)), "{b}");
+    assert_eq!(b["submerged_parts"], serde_json::json!(["tip"]));
+    let close = |x: &serde_json::Value, want: f64| (x.as_f64().unwrap() - want).abs() <= 1e-9 * want.abs();
+    assert!(close(&b["submerged_volume_m3"], 0.2) && close(&b["force_n"], 1025.0 * 9.81 * 0.2) && close(&b["moment_nm"], 1025.0 * 9.81 * 0.2 * 20.0), "{b}");
+    let (ok, out, err) = hangoff(&["static", wet.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("Static buoyancy: water level z = 4 m (ship frame), density 1025 kg/m^3; submerged: tip (0.2000 m^3), an upward 2.01 kN, 40.22 kN m"), "{out}");
+    let dry = dir.path().join("dry.toml");
+    std::fs::write(&dry, with_water(-10.0)).unwrap();
+    let (ok, out, err) = hangoff(&["static", dry.to_str().unwrap()]);
+    assert!(ok && out.contains("water level z = -10 m") && out.contains("every displacing part of the stinger is above it"), "{out}{err}");
+    let (ok, out, err) = hangoff(&["static", vessel("examples/paper.toml").to_str().unwrap(), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["buoyancy"], serde_json::Value::Null, "no displaced volumes: no buoyancy");
+}

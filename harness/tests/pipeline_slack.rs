@@ -434,6 +434,32 @@ fn a_run_without_slack_says_when_the_linear_models_ropes_push() {
     assert!(!err.contains("ropes push"), "{err}");
 }
 
+/// Static buoyancy is visible in a run: its note (stderr and report) and `summary.json`'s
+/// `buoyancy`, the same numbers `hangoff static` gives (`harness/tests/model_commands.rs`
+/// checks those by hand); a reeving without displaced volumes has neither.
+#[test]
+fn a_run_says_what_the_static_buoyancy_amounts_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = heave_record(dir.path(), 0.3, 5.0);
+    let buoyant = root().join("generator/tests/data/paper_buoyant.toml");
+    let report = dir.path().join("r");
+    let (code, _, err) = hangoff(&["run", s(&buoyant), s(&input), "--report", s(&report), "--slack"]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, out, _) = hangoff(&["static", s(&buoyant), "--json"]);
+    assert_eq!(code, Some(0));
+    let from_static: Value = serde_json::from_str(&out).unwrap();
+    let b = &json(&report.join("summary.json"))["buoyancy"];
+    assert_eq!(b, &from_static["buoyancy"]);
+    assert_eq!(b["submerged_parts"], serde_json::json!(["leg"]), "{b}");
+    let note = "Static buoyancy: water level z = -1 m (ship frame), density 1025 kg/m^3; submerged: leg";
+    assert!(err.contains(note), "{err}");
+    assert!(std::fs::read_to_string(report.join("index.html")).unwrap().contains(note));
+    let dry = dir.path().join("dry");
+    let (code, _, err) = hangoff(&["run", s(&reeving()), s(&input), "--report", s(&dry), "--slack"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err.contains("buoyancy") && json(&dry.join("summary.json")).get("buoyancy").is_none(), "{err}");
+}
+
 /// Both options off: the tolerances change nothing, byte for byte, and nothing of the
 /// switching model appears. With slack on and nothing slack the switching model gives the
 /// linear FMU's outputs (same inputs, same static start).

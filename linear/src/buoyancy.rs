@@ -97,6 +97,63 @@ pub fn submerged(part: &BuoyantPart, water_level: f64) -> Option<(f64, [f64; 2])
     }
 }
 
+/// What the static buoyancy of a model amounts to, for reports: the still water it was
+/// evaluated with and what of the stinger is below it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BuoyancySummary {
+    /// Water level [m], z in the ship frame, and density [kg/m^3].
+    #[serde(rename = "water_level_m")]
+    pub water_level: f64,
+    #[serde(rename = "water_density_kg_m3")]
+    pub water_density: f64,
+    /// The parts below the water level (by name) and their submerged volume [m^3] in all.
+    pub submerged_parts: Vec<String>,
+    #[serde(rename = "submerged_volume_m3")]
+    pub submerged_volume: f64,
+    /// The upward force `rho g V` [N] and its generalised force on phi [N m]
+    /// ([`static_buoyancy_force`]; negative lifts the stinger's tip when it lies aft of A).
+    #[serde(rename = "force_n")]
+    pub force: f64,
+    #[serde(rename = "moment_nm")]
+    pub moment: f64,
+}
+
+/// [`BuoyancySummary`] of these parts and this water; `None` when no part displaces water
+/// (the reeving file gives no displaced volume: buoyancy is not modelled at all).
+pub fn summary(hinge: [f64; 2], parts: &[BuoyantPart], water_level: f64, water_density: f64, g: f64) -> Option<BuoyancySummary> {
+    if parts.is_empty() {
+        return None;
+    }
+    let below: Vec<(&str, f64)> = parts.iter().filter_map(|p| submerged(p, water_level).map(|(v, _)| (p.name.as_str(), v))).collect();
+    let volume = below.iter().map(|(_, v)| v).sum::<f64>();
+    Some(BuoyancySummary {
+        water_level,
+        water_density,
+        submerged_parts: below.iter().map(|(n, _)| n.to_string()).collect(),
+        submerged_volume: volume,
+        force: water_density * g * volume,
+        moment: static_buoyancy_force(hinge, parts, water_level, water_density, g, 1)[0],
+    })
+}
+
+impl BuoyancySummary {
+    /// One sentence for notes: the water, and what is submerged or that nothing is.
+    pub fn describe(&self) -> String {
+        let water = format!("water level z = {} m (ship frame), density {} kg/m^3", self.water_level, self.water_density);
+        if self.submerged_parts.is_empty() {
+            format!("Static buoyancy: {water}; every displacing part of the stinger is above it, so it adds nothing.")
+        } else {
+            format!(
+                "Static buoyancy: {water}; submerged: {} ({:.4} m^3), an upward {:.2} kN, {:.2} kN m on the stinger's rotation about its hinge (in the static forcing).",
+                self.submerged_parts.join(", "),
+                self.submerged_volume,
+                self.force / 1e3,
+                self.moment / 1e3
+            )
+        }
+    }
+}
+
 /// The static buoyancy forcing [N m] on the `n_dof` generalised coordinates (model.md
 /// order: phi, then the sheaves) of a stinger hinged at `hinge`, for the still water
 /// surface at `z = water_level` [m, ship frame], water density `water_density` [kg/m^3]

@@ -204,6 +204,13 @@ pub struct LinearModel {
 }
 
 impl LinearModel {
+    /// What the static buoyancy in `gravity_force` amounts to for gravity `g` [m/s^2] (the
+    /// parameter set's, which `gravity_force` was evaluated with); `None`: no part
+    /// displaces water.
+    pub fn buoyancy_summary(&self, g: f64) -> Option<buoyancy::BuoyancySummary> {
+        buoyancy::summary(self.hinge, &self.buoyancy, self.water_level, self.water_density, g)
+    }
+
     /// Number of generalised coordinates.
     pub fn n_dof(&self) -> usize {
         self.dof_names.len()

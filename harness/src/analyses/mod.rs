@@ -269,6 +269,13 @@ impl ModelSetup {
         self.reeving.linear_model_with(&self.values, self.damping)
     }
 
+    /// What the set's static buoyancy amounts to (`None`: no part of the stinger displaces
+    /// water in the reeving file).
+    pub fn buoyancy(&self) -> Option<hangoff_linear::buoyancy::BuoyancySummary> {
+        let g = self.reeving.model.parameter_index(hangoff_generator::validate::GRAVITY).map(|i| self.values[i])?;
+        self.model().buoyancy_summary(g)
+    }
+
     /// The numeric model for other parameter values (checked against each parameter's
     /// kind: masses and stiffnesses positive, damping non-negative, fractions in [0, 1)).
     pub fn model_with(&self, values: &[f64]) -> Result<LinearModel> {

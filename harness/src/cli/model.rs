@@ -143,9 +143,11 @@ impl ModelCommand {
                 print!("{}", hangoff_generator::equations::render(&r, s));
             }
             ModelCommand::Static { vessel: VesselArgs { reeving, set }, json } => {
-                let (_, model) = load_model(&reeving, set.as_deref())?;
+                let (file, model) = load_model(&reeving, set.as_deref())?;
                 // load_model refused an equilibrium the linear model cannot describe.
                 let st = static_state(&model)?;
+                let g = file.model.parameter_index(hangoff_generator::validate::GRAVITY).map(|i| file.model.parameter_values(file.set(set.as_deref()).ok().flatten())[i]);
+                let buoyancy = g.and_then(|g| model.buoyancy_summary(g));
                 if json {
                     let mut m = Map::new();
                     m.insert("phi".into(), json!(st.q[0]));
@@ -154,6 +156,7 @@ impl ModelCommand {
                     }
                     m.insert("min_tension".into(), json!(st.min_tension));
                     m.insert("q".into(), vector(&st.q));
+                    m.insert("buoyancy".into(), json!(buoyancy));
                     println!("{}", serde_json::to_string_pretty(&Value::Object(m))?);
                 } else {
                     println!("static equilibrium of {}", crate::analyses::set_label(&reeving, set.as_deref()));
@@ -162,6 +165,9 @@ impl ModelCommand {
                         println!("  {n:<12} = {:.2} kN", v / 1e3);
                     }
                     println!("  min_tension  = {:.2} kN", st.min_tension / 1e3);
+                    if let Some(b) = &buoyancy {
+                        println!("  {}", b.describe());
+                    }
                 }
             }
         }

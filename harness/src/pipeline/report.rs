@@ -367,6 +367,9 @@ pub fn write_run_report(result: &RunResult, dir: &Path) -> Result<PathBuf> {
     if let Some(sw) = &result.switching {
         summary["switching"] = json!(sw.summary());
     }
+    if let Some(b) = &result.buoyancy {
+        summary["buoyancy"] = json!(b);
+    }
     write_with(&report, dir, |tmp| {
         table.write_csv(&tmp.join("predictions.csv"))?;
         std::fs::write(tmp.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;

@@ -132,6 +132,9 @@ pub struct RunResult {
     pub fl: Vec<Series>,
     /// The switching model's run (its switches and slack events) when it gave `fl`.
     pub switching: Option<SwitchingRun>,
+    /// The static buoyancy in the FL and RL models' static forcing (`None`: no part of the
+    /// stinger displaces water in the reeving file).
+    pub buoyancy: Option<hangoff_linear::buoyancy::BuoyancySummary>,
     /// Rigid-links total force.
     pub rl_total: Vec<f64>,
     /// Measured total force, when the record has it or its load cells.
@@ -372,6 +375,8 @@ pub fn run_with_progress(
         }
     }
     let mut notes: Vec<String> = note.into_iter().collect();
+    let buoyancy = setup.buoyancy();
+    notes.extend(buoyancy.as_ref().map(|b| b.describe()));
     let what = if switching_model.is_some() { "switching model" } else { "FMU" };
     let remedy = match (source, *upsample) {
         (InputSource::Motions(_), _) => {
@@ -471,6 +476,7 @@ pub fn run_with_progress(
         notes,
         fl,
         switching: switching_run,
+        buoyancy,
         rl_total,
         measured_total: measured.ok(),
         review_options: review_options.clone(),

@@ -159,6 +159,10 @@ pub struct StudySummary {
     /// without them).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub switching: Option<SwitchingSummary>,
+    /// The static buoyancy in the models' static forcing (absent when no part of the
+    /// stinger displaces water).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub buoyancy: Option<hangoff_linear::buoyancy::BuoyancySummary>,
 }
 
 /// The report and its numbers.
@@ -229,6 +233,7 @@ pub fn study(inputs: &StudyInputs, stage: &dyn Fn(&str)) -> anyhow::Result<Study
         q5: answers.q5,
         sea,
         switching: run.switching.as_ref().map(|sw| sw.summary()),
+        buoyancy: run.buoyancy.clone(),
     };
     report.attach("summary.json", serde_json::to_string_pretty(&summary).context("serialising the summary")?);
     if let Some(sw) = &run.switching {
