@@ -308,12 +308,27 @@ fn bad_inputs_are_named() {
     fails_with(&["sensitivity", &a, "--rao", &r, "--hs", "2", "--tp", "9", "--skip", "0", "--hold", "band-limited"], "--skip, --hold apply to a motion record only");
     // A trace that is not uniformly sampled, and a missing column.
     let trace = write(dir.path(), "f.csv", "time,total_force\n0,1\n1,2\n2.5,1\n3,0\n");
-    fails_with(&["uplift-trace", &trace, "--threshold", "0.001"], "samples are not uniformly spaced: time[2] - time[1] = 1.5 s");
+    fails_with(&["uplift-trace", &trace, "--threshold", "0.001"], "f.csv: samples are not uniformly spaced: at line 4 the time steps by 1.5 s from the row before");
     // A sample missing in a long trace is named where it is missing (against the mean
     // interval the first interval was named).
     let rows: String = (0..200).filter(|&i| i != 101).map(|i| format!("{i},{}\n", 1.0 + (0.3 * i as f64).sin())).collect();
     let gap = write(dir.path(), "gap.csv", &format!("time,total_force\n{rows}"));
-    fails_with(&["uplift-trace", &gap, "--threshold", "0.001"], "samples are not uniformly spaced: time[101] - time[100] = 2 s, the record's usual interval is 1 s");
+    fails_with(&["uplift-trace", &gap, "--threshold", "0.001"], "samples are not uniformly spaced: at line 103 the time steps by 2 s from the row before, the record's usual interval is 1 s");
+    // The same gap in a motion record, named by its line whether the derivatives are taken
+    // from the displacements (three columns) or used as written (all nine: the interval
+    // was checked later, and named by the sample's index).
+    for nine in [false, true] {
+        let rows: String = (0..200)
+            .filter(|&i| i != 101)
+            .map(|i| {
+                let h = 0.1 * (0.6 * i as f64).sin();
+                if nine { format!("{i},0,{h},0,0,0,0,0,0,0\n") } else { format!("{i},0,{h},0\n") }
+            })
+            .collect();
+        let header = if nine { "time,surge,heave,pitch,surge_vel,heave_vel,pitch_vel,surge_acc,heave_acc,pitch_acc" } else { "time,surge,heave,pitch" };
+        let m = write(dir.path(), "gap_motions.csv", &format!("{header}\n{rows}"));
+        fails_with(&["sensitivity", &a, &m], "gap_motions.csv: samples are not uniformly spaced: at line 103 the time steps by 2 s from the row before");
+    }
     fails_with(&["uplift-trace", &trace, "--column", "load", "--threshold", "1"], "no column 'load' (columns: total_force)");
     // Unknown set.
     fails_with(&["frf", &a, "--set", "nope"], "nope");

@@ -35,7 +35,7 @@ fn harmonic_run(model: &LinearModel, c: MotionChannel, a: f64, w: f64, periods: 
             u
         })
         .collect();
-    let record = MotionRecord { time: time.clone(), inputs, source: "harmonic".into() };
+    let record = MotionRecord { time: time.clone(), inputs, source: "harmonic".into(), spacing: None };
     let mut rows = model.outputs.clone();
     rows.push(phi_row(model));
     let y = simulate(model, &record, &rows, &Start::QuasiStatic, hold).unwrap();
@@ -228,7 +228,7 @@ fn a_constant_heave_acceleration_scales_the_static_forces_by_g_plus_a_over_g() {
         (u[1], u[4], u[7]) = (0.5 * a * t * t, a * t, a);
         u
     }).collect();
-    let record = MotionRecord { time, inputs, source: "constant heave acceleration".into() };
+    let record = MotionRecord { time, inputs, source: "constant heave acceleration".into(), spacing: None };
     for file in ["audacia.toml", "coastal_lay.toml", "examples/paper.toml"] {
         let reeving = hangoff_generator::Reeving::load(&vessel(file)).unwrap();
         let sets = std::iter::once(None).chain(reeving.model.sets.iter().map(|s| Some(s.name.clone())));

@@ -134,6 +134,10 @@ fn a_review_of_too_short_traces_is_refused() {
     std::fs::write(dir.path().join("b.csv"), "time,total_force\n0,5\n1,100\n").unwrap();
     let (ok, out, err) = hangoff(&["review", "--predicted", "a.csv", "--measured", "b.csv"], dir.path());
     assert!(!ok && out.is_empty() && err.contains("a review needs traces of at least 25 s (one period of the band's lower edge, and 3 samples); these span 1 s in 2 samples"), "{out}{err}");
+    // A trace whose samples are not uniform is named at its line.
+    std::fs::write(dir.path().join("c.csv"), "time,total_force\n0,1\n1,2\n2.5,1\n3,0\n").unwrap();
+    let (ok, _, err) = hangoff(&["review", "--predicted", "c.csv", "--measured", "b.csv"], dir.path());
+    assert!(!ok && err.contains("c.csv: time is not uniformly sampled: at line 4 it steps by 1.5 s, the mean interval is 1 s; resample it first"), "{err}");
     write_calm_record(&dir.path().join("short.csv"), 10, &[("total_force", 1.9e7)]);
     let reeving = root().join("vessels/audacia.toml");
     let (ok, _, err) = hangoff(&["run", reeving.to_str().unwrap(), "short.csv", "--set", "adjusted", "--report", "rep"], dir.path());

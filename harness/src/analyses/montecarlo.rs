@@ -428,6 +428,7 @@ impl Prepared {
             time: (0..comp.samples).map(|i| i as f64 * self.dt).collect(),
             inputs,
             source: format!("Monte Carlo realisation {index}"),
+            spacing: None,
         };
         let mut runner = prepared.clone();
         runner.run_with_steps(&record, &steps, l, &Start::State(q, qd))

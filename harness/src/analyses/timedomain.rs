@@ -67,6 +67,10 @@ pub struct MotionRecord {
     pub inputs: Vec<[f64; 9]>,
     /// Where the record came from, for messages.
     pub source: String,
+    /// Why its samples are not uniformly spaced, naming the file's line, when it was read
+    /// from a table ([`MotionRecord::from_table`]; `None` when they are, or for records of
+    /// other origins, whose messages give the sample's index).
+    pub spacing: Option<String>,
 }
 
 /// How the velocities and accelerations of a motion file are obtained.
@@ -112,6 +116,7 @@ impl MotionRecord {
             time: (0..n).map(|i| i as f64 * dt).collect(),
             inputs: synthesis.series(0.0, dt, n),
             source: format!("synthesis of {} with {}", synthesis.spectrum, synthesis.rao_source),
+            spacing: None,
         })
     }
 
@@ -151,7 +156,7 @@ impl MotionRecord {
         let replace = derivatives != Derivatives::AsWritten;
         let missing = cols.iter().any(Option::is_none);
         if missing || replace {
-            let dt = uniform_interval(&time, &origin)?;
+            let dt = uniform_interval(&time, &origin).map_err(|e| spacing_in(table).map_or(e, |message| AnalysisError::File { path: origin.clone().into(), message }))?;
             for c in 0..3 {
                 // A record too short for the band (or sampled too coarsely for it) is the
                 // file's fault: say which file and column.
@@ -175,13 +180,13 @@ impl MotionRecord {
         }
         let cols: Vec<Vec<f64>> = cols.into_iter().map(|c| c.expect("every column filled")).collect();
         let inputs = (0..time.len()).map(|i| std::array::from_fn(|k| cols[k][i])).collect();
-        Ok(MotionRecord { time, inputs, source: origin })
+        Ok(MotionRecord { time, inputs, source: origin, spacing: spacing_in(table) })
     }
 
     /// The nine inputs of a pipeline record ([`crate::pipeline::MotionRecord`], uniform
     /// samples from its `t0` [s] every `dt` [s]); its measured columns are left out.
     pub fn from_pipeline(record: &crate::pipeline::MotionRecord, source: &str) -> MotionRecord {
-        MotionRecord { time: record.times(), inputs: record.input_rows(), source: source.to_string() }
+        MotionRecord { time: record.times(), inputs: record.input_rows(), source: source.to_string(), spacing: None }
     }
 
     /// Read a motion CSV (`time,surge,heave,pitch[,...]`, SI units) with
@@ -214,9 +219,34 @@ impl MotionRecord {
         self.time.is_empty()
     }
 
-    /// The (uniform) sample interval [s]. Errors: fewer than two samples or non-uniform.
+    /// The (uniform) sample interval [s]. Errors: fewer than two samples or non-uniform
+    /// (naming the file's line where the record was read from one).
     pub fn dt(&self) -> Result<f64> {
-        uniform_interval(&self.time, &self.source)
+        uniform_interval(&self.time, &self.source).map_err(|e| match &self.spacing {
+            Some(message) => AnalysisError::File { path: self.source.clone().into(), message: message.clone() },
+            None => e,
+        })
+    }
+}
+
+/// Why a table's samples are not uniformly spaced ([`uniform_interval`]'s message with the
+/// file's lines for the sample indices), or `None` when they are (or too few to say).
+pub fn spacing_in(table: &InputTable) -> Option<String> {
+    let time = table.time();
+    if time.len() < 2 {
+        return None;
+    }
+    match uniform_step(time).err()? {
+        OffGrid::Step { sample: i, step, usual } => Some(format!(
+            "samples are not uniformly spaced: at {} the time steps by {step} s from the row before, the record's usual interval is {usual} s (resample the file first)",
+            table.row_name(i)
+        )),
+        OffGrid::Drift { sample: i, dt } => Some(format!(
+            "samples are not uniformly spaced: at {} the time {} s lies off the grid {} s + i x {dt} s by more than 1 % of the interval (resample the file first)",
+            table.row_name(i),
+            time[i],
+            time[0]
+        )),
     }
 }
 

@@ -300,8 +300,8 @@ fn trace_of<'a>(table: &TimeTable, names: &'a [String], file: &Path) -> Result<(
         bail!("{}: needs at least two rows", file.display());
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
-        bail!("{}: time is not uniformly sampled; resample it first", file.display());
+    if let Some(i) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
+        bail!("{}: time is not uniformly sampled: at {} it steps by {} s, the mean interval is {dt} s; resample it first", file.display(), table.row_name(i + 1), t[i + 1] - t[i]);
     }
     // The reviewing methods compare forces in N (the peak threshold is given in kN).
     Ok((name, Trace::new(t[0], dt, table.column_in(name, "N")?.expect("found").to_vec())))
