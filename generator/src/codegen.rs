@@ -16,10 +16,15 @@ use crate::{GeneratorError, Reeving};
 const MODEL_TEMPLATE: &str = include_str!("../templates/hangoff_model.rs.tera");
 const MODEL_DESCRIPTION_TEMPLATE: &str = include_str!("../../modelDescription/modelDescription.xml.tera");
 
-/// The GUID of a model: derived from the reeving file's hash and the parameter set, so it
-/// changes whenever the file (or the chosen set) does.
+/// A fingerprint of the code an FMU is made of (the FMU runtime, the propagators, the
+/// generator and the templates; `build.rs`), 16 hex digits.
+pub const CODE_FINGERPRINT: &str = env!("HANGOFF_FMU_CODE_FINGERPRINT");
+
+/// The GUID of a model: derived from the reeving file's hash, the parameter set and the
+/// code the FMU is built from ([`CODE_FINGERPRINT`]), so it changes whenever the file, the
+/// chosen set or that code does.
 pub fn guid(sha256: &str, set: Option<&str>) -> String {
-    let h = Sha256::digest(format!("hangoff-fmu:{sha256}:{}", set.unwrap_or("")).as_bytes());
+    let h = Sha256::digest(format!("hangoff-fmu:{sha256}:{}:{CODE_FINGERPRINT}", set.unwrap_or("")).as_bytes());
     let hex: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }

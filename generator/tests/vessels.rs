@@ -168,6 +168,16 @@ fn generated_sources_name_the_file_and_hash() {
     let coastal = vessel("coastal_lay.toml").generate(None).unwrap();
     assert_ne!(s.guid, coastal.guid);
     assert_ne!(s.model_identifier, coastal.model_identifier);
+    // ... and the code the FMU is built from: the GUID of the same file and set without
+    // the code's fingerprint (what every version before 2026-12-24 gave) is not this one's.
+    let fingerprint = hangoff_generator::codegen::CODE_FINGERPRINT;
+    assert!(fingerprint.len() == 16 && fingerprint.chars().all(|c| c.is_ascii_hexdigit()), "{fingerprint}");
+    use sha2::Digest;
+    let h = sha2::Sha256::digest(format!("hangoff-fmu:{}:", r.model.sha256).as_bytes());
+    let hex: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    let without_code = format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32]);
+    assert_ne!(s.guid, without_code);
+    assert_eq!(s.guid, hangoff_generator::codegen::guid(&r.model.sha256, None));
 }
 
 #[test]

@@ -146,7 +146,7 @@ fn a_prebuilt_fmu_gives_the_same_run_and_one_of_another_set_is_refused() {
     assert!(text.contains("A = [-110.0, 6.0]"));
     std::fs::write(&moved, text.replace("A = [-110.0, 6.0]", "A = [-100.0, 9.0]")).unwrap();
     let e = format!("{:#}", run_with_progress(&moved, Some("adjusted"), &source, &options(Some(&adjusted), &SwitchingOptions::default()), &|_| {}).unwrap_err());
-    assert!(e.contains(&format!("{}: built from another reeving file, or another version of {}", adjusted.display(), moved.display())) && e.contains("rebuild it"), "{e}");
+    assert!(e.contains(&format!("{}: built from another reeving file, another version of {}, or by another version of hangoff", adjusted.display(), moved.display())) && e.contains("rebuild it"), "{e}");
     // The file's own values are base's: an FMU built without a set agrees in every
     // parameter, but its GUID names no set, and the message says which it was built for.
     let own = dir.path().join("own.fmu");

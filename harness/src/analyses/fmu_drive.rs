@@ -50,8 +50,8 @@ pub fn drive(fmu: &Fmu, t0: f64, dt: f64, inputs: &[[f64; 9]], outputs: &[String
 /// Check that `fmu` was built for `setup`: every parameter of the reeving file is an FMU
 /// parameter whose start value equals the set's value (to 1e-12 relative), the FMU's
 /// `damping_model` is the set's, and its GUID is the one the generator gives this file's
-/// bytes and set ([`hangoff_generator::codegen::guid`]): the parameters alone do not show a
-/// moved point or another reeving. Errors name the parameter and both values, or say that
+/// bytes and set and this version's FMU code ([`hangoff_generator::codegen::guid`]): the
+/// parameters alone do not show a moved point, another reeving or an older FMU. Errors name the parameter and both values, or say that
 /// the FMU was built from another version of the file.
 pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result<()> {
     let md = fmu.model_description();
@@ -103,7 +103,7 @@ pub fn check_parameters(fmu: &Fmu, setup: &ModelSetup, fmu_name: &str) -> Result
             )));
         }
         return Err(AnalysisError::Invalid(format!(
-            "{fmu_name}: built from another reeving file, or another version of {} (its GUID is {}; this file's bytes and set give {expected_guid}): its points, parts or reeving may differ although its parameters agree; rebuild it (hangoff build-fmu)",
+            "{fmu_name}: built from another reeving file, another version of {}, or by another version of hangoff (its GUID is {}; this file's bytes and set and this hangoff's FMU code give {expected_guid}): its points, parts, reeving or code may differ although its parameters agree; rebuild it (hangoff build-fmu)",
             setup.file(),
             md.guid
         )));
