@@ -131,7 +131,6 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Build the FMU described by `opts`.
 /// The folder a .fmu goes into ("." for a bare file name).
 fn output_folder(output: &Path) -> PathBuf {
     match output.parent() {
@@ -152,6 +151,7 @@ fn check_writable_folder(output: &Path) -> Result<()> {
     })
 }
 
+/// Build the FMU described by `opts`.
 pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     let (platform, ext) = platform()?;
     let workspace = opts.workspace.clone().unwrap_or_else(default_workspace);
@@ -244,10 +244,14 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
         .windows(sources.guid.len())
         .any(|w| w == sources.guid.as_bytes())
     {
+        // The FMU crate generates its model with the workspace's own generator, whose GUID
+        // holds a fingerprint of the workspace's FMU code (generator/build.rs): a workspace
+        // edited since this program was built gives another GUID than this program's.
         bail!(
-            "the library {} was not built for GUID {} (a stale build?); remove {} and retry",
+            "the library {} was not built for GUID {}: the workspace {} holds other FMU code than this hangoff was built from (the GUID includes the code's fingerprint; rebuild hangoff from that workspace), or the build is stale (remove {} and retry)",
             binary.display(),
             sources.guid,
+            workspace.display(),
             target_dir.display()
         );
     }

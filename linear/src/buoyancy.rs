@@ -111,7 +111,8 @@ pub struct BuoyancySummary {
     #[serde(rename = "submerged_volume_m3")]
     pub submerged_volume: f64,
     /// The upward force `rho g V` [N] and its generalised force on phi [N m]
-    /// ([`static_buoyancy_force`]; negative lifts the stinger's tip when it lies aft of A).
+    /// ([`static_buoyancy_force`]: on a part aft of the hinge A, where gravity's is
+    /// negative, buoyancy's is positive).
     #[serde(rename = "force_n")]
     pub force: f64,
     #[serde(rename = "moment_nm")]

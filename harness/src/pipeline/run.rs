@@ -274,7 +274,9 @@ fn pushing_ropes_note(fl: &[Series], t0: f64, dt: f64) -> Option<String> {
     }
     let (at, lowest) = min.iter().copied().enumerate().fold((0, f64::INFINITY), |b, (i, v)| if v < b.1 { (i, v) } else { b });
     Some(format!(
-        "The linear FL model's ropes push in {below} of {} samples ({:.1} %; the smallest rope tension {:.1} kN at t = {} s):          real ropes go slack there, and the linear prediction around those times is not the system's.          `--slack` follows the ropes through it (docs/hybrid.md).",
+        "The linear FL model's ropes push in {below} of {} samples ({:.1} %; the smallest rope tension {:.1} kN at t = {} s): \
+         real ropes go slack there, and the linear prediction around those times is not the system's. \
+         `--slack` follows the ropes through it (docs/hybrid.md).",
         min.len(),
         100.0 * below as f64 / min.len() as f64,
         lowest / 1e3,
