@@ -99,7 +99,7 @@ fn phases_of_many_turns_are_unwrapped_and_absurd_ones_refused() {
     let text = format!("{HEADER}\n0.5,1,0,1,10,0.01,-90\n0.6,1,0,1,1e308,0.01,-90\n");
     let (e, p, _d) = load_err(&text);
     assert!(e.starts_with(&format!("{}:3:", p.display())), "{e}");
-    assert!(e.contains("`heave_phase [deg]` (5)") && e.contains("holds no angle"), "{e}");
+    assert!(e.contains("`heave_phase [deg]` (5)") && e.contains("a phase beyond +-1e6 degrees (2778 turns) holds no angle"), "{e}");
 }
 
 #[test]

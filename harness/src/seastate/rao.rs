@@ -136,7 +136,7 @@ impl RaoTable {
                 amplitude[k].push(a * a_scale);
                 let p = table.number(row, p_col)?;
                 if p.abs() > MAX_PHASE_DEG {
-                    return Err(table.error(row, p_col, &format!("a phase beyond +-{MAX_PHASE_DEG:e} degrees ({} turns) holds no angle to speak of (give it within a turn or unwrapped)", MAX_PHASE_DEG / 360.0)));
+                    return Err(table.error(row, p_col, &format!("a phase beyond +-{MAX_PHASE_DEG:e} degrees ({:.0} turns) holds no angle to speak of (give it within a turn or unwrapped)", MAX_PHASE_DEG / 360.0)));
                 }
                 phase[k].push(p.to_radians());
             }
