@@ -83,8 +83,8 @@ fn non_increasing_frequency_names_line_and_column() {
 }
 
 /// A phase of many turns is unwrapped by whole turns at once (a loop of one turn at a time
-/// took minutes at 1e13 degrees), and one beyond a million degrees, which holds no angle,
-/// is refused at its line and column.
+/// took minutes at 1e13 degrees), and one beyond a million degrees, which no RAO has, is
+/// refused at its line and column.
 #[test]
 fn phases_of_many_turns_are_unwrapped_and_absurd_ones_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -99,7 +99,7 @@ fn phases_of_many_turns_are_unwrapped_and_absurd_ones_refused() {
     let text = format!("{HEADER}\n0.5,1,0,1,10,0.01,-90\n0.6,1,0,1,1e308,0.01,-90\n");
     let (e, p, _d) = load_err(&text);
     assert!(e.starts_with(&format!("{}:3:", p.display())), "{e}");
-    assert!(e.contains("`heave_phase [deg]` (5)") && e.contains("a phase beyond +-1e6 degrees (2778 turns) holds no angle"), "{e}");
+    assert!(e.contains("`heave_phase [deg]` (5)") && e.contains("a phase beyond +-1e6 degrees (2778 turns) is no RAO phase"), "{e}");
 }
 
 #[test]

@@ -136,7 +136,7 @@ impl RaoTable {
                 amplitude[k].push(a * a_scale);
                 let p = table.number(row, p_col)?;
                 if p.abs() > MAX_PHASE_DEG {
-                    return Err(table.error(row, p_col, &format!("a phase beyond +-{MAX_PHASE_DEG:e} degrees ({:.0} turns) holds no angle to speak of (give it within a turn or unwrapped)", MAX_PHASE_DEG / 360.0)));
+                    return Err(table.error(row, p_col, &format!("a phase beyond +-{MAX_PHASE_DEG:e} degrees ({:.0} turns) is no RAO phase (give it within a turn or unwrapped)", MAX_PHASE_DEG / 360.0)));
                 }
                 phase[k].push(p.to_radians());
             }
@@ -218,8 +218,8 @@ fn fmt_sig(x: f64) -> String {
 }
 
 /// The largest phase an RAO file may give [deg]: an unwrapped phase spans a few turns over
-/// a table's frequencies, and beyond some thousand turns the float holds little of the
-/// angle (at 1e15 degrees nothing; the phase is then noise, not a lead).
+/// a table's frequencies, so a phase of thousands of turns is a wrong column or a garbled
+/// number, not a lead (and from some 1e15 degrees a float holds nothing of the angle).
 const MAX_PHASE_DEG: f64 = 1e6;
 
 /// Remove jumps of more than pi between consecutive phases [rad], by whole turns.
