@@ -35,10 +35,7 @@ impl Staged {
     /// directory does not exist or cannot be written, or the target is not a regular file.
     pub fn path_for(&mut self, target: &Path) -> Result<PathBuf> {
         check_target(target)?;
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
+        let dir = folder_of(target);
         let suffix = target.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
         let mut builder = tempfile::Builder::new();
         builder.prefix(".hangoff-").suffix(&suffix);
@@ -83,22 +80,42 @@ impl Staged {
 /// the temporary file (which the user never asked for), or says "File exists" of a folder
 /// that a file is in the way of.
 pub fn why_not_writable(dir: &Path, error: &std::io::Error) -> String {
-    // A relative path's last ancestor is the empty path, which is the working folder.
-    fn here(a: &Path) -> &Path {
-        if a.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            a
-        }
-    }
-    match dir.ancestors().find(|a| here(a).exists()) {
-        Some(a) if !here(a).is_dir() => format!("{} is a file, not a folder", a.display()),
+    match nearest_existing(dir) {
+        Some(a) if !a.is_dir() => format!("{} is a file, not a folder", a.display()),
         Some(a) if a != dir => format!("the folder {} does not exist", dir.display()),
         _ => match error.kind() {
             std::io::ErrorKind::NotFound => format!("the folder {} takes no new files", dir.display()),
             kind => std::io::Error::from(kind).to_string(),
         },
     }
+}
+
+/// The folder a result file goes into ("." for a bare file name).
+pub fn folder_of(target: &Path) -> &Path {
+    match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// The first of `dir` and its ancestors that exists. A relative path's last ancestor is the
+/// empty path, which is the working folder (".").
+fn nearest_existing(dir: &Path) -> Option<&Path> {
+    dir.ancestors().map(|a| if a.as_os_str().is_empty() { Path::new(".") } else { a }).find(|a| a.exists())
+}
+
+/// Refuse, before a long computation, a result that could not be written where asked, for
+/// a command that creates its result's missing folders (`build-fmu`): the nearest existing
+/// of the folder and its ancestors must be a folder that takes a new file. Says why as
+/// [`Staged::path_for`] does.
+pub fn check_creatable(target: &Path) -> Result<()> {
+    let existing = nearest_existing(folder_of(target)).unwrap_or(Path::new("."));
+    let probe = if existing.is_dir() {
+        tempfile::Builder::new().prefix(".hangoff-").tempfile_in(existing).map(drop)
+    } else {
+        Err(std::io::Error::from(std::io::ErrorKind::NotADirectory))
+    };
+    probe.map_err(|e| anyhow!("{}: cannot be written: {}", target.display(), why_not_writable(existing, &e)))
 }
 
 /// Write one result file atomically ([`Staged`] with one file).

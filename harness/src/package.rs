@@ -131,26 +131,6 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// The folder a .fmu goes into ("." for a bare file name).
-fn output_folder(output: &Path) -> PathBuf {
-    match output.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// Whether `output` can be written: its nearest existing folder (a missing folder below it
-/// is created when the archive is written) takes a new file. Says why not, of the .fmu.
-fn check_writable_folder(output: &Path) -> Result<()> {
-    let out_dir = output_folder(output);
-    let existing = out_dir.ancestors().map(|a| if a.as_os_str().is_empty() { Path::new(".") } else { a }).find(|a| a.exists()).unwrap_or(Path::new("."));
-    let probe = if existing.is_dir() { tempfile::Builder::new().prefix(".hangoff-probe").tempfile_in(existing).map(drop) } else { Err(std::io::Error::from(std::io::ErrorKind::NotADirectory)) };
-    probe.map_err(|e| {
-        let why = if existing.is_dir() { std::io::Error::from(e.kind()).to_string() } else { crate::output::why_not_writable(&out_dir, &e) };
-        anyhow::anyhow!("{}: cannot be written: {why}", output.display())
-    })
-}
-
 /// Build the FMU described by `opts`.
 pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     let (platform, ext) = platform()?;
@@ -171,7 +151,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     // not be written where asked (a file in the way of its folder, a folder that takes no
     // files), which was found out only after minutes of compiling.
     crate::analyses::ModelSetup::load(&opts.reeving, opts.set.as_deref())?;
-    check_writable_folder(&opts.output)?;
+    crate::output::check_creatable(&opts.output)?;
 
     // 1. What the build will compile in.
     let staging = crate::interrupt::TempDir::new().context("creating a staging directory")?;
@@ -259,7 +239,7 @@ pub fn build_fmu(opts: &PackageOptions) -> Result<PackagedFmu> {
     drop(build_lock);
 
     // 3. The archive, atomically.
-    let out_dir = output_folder(&opts.output);
+    let out_dir = crate::output::folder_of(&opts.output);
     // Both errors are said of the .fmu asked for: the io messages alone name a temporary file
     // or say "File exists" of a folder that a file is in the way of.
     let cannot = |e: std::io::Error| anyhow::anyhow!("{}: cannot be written: {}", opts.output.display(), crate::output::why_not_writable(&out_dir, &e));
