@@ -155,8 +155,9 @@ impl MotionRecord {
         };
         let replace = derivatives != Derivatives::AsWritten;
         let missing = cols.iter().any(Option::is_none);
+        let spacing = spacing_in(table);
         if missing || replace {
-            let dt = uniform_interval(&time, &origin).map_err(|e| spacing_in(table).map_or(e, |message| AnalysisError::File { path: origin.clone().into(), message }))?;
+            let dt = interval_naming(&time, &origin, spacing.as_deref())?;
             for c in 0..3 {
                 // A record too short for the band (or sampled too coarsely for it) is the
                 // file's fault: say which file and column.
@@ -180,7 +181,7 @@ impl MotionRecord {
         }
         let cols: Vec<Vec<f64>> = cols.into_iter().map(|c| c.expect("every column filled")).collect();
         let inputs = (0..time.len()).map(|i| std::array::from_fn(|k| cols[k][i])).collect();
-        Ok(MotionRecord { time, inputs, source: origin, spacing: spacing_in(table) })
+        Ok(MotionRecord { time, inputs, source: origin, spacing })
     }
 
     /// The nine inputs of a pipeline record ([`crate::pipeline::MotionRecord`], uniform
@@ -222,11 +223,22 @@ impl MotionRecord {
     /// The (uniform) sample interval [s]. Errors: fewer than two samples or non-uniform
     /// (naming the file's line where the record was read from one).
     pub fn dt(&self) -> Result<f64> {
-        uniform_interval(&self.time, &self.source).map_err(|e| match &self.spacing {
-            Some(message) => AnalysisError::File { path: self.source.clone().into(), message: message.clone() },
-            None => e,
-        })
+        interval_naming(&self.time, &self.source, self.spacing.as_deref())
     }
+}
+
+/// [`uniform_interval`] of a table's samples, its error naming the file's line.
+pub fn uniform_interval_in(table: &InputTable) -> Result<f64> {
+    interval_naming(table.time(), table.origin(), spacing_in(table).as_deref())
+}
+
+/// [`uniform_interval`], its non-uniform error replaced by `spacing` ([`spacing_in`]'s
+/// message, with the file's line) where there is one.
+fn interval_naming(time: &[f64], origin: &str, spacing: Option<&str>) -> Result<f64> {
+    uniform_interval(time, origin).map_err(|e| match spacing {
+        Some(message) => AnalysisError::File { path: origin.into(), message: message.to_string() },
+        None => e,
+    })
 }
 
 /// Why a table's samples are not uniformly spaced ([`uniform_interval`]'s message with the

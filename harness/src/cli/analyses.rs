@@ -872,10 +872,7 @@ impl AnalysesCommand {
                     // every down-crossing missed: say what it was taken as.
                     eprintln!("note: {}: column '{column}' gives no unit in its header ('{column} [N]'); its values are taken as N", trace.display());
                 }
-                let dt = crate::analyses::timedomain::uniform_interval(table.time(), &trace.display().to_string()).map_err(|e| match crate::analyses::timedomain::spacing_in(&table) {
-                    Some(message) => crate::analyses::AnalysisError::File { path: trace.clone(), message },
-                    None => e,
-                })?;
+                let dt = crate::analyses::timedomain::uniform_interval_in(&table)?;
                 let tr = Trace::new(table.time()[0], dt, values);
                 if let Some(d) = duration {
                     if !(d.is_finite() && d > 0.0) {
