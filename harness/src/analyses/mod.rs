@@ -242,6 +242,14 @@ pub struct ModelSetup {
     pub damping: DampingKind,
 }
 
+/// What a reeving's static buoyancy amounts to for its parameter values `values` (`model`
+/// evaluated with them, whose static forcing holds it, with their g); `None` when no part
+/// of the stinger displaces water.
+pub fn buoyancy_of(reeving: &Reeving, values: &[f64], model: &LinearModel) -> Option<hangoff_linear::buoyancy::BuoyancySummary> {
+    let g = reeving.model.parameter_index(hangoff_generator::validate::GRAVITY).map(|i| values[i])?;
+    model.buoyancy_summary(g)
+}
+
 impl ModelSetup {
     /// Load `path` and select `set`. Errors name the file and field (generator errors) or
     /// list the available sets.
@@ -272,8 +280,7 @@ impl ModelSetup {
     /// What the set's static buoyancy amounts to (`None`: no part of the stinger displaces
     /// water in the reeving file).
     pub fn buoyancy(&self) -> Option<hangoff_linear::buoyancy::BuoyancySummary> {
-        let g = self.reeving.model.parameter_index(hangoff_generator::validate::GRAVITY).map(|i| self.values[i])?;
-        self.model().buoyancy_summary(g)
+        buoyancy_of(&self.reeving, &self.values, &self.model())
     }
 
     /// The numeric model for other parameter values (checked against each parameter's

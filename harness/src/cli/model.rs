@@ -146,8 +146,9 @@ impl ModelCommand {
                 let (file, model) = load_model(&reeving, set.as_deref())?;
                 // load_model refused an equilibrium the linear model cannot describe.
                 let st = static_state(&model)?;
-                let g = file.model.parameter_index(hangoff_generator::validate::GRAVITY).map(|i| file.model.parameter_values(file.set(set.as_deref()).ok().flatten())[i]);
-                let buoyancy = g.and_then(|g| model.buoyancy_summary(g));
+                // load_model checked the set.
+                let values = file.model.parameter_values(file.set(set.as_deref())?);
+                let buoyancy = crate::analyses::buoyancy_of(&file, &values, &model);
                 if json {
                     let mut m = Map::new();
                     m.insert("phi".into(), json!(st.q[0]));
