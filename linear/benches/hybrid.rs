@@ -15,16 +15,12 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use hangoff_linear::hybrid::{Event, EventKind, HybridModel, HybridOptions, HybridPropagator};
+use hangoff_linear::hybrid::{Event, EventKind, HybridModel, HybridOptions, HybridPropagator, SHORTEST_PIECE_TOLERANCES};
 use hangoff_linear::synthetic::{chain_model, thesis_table_7_15_damping, ChainSpec};
 use hangoff_linear::{static_equilibrium, DampingModel, LinearError};
 use nalgebra::DVector;
 
 const H: f64 = 1.0;
-
-/// Pieces of a refused step are not split below this many time tolerances (as in
-/// `hangoff run`).
-const SHORTEST_PIECE_TOLERANCES: f64 = 20.0;
 
 /// What one step did, gathered over its pieces.
 #[derive(Default)]

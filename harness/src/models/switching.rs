@@ -37,7 +37,7 @@ use std::collections::BTreeSet;
 
 use anyhow::{anyhow, bail, Context, Result};
 use hangoff_generator::model::Cable;
-use hangoff_linear::hybrid::{check_tolerances, EventKind, HybridOptions, Tolerance};
+use hangoff_linear::hybrid::{check_tolerances, EventKind, HybridOptions, Tolerance, SHORTEST_PIECE_TOLERANCES};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::LinearError;
 use hangoff_linear::{LinearModel, OutputRow};
@@ -502,11 +502,6 @@ struct Engine {
     /// The piece [s from the step's start] that failed, for the message.
     failed: Option<(f64, f64)>,
 }
-
-/// Pieces of a refused step are not split below this many time tolerances: twice the
-/// spacing below which the propagator calls switches chattering (ten tolerances apart on
-/// average), so that the halves of a piece can still hold switches that are not.
-const SHORTEST_PIECE_TOLERANCES: f64 = 20.0;
 
 /// At most this many refusals in one step. A refusal for search work costs the whole
 /// work bound of a step (some seconds with `--sheave-inertia`), so the halving of one step

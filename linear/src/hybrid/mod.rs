@@ -192,6 +192,16 @@ impl HybridOptions {
     }
 }
 
+/// Switches that come on average this many time tolerances apart or closer are chattering,
+/// or too close for the tolerance to tell apart ([`too_many_switches`]).
+pub const CHATTER_SPACING_TOLERANCES: f64 = 10.0;
+
+/// The shortest piece, in time tolerances, that a master doing a refused step again in
+/// halves should make: twice [`CHATTER_SPACING_TOLERANCES`], so that the halves of a piece
+/// can still hold switches that are not chattering (`hangoff run`'s halving, the hybrid
+/// bench's).
+pub const SHORTEST_PIECE_TOLERANCES: f64 = 2.0 * CHATTER_SPACING_TOLERANCES;
+
 /// The refusal of a step that reached [`HybridOptions::max_events_per_step`] switches
 /// (`events`, the step's so far, of length `h` [s]) with one more due `next` seconds into
 /// it. Where the last thousand come on average within ten time tolerances of each other,
@@ -209,7 +219,7 @@ pub(crate) fn too_many_switches(events: &[Event], next: f64, h: f64, options: &H
     let (count, span) = (recent.len() + 1, next - since);
     let shown = |v: f64| if v >= 1e-3 { format!("{v:.3}") } else { format!("{v:.1e}") };
     let gap = span / (count - 1).max(1) as f64;
-    if count > 1 && gap <= 10.0 * options.time_tolerance {
+    if count > 1 && gap <= CHATTER_SPACING_TOLERANCES * options.time_tolerance {
         LinearError::Numerical(format!(
             "more than {max} switches in one step of {} s, the last {count} within {} s of {} s, {} s apart on average, within ten time tolerances ({} s): chattering, or switches the tolerance cannot tell apart; the last was {:?}",
             crate::Shown(h),
