@@ -46,6 +46,10 @@ pub enum LinearError {
     /// A numerical routine did not converge or produced non-finite numbers.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// The chord friction mode ([`crate::hybrid::FrictionMode::Chord`]) cannot be had for
+    /// this model or propagator.
+    #[error("the chord friction mode: {0}")]
+    ChordMode(String),
     /// A state snapshot does not fit this propagator.
     #[error("invalid snapshot: {0}")]
     Snapshot(String),

@@ -659,3 +659,90 @@ fn the_peak_of_a_step_holds_the_tensions_right_after_its_start() {
     }
     assert!(events > 1000, "the bearings stick and slip: {events} switches");
 }
+
+/// The chord friction mode (`FrictionMode::Chord`) on the 4-rope chain at the thesis's
+/// roller-bearing friction (0.0011) in a pitch that turns psi every second or two and
+/// keeps the ropes taut, against the exact mode:
+/// - the record misses by less than half of what friction moves it (RMS over every
+///   segment and communication point, against the frictionless run: the chord keeps
+///   what friction does at both ends of every turn, exactly; measured a third);
+/// - switches at a fraction of the instants (each instant a restart of the stinger's
+///   closed form: the cost);
+/// - a state saved on a chord continues bit for bit once restored;
+/// - with friction off the mode changes nothing.
+#[test]
+fn the_chord_mode_keeps_most_of_what_friction_does_with_a_fraction_of_the_switches() {
+    use hangoff_linear::hybrid::FrictionMode;
+    let mut model = chain(4, 0.02);
+    model.friction_coefficient = 0.0011;
+    let q0 = static_equilibrium(&model, &DVector::zeros(9)).unwrap();
+    let u = |t: f64| {
+        let (a, b) = (pitch(0.9f64.to_radians(), 2.0 * PI / 7.0, t), pitch(0.3f64.to_radians(), 2.0 * PI / 3.0, t));
+        std::array::from_fn::<f64, 9, _>(|c| a[c] + b[c])
+    };
+    let steps = 600;
+    let start = |friction: bool, friction_mode: FrictionMode| {
+        let mut p = propagator(&model, HybridOptions { slack: true, friction, friction_mode, ..Default::default() });
+        p.set_state(&q0, &DVector::zeros(q0.len()), &u(0.0)).unwrap();
+        p
+    };
+    let run = |p: &mut QuasiStaticPropagator, from: usize, to: usize| {
+        let (mut tensions, mut instants, mut slack, mut on_chord) = (Vec::new(), 0, 0, None);
+        for i in from..to {
+            let (a, b) = (u(i as f64), u(i as f64 + 1.0));
+            p.step(&a, &slope(&a, &b, 1.0), 1.0).unwrap_or_else(|e| panic!("step {i}: {e}"));
+            let ev = p.last_events();
+            instants += ev.windows(2).filter(|w| w[1].time != w[0].time).count() + usize::from(!ev.is_empty());
+            slack += ev.iter().filter(|e| matches!(e.kind, EventKind::Slack(_))).count();
+            tensions.push(p.tensions(&b));
+            if on_chord.is_none() && p.state().rope_chord.iter().any(Option::is_some) {
+                on_chord = Some((i + 1, p.state()));
+            }
+        }
+        (tensions, instants, slack, on_chord)
+    };
+    let rms = |x: &[Vec<f64>], y: &[Vec<f64>]| (x.iter().zip(y).flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p - q).powi(2))).sum::<f64>() / (x.len() * x[0].len()) as f64).sqrt();
+    let (none, _, _, _) = run(&mut start(false, FrictionMode::Exact), 0, steps);
+    let (exact, exact_instants, slack, _) = run(&mut start(true, FrictionMode::Exact), 0, steps);
+    let mut chord = start(true, FrictionMode::Chord);
+    let (chorded, chord_instants, _, saved) = run(&mut chord, 0, steps);
+    let (friction_effect, chord_error) = (rms(&exact, &none), rms(&chorded, &exact));
+    eprintln!("friction moves the tensions by {friction_effect:.0} N RMS, the chord mode misses by {chord_error:.0} N; switches at {exact_instants} instants exact, {chord_instants} on chords");
+    assert_eq!(slack, 0, "a sea that keeps the ropes taut (where slack snaps, records part at them)");
+    assert!(friction_effect > 1e3, "friction matters in this sea: {friction_effect} N RMS");
+    assert!(chord_error < 0.5 * friction_effect, "the chord mode is {chord_error} N RMS from the exact record, friction's effect {friction_effect} N");
+    assert!(chord_instants * 3 < exact_instants, "switches at {chord_instants} instants on chords, {exact_instants} exact");
+    // Saved on a chord, restored into a fresh propagator: the same record bit for bit.
+    let (at, state) = saved.expect("a rope went onto a chord");
+    let mut restored = start(true, FrictionMode::Chord);
+    restored.restore_state(&state, &u(at as f64)).unwrap();
+    let (again, _, _, _) = run(&mut restored, at, steps);
+    let bits = |r: &[Vec<f64>]| r.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&again), bits(&chorded[at..]), "restored at step {at}");
+    // A chord saved is refused where the propagator has no chords.
+    let err = start(true, FrictionMode::Exact).restore_state(&state, &u(at as f64)).unwrap_err();
+    assert!(err.to_string().contains("chord"), "{err}");
+    // Friction off: the mode is immaterial.
+    let (none_chord, _, _, _) = run(&mut start(false, FrictionMode::Chord), 0, steps);
+    assert_eq!(bits(&none_chord), bits(&none));
+}
+
+/// Friction whose moment per newton exceeds the sheaves' lever (coefficient 10 on the
+/// 0.25 m bore: kappa 1.25 m against r 0.9 m) holds any tension ratio: after a turn no
+/// bearing ever slips again, and there is no chord to the other slipping state. The mode
+/// is refused at set-up, naming the rope; so is the full model (it follows friction
+/// exactly).
+#[test]
+fn the_chord_mode_is_refused_where_a_turn_never_slips_through_and_for_the_full_model() {
+    use hangoff_linear::hybrid::FrictionMode;
+    let mut model = chain(1, 0.02);
+    model.friction_coefficient = 10.0;
+    let hm = HybridModel::from_linear(&model).unwrap();
+    let options = HybridOptions { slack: true, friction: true, friction_mode: FrictionMode::Chord, ..Default::default() };
+    let err = QuasiStaticPropagator::new(Arc::new(QuasiStaticModel::new(&hm).unwrap()), options.clone()).unwrap_err().to_string();
+    assert!(err.contains("chord friction mode") && err.contains("rope over sheave DOF 1"), "{err}");
+    model.friction_coefficient = 0.0011;
+    let hm = Arc::new(HybridModel::from_linear(&model).unwrap());
+    let err = hangoff_linear::hybrid::HybridPropagator::new(hm, options).unwrap_err().to_string();
+    assert!(err.contains("quasi-static sheaves"), "{err}");
+}

@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use hangoff_generator::Reeving;
-use hangoff_linear::hybrid::{EventKind, HybridModel, HybridOptions};
+use hangoff_linear::hybrid::{EventKind, FrictionMode, HybridModel, HybridOptions};
 use hangoff_linear::quasistatic::{QuasiStaticModel, QuasiStaticPropagator};
 use hangoff_linear::static_equilibrium;
 use hangoff_linear::synthetic::JonswapSea;
@@ -38,6 +38,15 @@ fn main() {
     let h = env("HANGOFF_BENCH_STEP", 1.0);
     let tol = env("HANGOFF_BENCH_TOL", HybridOptions::default().time_tolerance);
     let friction_coefficient = std::env::var("HANGOFF_BENCH_FRICTION").ok().map(|s| s.parse::<f64>().expect("HANGOFF_BENCH_FRICTION: a number"));
+    let modes: Vec<FrictionMode> = std::env::var("HANGOFF_BENCH_FRICTION_MODES")
+        .unwrap_or_else(|_| "exact,chord".into())
+        .split(',')
+        .map(|m| match m.trim() {
+            "exact" => FrictionMode::Exact,
+            "chord" => FrictionMode::Chord,
+            m => panic!("HANGOFF_BENCH_FRICTION_MODES: {m:?} is neither exact nor chord"),
+        })
+        .collect();
     let steps = (hours * 3600.0 / h).round() as usize;
     let sea = JonswapSea::new(9.0, 1.6 * scale, 1.6f64.to_radians() * scale);
     let u = |t: f64| sea.at(t);
@@ -64,12 +73,16 @@ fn main() {
         // Every segment's tension at every communication point of the last run, without
         // friction and with it: what friction changes.
         let mut traces: Vec<Vec<Vec<f64>>> = Vec::new();
-        for friction in [false, true] {
-            let options = HybridOptions { slack: true, friction, time_tolerance: tol, ..Default::default() };
+        for (friction, friction_mode) in [(false, FrictionMode::Exact), (true, FrictionMode::Exact), (true, FrictionMode::Chord)] {
+            if friction && !modes.contains(&friction_mode) {
+                continue;
+            }
+            let options = HybridOptions { slack: true, friction, time_tolerance: tol, friction_mode, ..Default::default() };
             let mut best = f64::INFINITY;
             let (mut switches, mut slack_events, mut peak) = (0usize, 0usize, 0f64);
             let (mut sticks, mut at_start, mut instants) = (0usize, 0usize, 0usize);
             let mut trace = Vec::new();
+            let mut chord_ends = Vec::new();
             for _ in 0..repeat {
                 let mut p = QuasiStaticPropagator::new(qm.clone(), options.clone()).expect("propagator");
                 p.set_state(&q0, &DVector::zeros(q0.len()), &record[0].0).expect("initial state");
@@ -89,18 +102,26 @@ fn main() {
                     trace.push(p.tensions(&std::array::from_fn(|c| a[c] + h * du[c])));
                 }
                 best = best.min(elapsed);
+                if friction_mode == FrictionMode::Chord {
+                    chord_ends = p.chord_ends();
+                }
             }
             traces.push(trace);
+            if !chord_ends.is_empty() {
+                let shown: Vec<String> = chord_ends.iter().map(|e| e.map_or("none".into(), |[down, up]| format!("{down:.6} / {up:.6}"))).collect();
+                println!("  chords end at (psi falling / rising, times the psi of the turn), per rope: {}", shown.join(", "));
+            }
             println!(
                 "Audacia {set}, sea x{scale}, quasi-static sheaves, slack{}: {hours} h at {h} s steps: {:.1} ms best of {repeat} ({:.2} us/step), {switches} switches at {instants} instants ({sticks} sticks, {at_start} of them at a communication point), rope 1 went slack {slack_events} times, peak tension {:.0} kN",
-                if friction { format!(" + friction (coefficient {})", model.friction_coefficient) } else { String::new() },
+                if friction { format!(" + friction (coefficient {}, {friction_mode:?})", model.friction_coefficient) } else { String::new() },
                 best * 1e3,
                 best * 1e6 / steps as f64,
                 peak / 1e3
             );
         }
-        if let [without, with] = &traces[..] {
+        if let [without, with, chord] = &traces[..] {
             println!("  friction's effect on {set}: {}", friction_effect(without, with));
+            println!("  the chord mode against the exact friction on {set}: {}", friction_effect(with, chord));
         }
     }
 }

@@ -3,7 +3,7 @@
 //! part back. The layout is private to this FMU; the GUID ties a state to its vessel.
 
 use hangoff_linear::hybrid::{Bearing, Pattern};
-use hangoff_linear::quasistatic::QuasiStaticState;
+use hangoff_linear::quasistatic::{Chord, QuasiStaticState};
 use hangoff_linear::switching::SwitchingState;
 use nalgebra::DVector;
 
@@ -28,11 +28,12 @@ impl Bytes {
     }
 }
 
-/// 3: the switching options (the `slack`, `friction` and `sheave_inertia` switches as i32
+/// 4: the switching options (the `slack`, `friction` and `sheave_inertia` switches as i32
 /// 0 / 1) and the switching model's state: the full model's (q, qd, pattern) or the
-/// quasi-static model's (phi, phi', rope and bearing states, held sheave angles), and
-/// peak_tension. Version 2 (no `sheave_inertia`, the full model only) is refused.
-const SNAPSHOT_VERSION: u8 = 3;
+/// quasi-static model's (phi, phi', rope and bearing states, held sheave angles, each
+/// rope's chord: direction 0 / 1 / -1 and start), and peak_tension. Earlier versions (3:
+/// no chords) are refused.
+const SNAPSHOT_VERSION: u8 = 4;
 
 /// A saved model state, read and checked ([`HangoffModel::parse_snapshot`]).
 pub(super) struct Snapshot {
@@ -128,6 +129,9 @@ impl<S: VesselSpec> HangoffModel<S> {
                             b.0.extend_from_slice(&(st.bearings.len() as u32).to_le_bytes());
                             b.0.extend(st.bearings.iter().map(bearing));
                             b.f64s(&st.alpha_fixed);
+                            // Per rope its chord's direction (0: none) and start.
+                            b.0.extend(st.rope_chord.iter().map(|c| c.map_or(0, |c| c.direction as u8)));
+                            b.f64s(&st.rope_chord.iter().map(|c| c.map_or(0.0, |c| c.psi_turn)).collect::<Vec<_>>());
                         }
                     }
                     b.f64s(&[h.peak]);
@@ -218,7 +222,21 @@ impl<S: VesselSpec> HangoffModel<S> {
                     let rope_slack = c.take(n_ropes)?.iter().map(|&b| b != 0).collect();
                     let bearings = bearings(&mut c)?;
                     let alpha_fixed = c.f64s()?;
-                    SwitchingState::QuasiStatic(QuasiStaticState { phi, phi_rate, rope_slack, bearings, alpha_fixed })
+                    let directions = c.take(n_ropes)?.to_vec();
+                    let psi_turns = c.f64s()?;
+                    if psi_turns.len() != n_ropes {
+                        return Err("the state's chords have the wrong length".into());
+                    }
+                    let rope_chord = directions
+                        .iter()
+                        .zip(&psi_turns)
+                        .map(|(&d, &psi_turn)| match d as i8 {
+                            0 => Ok(None),
+                            direction @ (1 | -1) => Ok(Some(Chord { direction, psi_turn })),
+                            d => Err(format!("invalid chord direction {d}")),
+                        })
+                        .collect::<Result<_, _>>()?;
+                    SwitchingState::QuasiStatic(QuasiStaticState { phi, phi_rate, rope_slack, bearings, alpha_fixed, rope_chord })
                 };
                 let peak = c.f64s()?;
                 let [peak] = peak[..] else {

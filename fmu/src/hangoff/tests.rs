@@ -370,16 +370,16 @@ fn a_snapshot_whose_phase_contradicts_its_contents_is_refused() {
     }
 }
 
-/// Snapshots of versions 1 (before the switching options) and 2 (before
-/// `sheave_inertia`) are refused with a message.
+/// Snapshots of versions 1 (before the switching options), 2 (before `sheave_inertia`)
+/// and 3 (before chords) are refused with a message.
 #[test]
 fn snapshots_of_previous_versions_are_refused() {
     let a = running(2);
-    for old in [1, 2] {
+    for old in [1, 2, 3] {
         let mut snap = a.snapshot();
         snap[0] = old;
         let e = Fmu::new().restore(&snap).unwrap_err();
-        assert!(e.contains(&format!("model state version {old} is not 3")), "{e}");
+        assert!(e.contains(&format!("model state version {old} is not 4")), "{e}");
     }
 }
 

@@ -123,6 +123,7 @@ impl SwitchingOptions {
             time_tolerance: self.event_tolerance,
             peak_tolerance: self.peak_tolerance,
             max_events_per_step: self.max_events_per_step,
+            ..HybridOptions::default()
         }
     }
 }

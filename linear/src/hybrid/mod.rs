@@ -99,6 +99,25 @@ pub struct HybridOptions {
     /// they come within a few time tolerances of each other, as too long otherwise
     /// ([`LinearError::StepTooLong`]).
     pub max_events_per_step: usize,
+    /// How a rope passes from slipping one way to slipping the other after a turn of psi
+    /// (with friction on; quasi-static sheaves only).
+    pub friction_mode: FrictionMode,
+}
+
+/// How bearing friction is followed through a turn of psi (quasi-static sheaves,
+/// [`crate::quasistatic`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionMode {
+    /// Every stick and slip of every bearing, located to the time tolerance.
+    #[default]
+    Exact,
+    /// A rope slipping all over that turns follows the chord to the state of slipping all
+    /// over the other way: every sheave angle linear in psi between the two exact states,
+    /// instead of the cascade of sticks and slips between them (docs/hybrid.md, "The chord
+    /// friction mode"). Exact at both ends of the chord, two switches a turn instead of
+    /// dozens; a rope not slipping all over at a turn (after set-up or taking load again)
+    /// is followed exactly until it is.
+    Chord,
 }
 
 /// The largest time tolerance [s] accepted: 0.3-1.5 % of Audacia's 0.6-3.4 s periods. A
@@ -122,6 +141,7 @@ impl Default for HybridOptions {
             time_tolerance: 1e-6,
             peak_tolerance: 100.0,
             max_events_per_step: 10_000,
+            friction_mode: FrictionMode::Exact,
         }
     }
 }

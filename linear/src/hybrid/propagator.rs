@@ -37,6 +37,9 @@ impl HybridPropagator {
     /// without a friction moment, which turn freely).
     pub fn new(model: Arc<HybridModel>, options: HybridOptions) -> Result<Self, LinearError> {
         options.check()?;
+        if options.friction && options.friction_mode != super::FrictionMode::Exact {
+            return Err(LinearError::ChordMode("it needs quasi-static sheaves; the full switching model (sheave inertia) follows friction exactly".into()));
+        }
         let n = model.n;
         let pattern = Pattern::at_rest(&model, &options);
         Ok(HybridPropagator {

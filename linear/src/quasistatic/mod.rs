@@ -56,6 +56,7 @@ mod propagator;
 mod rope;
 
 pub use propagator::{QuasiStaticPropagator, QuasiStaticState};
+pub use rope::Chord;
 
 use crate::hybrid::HybridModel;
 use crate::LinearError;

@@ -6,9 +6,9 @@ use std::sync::Arc;
 use nalgebra::DVector;
 
 use super::oscillator::{bracketed_root, Oscillator};
-use super::rope::{Guard, RopeState};
+use super::rope::{slip_direction, Chord, Guard, RopeState};
 use super::{QuasiStaticModel, PITCH, PITCH_VEL};
-use crate::hybrid::{too_many_switches, Bearing, Event, EventKind, HybridOptions};
+use crate::hybrid::{too_many_switches, Bearing, Event, EventKind, FrictionMode, HybridOptions};
 use crate::LinearError;
 
 const N_U: usize = 9;
@@ -25,6 +25,8 @@ pub struct QuasiStaticState {
     pub bearings: Vec<Bearing>,
     /// Per DOF: the angle a stuck (or slack-rope) sheave is held at [rad]; entry 0 unused.
     pub alpha_fixed: Vec<f64>,
+    /// Per rope: the chord it follows (the chord friction mode; `None` otherwise).
+    pub rope_chord: Vec<Option<Chord>>,
 }
 
 /// The stinger equation's coefficients in one combination of switch states.
@@ -79,6 +81,12 @@ impl QuasiStaticPropagator {
         // slipped and stuck again at the same instant without end ("chattering").
         let frictionless = model.ropes.iter().all(|r| r.sheaves.iter().all(|s| s.kappa == 0.0));
         let options = HybridOptions { friction: options.friction && !frictionless, ..options };
+        if options.friction && options.friction_mode == FrictionMode::Chord {
+            // Found now, so that a friction too large for chords is refused here, not in a run.
+            for rope in model.ropes.iter().filter(|r| (0..r.sheaves.len()).any(|i| r.has_friction(i))) {
+                rope.chord_shapes().map_err(|e| LinearError::ChordMode(format!("the rope over sheave DOF {}: {}", rope.sheaves[0].dof, e.to_string().trim_start_matches("the chord friction mode: "))))?;
+            }
+        }
         let ropes = model
             .ropes
             .iter()
@@ -129,14 +137,14 @@ impl QuasiStaticPropagator {
                 alpha_fixed[sh.dof] = st.alpha_fixed[i];
             }
         }
-        QuasiStaticState { phi: self.phi, phi_rate: self.phi_rate, rope_slack: self.ropes.iter().map(|r| r.slack).collect(), bearings, alpha_fixed }
+        QuasiStaticState { phi: self.phi, phi_rate: self.phi_rate, rope_slack: self.ropes.iter().map(|r| r.slack).collect(), bearings, alpha_fixed, rope_chord: self.ropes.iter().map(|r| r.chord).collect() }
     }
 
     /// Restore a state from [`Self::state`] (the pitch and its slope at that time given
     /// by `u`, as for [`Self::set_state`]).
     pub fn restore_state(&mut self, s: &QuasiStaticState, u: &[f64; N_U]) -> Result<(), LinearError> {
         let n_b: usize = self.model.ropes.iter().map(|r| r.sheaves.len()).sum();
-        if s.rope_slack.len() != self.model.ropes.len() || s.bearings.len() != n_b || s.alpha_fixed.len() != self.model.n_dof {
+        if s.rope_slack.len() != self.model.ropes.len() || s.rope_chord.len() != self.model.ropes.len() || s.bearings.len() != n_b || s.alpha_fixed.len() != self.model.n_dof {
             return Err(LinearError::Snapshot(format!("{} ropes / {} bearings / {} DOFs saved, the model has {} / {n_b} / {}", s.rope_slack.len(), s.bearings.len(), s.alpha_fixed.len(), self.model.ropes.len(), self.model.n_dof)));
         }
         crate::finite("saved state", &[s.phi, s.phi_rate])?;
@@ -149,7 +157,15 @@ impl QuasiStaticPropagator {
         for (r, rope) in model.ropes.iter().enumerate() {
             let bearings = rope.sheaves.iter().map(|sh| s.bearings[sh.bearing]).collect();
             let alpha = rope.sheaves.iter().map(|sh| s.alpha_fixed[sh.dof]).collect();
-            self.set_rope(r, rope.state(s.rope_slack[r], bearings, alpha, self.options.friction)?);
+            let mut st = rope.state(s.rope_slack[r], bearings, alpha, self.options.friction)?;
+            if let Some(chord) = s.rope_chord[r] {
+                if !(self.options.friction && self.options.friction_mode == FrictionMode::Chord) || s.rope_slack[r] || !chord.psi_turn.is_finite() || chord.direction.abs() != 1 {
+                    return Err(LinearError::Snapshot(format!("rope {r} follows a chord {chord:?} where this propagator has none (slack, or not in the chord friction mode)")));
+                }
+                st.chord = Some(chord);
+                rope.refresh(&mut st, true)?;
+            }
+            self.set_rope(r, st);
         }
         self.events.clear();
         (self.peak, self.peak_time) = (self.max_tension(self.psi()), 0.0);
@@ -159,6 +175,14 @@ impl QuasiStaticPropagator {
     /// The options in use.
     pub fn options(&self) -> &HybridOptions {
         &self.options
+    }
+
+    /// Per rope (in [`QuasiStaticModel::rope_segments`] order), where its chords end as a
+    /// multiple of the psi of the turn they start at: `[psi falling, psi rising]` (the chord
+    /// friction mode with friction on; `None` otherwise, or for a rope without friction).
+    pub fn chord_ends(&self) -> Vec<Option<[f64; 2]>> {
+        let chords = self.options.friction && self.options.friction_mode == FrictionMode::Chord;
+        self.model.ropes.iter().map(|r| if chords { r.chord_shapes().ok().map(|s| [s[0].lambda, s[1].lambda]) } else { None }).collect()
     }
 
     /// Segment `j`'s name, as the model's output rows give it.
@@ -481,8 +505,14 @@ impl QuasiStaticPropagator {
                     continue;
                 }
                 Stop::Reversal => {
+                    let chords = self.options.friction_mode == FrictionMode::Chord;
+                    let dir = direction(0.0, accel, tol);
                     for (rope, st) in self.model.ropes.iter().zip(self.ropes.iter_mut()) {
                         if st.slack || !st.any_slipping() {
+                            continue;
+                        }
+                        // A rope slipping all over that turns takes its chord (`resolve`).
+                        if chords && dir != 0.0 && rope.full_slip_direction(st) == Some(-dir) {
                             continue;
                         }
                         for i in 0..st.bearings.len() {
@@ -551,6 +581,7 @@ impl QuasiStaticPropagator {
                     st.alpha_fixed[i] = st.alpha(i, psi);
                 }
                 st.slack = true;
+                st.chord = None;
                 for seg in &rope.segments {
                     self.events.push(Event { time: t, kind: EventKind::Slack(seg.index) });
                 }
@@ -570,14 +601,22 @@ impl QuasiStaticPropagator {
                 }
             }
             Guard::StickLimit(i, sign) => {
-                // lambda beyond +kappa N: the rope drives the sheave negative, and vice versa.
-                let sigma: i8 = if sign > 0.0 { -1 } else { 1 };
+                let sigma = slip_direction(sign);
                 st.bearings[i] = Bearing::Slipping(sigma);
                 self.events.push(Event { time: t, kind: EventKind::Slip(rope.sheaves[i].bearing, sigma) });
+            }
+            Guard::ChordEnd { through } => {
+                rope.leave_chord(st, psi, through)?;
+                for (i, sh) in rope.sheaves.iter().enumerate() {
+                    if let (true, Bearing::Slipping(sigma)) = (rope.has_friction(i), st.bearings[i]) {
+                        self.events.push(Event { time: t, kind: EventKind::Slip(sh.bearing, sigma) });
+                    }
+                }
             }
         }
         match g {
             Guard::StickLimit(i, _) => rope.refresh_sheave(st, i, friction)?,
+            Guard::ChordEnd { .. } => {}
             _ => rope.refresh(st, friction)?,
         }
         self.coefficients = None;
@@ -626,13 +665,27 @@ impl QuasiStaticPropagator {
                 }
                 others_hold = true;
                 if self.options.friction && !st.slack {
+                    // A rope slipping all over that turns takes its chord instead of the
+                    // cascade of sticks and slips (the chord friction mode).
+                    let rope = &model.ropes[r];
+                    if self.options.friction_mode == FrictionMode::Chord && dir != 0.0 && rope.full_slip_direction(st) == Some(-dir) {
+                        rope.enter_chord(&mut self.ropes[r], psi, dir)?;
+                        for (i, sh) in rope.sheaves.iter().enumerate() {
+                            if rope.has_friction(i) {
+                                self.events.push(Event { time: t, kind: EventKind::Stick(sh.bearing) });
+                            }
+                        }
+                        self.coefficients = None;
+                        // Consistent on the chord as it enters ([`Rope::enter_chord`]).
+                        break;
+                    }
                     // One slipping sheave that would turn against its direction sticks; the
                     // others are checked again in the new state (sticking one can leave the
                     // next consistently slipping, and then it does not stop).
-                    let rope = &model.ropes[r];
                     let range = if only.is_some() { st.touched_sheaves() } else { 0..st.bearings.len() };
                     let turned = |i: &usize| rope.turns_against(st, *i, dir);
-                    if let Some(i) = range.clone().find(turned) {
+                    let found = if st.may_turn_against() { range.clone().find(turned) } else { None };
+                    if let Some(i) = found {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);
                         st.bearings[i] = Bearing::Stuck;

@@ -71,6 +71,56 @@ pub(crate) struct Rope {
     rows: Vec<[BalanceRow; 3]>,
     /// The solutions of runs of free sheaves ([`Rope::solve_run`]), filled as they are met.
     runs: RunTable,
+    /// The two chords of the chord friction mode ([`Rope::chord_shapes`]), found when first
+    /// asked for.
+    chords: OnceLock<Result<[ChordShape; 2], String>>,
+}
+
+/// A rope following a chord in the chord friction mode
+/// ([`crate::hybrid::FrictionMode::Chord`]): psi moves in `direction` (+1, -1) from
+/// `psi_turn`, where the rope turned while slipping all over the other way, towards
+/// `lambda psi_turn` ([`ChordShape::lambda`]), where it slips all over this way. Every
+/// sheave angle is linear in psi in between; a turn of psi on the chord goes back along it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chord {
+    pub direction: i8,
+    /// psi where the chord starts [rad].
+    pub psi_turn: f64,
+}
+
+/// A rope's chord for one direction of psi, the same for every turn: the rope is
+/// homogeneous in psi (each tension is zero at psi = 0, each stick limit proportional to
+/// the tensions), so the exact cascade from slipping all over one way to slipping all over
+/// the other, and where it ends, scale with the psi of the turn.
+#[derive(Debug, Clone)]
+pub(crate) struct ChordShape {
+    /// The bearings slipping all over with psi moving in the chord's direction (where it
+    /// ends; where it starts, they slip as the other direction's chord ends).
+    pub to: Vec<Bearing>,
+    /// Where it ends, as a multiple of the psi it starts at (above 1 for a chord that loads
+    /// the rope, below for one that unloads it).
+    pub lambda: f64,
+    /// The rope on this chord from psi_turn = [`Rope::load_direction`] (1 rad the way that
+    /// loads it), settled; on any other chord of this direction it is this scaled by
+    /// psi_turn ([`Rope::place_on_chord`]).
+    on_chord: RopeState,
+    /// The rope slipping all over as `to`, settled (homogeneous: the same at every psi).
+    slipping: RopeState,
+}
+
+/// The slip direction of a stuck sheave whose stick limit with this sign was reached:
+/// the moment beyond `+kappa N` drives it negative, beyond `-kappa N` positive.
+pub(crate) fn slip_direction(sign: f64) -> i8 {
+    if sign > 0.0 {
+        -1
+    } else {
+        1
+    }
+}
+
+/// Index of a direction of psi (+1, -1) into a rope's two chords.
+fn chord_index(direction: f64) -> usize {
+    usize::from(direction > 0.0)
 }
 
 /// The longest run of free sheaves whose solutions are kept: a run of `len` sheaves has
@@ -104,12 +154,15 @@ pub(crate) enum Guard {
     Taut,
     /// A stuck sheave (local index): `kappa N - sign lambda`, sign +1 or -1.
     StickLimit(usize, f64),
+    /// An end of the chord a rope follows ([`Chord`]): the far one, where it slips all over
+    /// in the chord's direction (`through`), or the one it started from.
+    ChordEnd { through: bool },
 }
 
 /// A rope's switch state and what follows from it.
 ///
 /// The guards sit at fixed places (one per segment's tension, two per sheave's stick
-/// limit, one for a slack rope's elongation), so that a switch of one sheave rewrites the
+/// limit, the two ends of a chord, one for a slack rope's elongation), so that a switch of one sheave rewrites the
 /// guards its neighbourhood holds and no others; a guard that does not apply is
 /// `0 psi + infinity`.
 #[derive(Debug, Clone)]
@@ -136,6 +189,11 @@ pub(crate) struct RopeState {
     pub damping: f64,
     /// How many bearings with friction are slipping (friction on; 0 otherwise).
     n_slipping: usize,
+    /// Whether any stick-limit guard can be live (a sheave stuck off a chord): true from a
+    /// solve until the sums say otherwise, so that [`RopeState::first_violated`] can pass
+    /// over the stick limits of a rope slipping all over or on a chord, where every one is
+    /// `0 psi + infinity`.
+    limits_live: bool,
     /// The four sums, `n_slipping` and the levels are out of date ([`Rope::settle`]).
     unsettled: bool,
     /// The sheaves re-solved since the last [`Rope::settle`] (first, last): only their
@@ -146,6 +204,12 @@ pub(crate) struct RopeState {
     c0: Vec<f64>,
     /// [`RopeState::thresholds`] with and without the slack guards.
     levels: [Levels; 2],
+    /// Per entry of `levels`: every guard it covers holds strictly between its two levels
+    /// (no negative guard that does not move with psi).
+    bounded_by_levels: [bool; 2],
+    /// The chord it follows (the chord friction mode; its bearings with friction are then
+    /// all `Stuck`, `alpha_fixed` where it entered the chord).
+    pub chord: Option<Chord>,
 }
 
 type Levels = ((f64, Option<Guard>), (f64, Option<Guard>));
@@ -173,7 +237,7 @@ impl Rope {
             .collect();
         let n = sheaves.len();
         let runs = RunTable { slots: (0..n * n).map(|_| OnceLock::new()).collect() };
-        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), s_rounding: 0.0, rows, runs };
+        let mut rope = Rope { segments, sheaves, total_a, frictionless_s: Vec::new(), s_rounding: 0.0, rows, runs, chords: OnceLock::new() };
         let st = rope.state(false, vec![Bearing::Slipping(1); n], vec![0.0; n], false)?;
         rope.s_rounding = 1e-12 * st.s.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         rope.frictionless_s = st.s;
@@ -204,10 +268,173 @@ impl Rope {
         (0..self.sheaves.len()).map(|i| self.bearing_at_rest(i, friction)).collect()
     }
 
+    /// The rope's two chords (index 0 for psi falling, 1 for psi rising), from three exact
+    /// cascades at psi of 1 rad in the direction that loads the rope (slack off): from the
+    /// frictionless position loaded until every bearing slips, unloaded from there until
+    /// every bearing slips the other way, and loaded again (which must end where the first
+    /// did). An error if the rope unloads to zero before every bearing slips (a friction
+    /// so large that a turn does not get through to slipping all over the other way), so
+    /// the mode can be refused at set-up instead of failing in a run.
+    pub fn chord_shapes(&self) -> Result<&[ChordShape; 2], LinearError> {
+        self.chords.get_or_init(|| self.chord_cascades()).as_ref().map_err(|e| LinearError::ChordMode(e.clone()))
+    }
+
+    /// The direction of psi that loads the rope (+1, -1): psi has this sign where it is taut.
+    pub fn load_direction(&self) -> f64 {
+        if self.total_a >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
+    fn chord_cascades(&self) -> Result<[ChordShape; 2], String> {
+        let load = self.load_direction();
+        let error = |e: LinearError| e.to_string();
+        let held_at = |s: &[f64]| self.state(false, self.bearings_at_rest(true), s.iter().map(|v| v * load).collect(), true).map_err(|e| e.to_string());
+        let (loaded, _) = self.cascade(held_at(&self.frictionless_s)?, load, load)?;
+        let (unloaded, psi_unloaded) = self.cascade(held_at(&loaded.s)?, load, -load)?;
+        let (reloaded, psi_reloaded) = self.cascade(held_at(&unloaded.s)?, load, load)?;
+        if reloaded.bearings != loaded.bearings {
+            return Err(format!("loaded after unloading, the rope slips all over as {:?}, loaded from rest as {:?}: no one state to chord from", reloaded.bearings, loaded.bearings));
+        }
+        let shape = |from: &RopeState, to: &RopeState, psi_end: f64, direction: i8| -> Result<ChordShape, String> {
+            let lambda = psi_end / load;
+            if !(lambda > 0.0 && lambda.is_finite() && (lambda - 1.0).abs() > 1e-12) {
+                return Err(format!("a turn ends at {lambda} times its psi: no chord"));
+            }
+            // alpha = S_from psi_turn at the start, S_to lambda psi_turn at the end.
+            let s: Vec<f64> = from.s.iter().zip(&to.s).map(|(f, t)| (t * lambda - f) / (lambda - 1.0)).collect();
+            let t: Vec<f64> = from.s.iter().zip(&to.s).map(|(f, t)| lambda * (f - t) / (lambda - 1.0)).collect();
+            let on_chord = self.chord_state(&s, &t, lambda, Chord { direction, psi_turn: load }).map_err(error)?;
+            // Solved afresh, as a restored state is, not switch by switch as the cascade got there.
+            let slipping = self.state(false, to.bearings.clone(), vec![0.0; self.sheaves.len()], true).map_err(error)?;
+            Ok(ChordShape { to: to.bearings.clone(), lambda, on_chord, slipping })
+        };
+        let unloading = shape(&loaded, &unloaded, psi_unloaded, -load as i8)?;
+        let loading = shape(&unloaded, &reloaded, psi_reloaded, load as i8)?;
+        // Index by the direction psi moves along the chord: unloading is against `load`.
+        Ok(if load > 0.0 { [unloading, loading] } else { [loading, unloading] })
+    }
+
+    /// The exact cascade of rope state `st` as psi moves from `psi` in direction `dir`
+    /// alone (slack off), until every bearing with friction slips: that state and its psi.
+    fn cascade(&self, mut st: RopeState, mut psi: f64, dir: f64) -> Result<(RopeState, f64), String> {
+        let n = self.sheaves.len();
+        let with_friction = (0..n).filter(|&i| self.has_friction(i)).count();
+        let start = psi;
+        let error = |e: LinearError| e.to_string();
+        for _ in 0..64 * (n + 2) {
+            match st.first_violated(psi, 0.0, dir, false, false) {
+                Some(Guard::StickLimit(i, sign)) => {
+                    st.bearings[i] = Bearing::Slipping(slip_direction(sign));
+                    self.refresh_sheave(&mut st, i, true).map_err(error)?;
+                    continue;
+                }
+                Some(g) => return Err(format!("a turn's cascade met {g:?}")),
+                None => {}
+            }
+            if let Some(i) = (0..n).find(|&i| self.turns_against(&st, i, dir)) {
+                st.alpha_fixed[i] = st.alpha(i, psi);
+                st.bearings[i] = Bearing::Stuck;
+                self.refresh_sheave(&mut st, i, true).map_err(error)?;
+                continue;
+            }
+            self.settle(&mut st, true);
+            if st.n_slipping == with_friction {
+                return Ok((st, psi));
+            }
+            let ((up, _), (down, _)) = st.thresholds(false);
+            let next = if dir > 0.0 { up } else { down };
+            if !next.is_finite() {
+                return Err("after a turn no bearing reaches its friction limit".into());
+            }
+            if (0..st.tau.len()).any(|j| st.tension(j, next) <= 0.0) {
+                return Err(format!(
+                    "after a turn the rope unloads to zero tension before every bearing slips (at {:.3} of the turn's psi): the friction is too large for a chord; use the exact mode",
+                    next / start
+                ));
+            }
+            psi = next;
+        }
+        Err("a turn's cascade did not end".into())
+    }
+
+    /// The direction psi moves in (+1, -1) if this taut rope slips all over as one of its
+    /// chords ends, off a chord (only then does a turn of psi start a chord).
+    pub fn full_slip_direction(&self, st: &RopeState) -> Option<f64> {
+        if st.slack || st.chord.is_some() || !st.may_turn_against() {
+            return None;
+        }
+        let shapes = self.chords.get()?.as_ref().ok()?;
+        [-1.0, 1.0].into_iter().find(|&d| shapes[chord_index(d)].to == st.bearings)
+    }
+
+    /// Put this rope, slipping all over against `direction`, on the chord from psi in
+    /// `direction`; its bearings with friction are stuck there (the chord holds the sheaves
+    /// from here, not their stick limits). The rope is consistent on it at once: every
+    /// tension is the slipping rope's, the chord's start is where psi is, moving away.
+    pub fn enter_chord(&self, st: &mut RopeState, psi: f64, direction: f64) -> Result<(), LinearError> {
+        for i in 0..self.sheaves.len() {
+            st.alpha_fixed[i] = st.alpha(i, psi);
+        }
+        self.place_on_chord(st, Chord { direction: if direction > 0.0 { 1 } else { -1 }, psi_turn: psi })
+    }
+
+    /// Take this rope off its chord at an end (`through`: the far one) at psi, slipping all
+    /// over as the chord has it there (its bearings then say how each slips).
+    pub fn leave_chord(&self, st: &mut RopeState, psi: f64, through: bool) -> Result<(), LinearError> {
+        let chord = st.chord.ok_or_else(|| LinearError::Numerical("a chord's end reached by a rope on no chord".into()))?;
+        let d = f64::from(chord.direction);
+        // Through: slipping all over in the chord's direction (its end); back: the other way,
+        // as at its start (the end of the other direction's chord).
+        let slipping = &self.chord_shapes()?[chord_index(if through { d } else { -d })].slipping;
+        for i in 0..self.sheaves.len() {
+            st.alpha_fixed[i] = st.alpha(i, psi);
+        }
+        st.copy_scaled(slipping, 1.0);
+        Ok(())
+    }
+
+    /// The rope on a chord, from scratch (for [`ChordShape::on_chord`]): every sheave at
+    /// `alpha = s psi + t psi_turn`, the segments' tensions that follow, no stick limit, and
+    /// the chord's two ends as guards.
+    fn chord_state(&self, s: &[f64], t: &[f64], lambda: f64, chord: Chord) -> Result<RopeState, LinearError> {
+        let n = self.sheaves.len();
+        let alpha = (0..n).map(|i| (s[i] + t[i]) * chord.psi_turn).collect();
+        let mut st = self.state(false, self.bearings_at_rest(true), alpha, true)?;
+        st.chord = Some(chord);
+        let taut = st.c1.len() - 1;
+        for i in 0..n {
+            (st.s[i], st.t[i]) = (s[i], t[i] * chord.psi_turn);
+            self.update_limits(&mut st, i, true);
+        }
+        self.update_segments(&mut st, 0, n);
+        // Back to the start: d (psi - psi_turn) >= 0; through: d (lambda psi_turn - psi) >= 0.
+        let d = f64::from(chord.direction);
+        st.set_guard(taut - 2, d, -d * chord.psi_turn);
+        st.set_guard(taut - 1, -d, d * lambda * chord.psi_turn);
+        self.sums_and_levels(&mut st, true);
+        st.touched = None;
+        Ok(st)
+    }
+
+    /// Put this rope on `chord`: its direction's [`ChordShape::on_chord`], scaled to its
+    /// psi_turn (every tension and guard is homogeneous in psi and psi_turn together).
+    fn place_on_chord(&self, st: &mut RopeState, chord: Chord) -> Result<(), LinearError> {
+        let c = chord.psi_turn / self.load_direction();
+        if !(c > 0.0 && c.is_finite()) {
+            return Err(LinearError::Numerical(format!("a chord from psi = {:e} rad, where the rope is slack", chord.psi_turn)));
+        }
+        st.copy_scaled(&self.chord_shapes()?[chord_index(f64::from(chord.direction))].on_chord, c);
+        st.chord = Some(chord);
+        Ok(())
+    }
+
     /// The state for these switch states (angles of stuck sheaves in `alpha_fixed`).
     pub fn state(&self, slack: bool, bearings: Vec<Bearing>, alpha_fixed: Vec<f64>, friction: bool) -> Result<RopeState, LinearError> {
         let (n_seg, n_sh) = (self.segments.len(), self.sheaves.len());
-        let n_guards = n_seg + 2 * n_sh + 1;
+        let n_guards = n_seg + 2 * n_sh + 3;
         let mut st = RopeState {
             slack,
             bearings,
@@ -221,12 +448,15 @@ impl Rope {
             inertia: 0.0,
             damping: 0.0,
             n_slipping: 0,
+            limits_live: true,
             unsettled: false,
             taken_up: false,
             touched: None,
             c1: vec![0.0; n_guards],
             c0: vec![f64::INFINITY; n_guards],
             levels: [NO_LEVELS; 2],
+            bounded_by_levels: [false; 2],
+            chord: None,
         };
         self.refresh(&mut st, friction)?;
         Ok(st)
@@ -245,8 +475,13 @@ impl Rope {
                 st.set_guard(g, 0.0, f64::INFINITY);
             }
             st.set_guard(taut, -self.total_a, 0.0);
+        } else if let Some(chord) = st.chord {
+            // Settled as it is placed.
+            return self.place_on_chord(st, chord);
         } else {
             st.set_guard(taut, 0.0, f64::INFINITY);
+            st.set_guard(taut - 2, 0.0, f64::INFINITY);
+            st.set_guard(taut - 1, 0.0, f64::INFINITY);
             if n == 0 {
                 self.update_segments(st, 0, 0);
             } else {
@@ -317,6 +552,7 @@ impl Rope {
     fn solve(&self, st: &mut RopeState, lo: usize, hi: usize, friction: bool) -> Result<(), LinearError> {
         let n = self.sheaves.len();
         let stuck = |st: &RopeState, j: usize| friction && st.bearings[j] == Bearing::Stuck;
+        st.limits_live = true;
         let mut i = lo;
         while i <= hi {
             if stuck(st, i) {
@@ -459,6 +695,7 @@ impl Rope {
         // A sheave without friction turns freely and is not counted: nothing it does is a
         // switch (a turn of psi sticks none of it).
         st.n_slipping = if friction { (0..st.bearings.len()).filter(|&i| st.bearings[i] != Bearing::Stuck && self.has_friction(i)).count() } else { 0 };
+        st.limits_live = friction && !st.slack && st.chord.is_none() && st.bearings.contains(&Bearing::Stuck);
         if st.slack {
             return;
         }
@@ -467,7 +704,8 @@ impl Rope {
             st.offset += seg.a * st.tau0[j];
         }
         for (i, sh) in self.sheaves.iter().enumerate() {
-            if !friction || st.bearings[i] != Bearing::Stuck {
+            // On a chord every sheave turns with psi.
+            if !friction || st.bearings[i] != Bearing::Stuck || st.chord.is_some() {
                 st.inertia += sh.inertia * st.s[i] * st.s[i];
                 st.damping += sh.damping * st.s[i] * st.s[i];
             }
@@ -476,6 +714,31 @@ impl Rope {
 }
 
 impl RopeState {
+    /// Become `tpl` with psi scaled by `c` > 0 (every offset `t`, `tau0`, `c0`, `offset` and
+    /// level times `c`, every rate as it is), settled, the whole rope touched; `alpha_fixed`
+    /// and `taken_up` stay. Copied into the vectors there are, not cloned: this is every
+    /// turn's work in the chord mode.
+    fn copy_scaled(&mut self, tpl: &RopeState, c: f64) {
+        let scaled = |to: &mut [f64], from: &[f64]| to.iter_mut().zip(from).for_each(|(a, b)| *a = b * c);
+        self.slack = tpl.slack;
+        self.bearings.copy_from_slice(&tpl.bearings);
+        self.s.copy_from_slice(&tpl.s);
+        scaled(&mut self.t, &tpl.t);
+        self.tau.copy_from_slice(&tpl.tau);
+        scaled(&mut self.tau0, &tpl.tau0);
+        self.c1.copy_from_slice(&tpl.c1);
+        scaled(&mut self.c0, &tpl.c0);
+        (self.stiffness, self.offset, self.inertia, self.damping) = (tpl.stiffness, tpl.offset * c, tpl.inertia, tpl.damping);
+        self.n_slipping = tpl.n_slipping;
+        self.limits_live = tpl.limits_live;
+        self.levels = tpl.levels.map(|((up, g_up), (down, g_down))| ((up * c, g_up), (down * c, g_down)));
+        self.bounded_by_levels = tpl.bounded_by_levels;
+        self.unsettled = false;
+        self.chord = tpl.chord;
+        self.touched = None;
+        self.touch(0, self.bearings.len().saturating_sub(1));
+    }
+
     fn touch(&mut self, lo: usize, hi: usize) {
         self.touched = Some(self.touched.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
     }
@@ -491,13 +754,15 @@ impl RopeState {
         self.c0[place] = c0;
     }
 
-    /// The guard at a place (module layout: tensions, stick limits, taut).
+    /// The guard at a place (module layout: tensions, stick limits, chord ends, taut).
     fn guard_at(&self, place: usize) -> Guard {
         let n_seg = self.tau.len();
         if place < n_seg {
             Guard::Tension(place)
         } else if place + 1 == self.c1.len() {
             Guard::Taut
+        } else if place + 3 >= self.c1.len() {
+            Guard::ChordEnd { through: place + 2 == self.c1.len() }
         } else {
             let k = place - n_seg;
             Guard::StickLimit(k / 2, if k.is_multiple_of(2) { 1.0 } else { -1.0 })
@@ -511,7 +776,10 @@ impl RopeState {
         // rising one: level -c0 / c1) among the places in `range`, each kept as the place
         // and the fraction (c0, |c1|) and compared by cross-multiplication, so that a scan
         // divides once per result, not once per guard; (1, 0) stands for no level.
-        let scan = |range: std::ops::Range<usize>| {
+        // A guard that does not move with psi and is negative has no level; `constant`
+        // says there is one (then the levels do not bound where the guards hold).
+        let mut constant = [false; 3];
+        let mut scan = |range: std::ops::Range<usize>, which: usize| {
             let (mut up, mut down) = ((1.0, 0.0, usize::MAX), (1.0, 0.0, usize::MAX));
             for g in range {
                 let (c1, c0) = (self.c1[g], self.c0[g]);
@@ -519,21 +787,26 @@ impl RopeState {
                     if c0 * up.1 < up.0 * -c1 {
                         up = (c0, -c1, g);
                     }
-                } else if c1 > 0.0 && c0 * down.1 < down.0 * c1 {
-                    down = (c0, c1, g);
+                } else if c1 > 0.0 {
+                    if c0 * down.1 < down.0 * c1 {
+                        down = (c0, c1, g);
+                    }
+                } else if c0 < 0.0 {
+                    constant[which] = true;
                 }
             }
             let level = |(num, den, g): (f64, f64, usize), sign: f64| if g == usize::MAX { (sign * f64::INFINITY, g) } else { (sign * num / den, g) };
             (level(up, 1.0), level(down, -1.0))
         };
         // Tension and taut guards are the slack ones.
-        let (limits, tensions, slack) = (scan(n_seg..taut), scan(0..n_seg), scan(taut..taut + 1));
+        let (limits, tensions, slack) = (scan(n_seg..taut, 0), scan(0..n_seg, 1), scan(taut..taut + 1, 2));
         let nearest = |a: ((f64, usize), (f64, usize)), b: ((f64, usize), (f64, usize))| {
             (if b.0 .0 < a.0 .0 { b.0 } else { a.0 }, if b.1 .0 > a.1 .0 { b.1 } else { a.1 })
         };
         let all = nearest(nearest(limits, tensions), slack);
         let named = |(level, g): (f64, usize)| (level, (g != usize::MAX).then(|| self.guard_at(g)));
         self.levels = [all, limits].map(|(up, down)| (named(up), named(down)));
+        self.bounded_by_levels = [!constant.contains(&true), !constant[0]];
     }
 
     /// The first guard (stick limits, then tensions and taut) that is negative at psi, or within its tolerance
@@ -547,7 +820,23 @@ impl RopeState {
     pub fn first_violated(&self, psi: f64, psi_tol: f64, dir: f64, slack: bool, touched_only: bool) -> Option<Guard> {
         let n_seg = self.tau.len();
         let taut = self.c1.len() - 1;
+        // A settled rope's guards hold strictly between its levels: inside them by more than
+        // the tolerance below allows (in psi: psi_tol and 1e-10 of |psi| and the level's
+        // |c0 / c1|, twice that here), none is violated. Most checks (every rope at every
+        // communication point and every other rope's switch) end here.
+        let which = usize::from(!slack);
+        if !self.unsettled && self.bounded_by_levels[which] {
+            let ((up, _), (down, _)) = self.levels[which];
+            let margin = |level: f64| psi_tol + 2e-10 * (psi.abs() + level.abs());
+            if (up == f64::INFINITY || psi < up - margin(up)) && (down == f64::NEG_INFINITY || psi > down + margin(down)) {
+                return None;
+            }
+        }
         let (segs, mut limits) = if touched_only { self.touched_places()? } else { (0..n_seg, n_seg..taut) };
+        if !self.limits_live {
+            // Only a chord's ends can be live among them.
+            limits = limits.start.max(taut - 2)..limits.end;
+        }
         let violated = |g: usize| {
             let (c1, c0) = (self.c1[g], self.c0[g]);
             if c0 == f64::INFINITY {
@@ -565,11 +854,18 @@ impl RopeState {
     }
 
     /// The guard places the sheaves re-solved since the last settle reach: their segments'
-    /// tensions (lo..=hi + 1) and the stick limits of lo - 1..=hi + 1; `None` if none was.
+    /// tensions (lo..=hi + 1) and the stick limits of lo - 1..=hi + 1 (and a chord's ends
+    /// with the last sheave: a chord's refresh touches the whole rope); `None` if none was.
     fn touched_places(&self) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
         let (n_seg, taut) = (self.tau.len(), self.c1.len() - 1);
         let (lo, hi) = self.touched?;
         Some((lo..(hi + 2).min(n_seg), n_seg + 2 * lo.saturating_sub(1)..(n_seg + 2 * (hi + 2)).min(taut)))
+    }
+
+    /// Whether a sheave of it may slip with friction (so turn against its direction): not
+    /// for a settled rope whose every bearing with friction is stuck or on a chord.
+    pub fn may_turn_against(&self) -> bool {
+        self.unsettled || self.n_slipping > 0
     }
 
     /// Whether any sheave of this taut rope is slipping (with friction on).
@@ -680,6 +976,101 @@ mod tests {
         }
     }
 
+    /// One sheave with friction between a segment that stretches with psi (a per radian)
+    /// and one that does not, equal stiffness k, levers -r and +r: slipping either way
+    /// (`sigma`), the balance `-r T0 + r T1 + sigma kappa (T0 + T1) = 0` with
+    /// `T0 = k (a psi - r alpha)`, `T1 = k r alpha` gives `alpha = a psi (r - sigma kappa) / (2 r^2)`.
+    /// After a turn the sheave sticks where it was and slips the other way once the ratio
+    /// `T0 / T1` reaches `(r - sigma kappa) / (r + sigma kappa)` of the other direction,
+    /// which it does at `(r - kappa) / (r + kappa)` times the psi of the turn going down
+    /// and `(r + kappa) / (r - kappa)` going up. One stuck sheave is the whole cascade, so
+    /// the chord is exact: the sheave does not move along it.
+    #[test]
+    fn a_rope_over_one_sheave_chords_where_its_sheave_slips_again_and_holds_it_still() {
+        let (k, a, r, kappa) = (2e6, 3.0, 0.8, 0.02);
+        let segments = vec![
+            RopeSegment { index: 0, k, a, g_prev: 0.0, g_next: -r },
+            RopeSegment { index: 1, k, a: 0.0, g_prev: r, g_next: 0.0 },
+        ];
+        let sheaves = vec![RopeSheave { dof: 1, bearing: 0, kappa, inertia: 10.0, damping: 0.0 }];
+        let rope = Rope::new(segments, sheaves).unwrap();
+        let shapes = rope.chord_shapes().unwrap();
+        let (down, up) = ((r - kappa) / (r + kappa), (r + kappa) / (r - kappa));
+        assert!((shapes[0].lambda - down).abs() < 1e-12 && (shapes[1].lambda - up).abs() < 1e-12, "chords end at {} / {}, by hand {down} / {up}", shapes[0].lambda, shapes[1].lambda);
+        // Slipping all over: the hand-worked angles.
+        for (d, sigma) in [(-1.0, -1.0), (1.0, 1.0)] {
+            let slipping = &shapes[chord_index(d)].slipping;
+            assert_eq!(slipping.bearings, vec![Bearing::Slipping(sigma as i8)]);
+            assert!((slipping.s[0] - a * (r - sigma * kappa) / (2.0 * r * r)).abs() < 1e-12);
+        }
+        // On the chord down from psi = 0.01 the sheave stays where slipping up left it.
+        let psi_turn = 0.01;
+        let mut st = shapes[chord_index(1.0)].slipping.clone();
+        rope.enter_chord(&mut st, psi_turn, -1.0).unwrap();
+        let held = a * psi_turn * (r - kappa) / (2.0 * r * r);
+        for psi in [psi_turn, 0.5 * (1.0 + down) * psi_turn, down * psi_turn] {
+            assert!((st.alpha(0, psi) - held).abs() < 1e-12 * held, "alpha {} at psi {psi}, held at {held}", st.alpha(0, psi));
+            assert!((st.tension(0, psi) - k * (a * psi - r * held)).abs() < 1e-6 && (st.tension(1, psi) - k * r * held).abs() < 1e-6);
+        }
+        assert_eq!(st.bearings, vec![Bearing::Stuck]);
+        // Its two ends are its levels.
+        let ((lv_up, g_up), (lv_down, g_down)) = st.thresholds(false);
+        assert_eq!((g_up, g_down), (Some(Guard::ChordEnd { through: false }), Some(Guard::ChordEnd { through: true })));
+        assert!((lv_up - psi_turn).abs() < 1e-18 && (lv_down - down * psi_turn).abs() < 1e-15);
+    }
+
+    /// A rope reeved as a real one is: from a winch (a ship-fixed segment) over `n` sheaves
+    /// alternately on the ship and the stinger (every segment between them stretching with
+    /// psi, by uneven amounts) to a dead end (ship-fixed again); a sheave turned by alpha
+    /// pays `r alpha` of rope from the segment before it to the one after, so that without
+    /// friction every segment carries the same tension, positive for psi > 0.
+    fn reeved_rope(n: usize) -> Rope {
+        let lever = |i: usize| 0.7 + 0.03 * i as f64;
+        let segments = (0..=n)
+            .map(|j| RopeSegment {
+                index: j,
+                k: 1e6 * (1.0 + 0.2 * (j % 4) as f64),
+                a: if j == 0 || j == n { 0.0 } else { 2.0 + 0.3 * (j % 3) as f64 },
+                g_prev: if j > 0 { lever(j - 1) } else { 0.0 },
+                g_next: if j < n { -lever(j) } else { 0.0 },
+            })
+            .collect();
+        let sheaves = (0..n).map(|i| RopeSheave { dof: i + 1, bearing: i, kappa: 0.01 + 0.002 * i as f64, inertia: 100.0, damping: 10.0 }).collect();
+        Rope::new(segments, sheaves).expect("rope")
+    }
+
+    /// On a rope of nine sheaves the chord is not the cascade, but its ends are the exact
+    /// states: at the turn every tension is the slipping rope's, at the far end the rope
+    /// slipping the other way (solved afresh here); and the rope is homogeneous in psi, so a
+    /// cascade from another psi ends at the same multiple of it.
+    #[test]
+    fn a_chord_starts_and_ends_at_the_exact_states_slipping_all_over() {
+        let rope = reeved_rope(9);
+        let shapes = rope.chord_shapes().unwrap();
+        let load = rope.load_direction();
+        for d in [-1.0, 1.0] {
+            let shape = &shapes[chord_index(d)];
+            let from = &shapes[chord_index(-d)].slipping;
+            let psi_turn = 0.02 * load;
+            let mut st = from.clone();
+            rope.enter_chord(&mut st, psi_turn, d).unwrap();
+            let to = rope.state(false, shape.to.clone(), vec![0.0; 9], true).unwrap();
+            let psi_end = shape.lambda * psi_turn;
+            for j in 0..10 {
+                let scale = from.tension(j, psi_turn).abs();
+                assert!((st.tension(j, psi_turn) - from.tension(j, psi_turn)).abs() < 1e-9 * scale, "d {d}, segment {j} at the turn");
+                assert!((st.tension(j, psi_end) - to.tension(j, psi_end)).abs() < 1e-9 * scale, "d {d}, segment {j} at the far end");
+            }
+            // Homogeneity: the exact cascade from twice the psi ends at twice the psi.
+            let held = rope.state(false, rope.bearings_at_rest(true), from.s.iter().map(|s| s * 2.0 * load).collect(), true).unwrap();
+            let (end, psi) = rope.cascade(held, 2.0 * load, d).unwrap();
+            assert_eq!(end.bearings, shape.to);
+            assert!((psi / (2.0 * load) - shape.lambda).abs() < 1e-12, "{} vs {}", psi / (2.0 * load), shape.lambda);
+            // Loading and unloading chords end on either side of the turn.
+            assert_eq!(shape.lambda > 1.0, d * load > 0.0, "d {d}: lambda {}", shape.lambda);
+        }
+    }
+
     #[test]
     fn a_rope_without_sheaves_has_its_segment_and_no_sheave_touched() {
         let rope = Rope::new(vec![RopeSegment { index: 0, k: 1e6, a: 2.0, g_prev: 0.0, g_next: 0.0 }], Vec::new()).unwrap();
@@ -688,7 +1079,9 @@ mod tests {
         rope.refresh(&mut st, true).unwrap();
         assert_eq!(st.touched_sheaves(), 0..0);
         let (segs, limits) = st.touched_places().unwrap();
-        assert_eq!((segs, limits.is_empty()), (0..1, true));
+        // No stick limit among its guard places, only the (unused) ends of a chord.
+        assert_eq!(segs, 0..1);
+        assert!(limits.clone().all(|g| matches!(st.guard_at(g), Guard::ChordEnd { .. })), "{limits:?}");
         // Below zero elongation its tension guard is violated, and a check of the touched
         // places sees it.
         assert_eq!(st.first_violated(-1e-3, 0.0, -1.0, true, true), Some(Guard::Tension(0)));
