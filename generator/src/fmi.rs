@@ -19,6 +19,7 @@ pub const VR_FRICTION: u32 = 2003;
 pub const VR_EVENT_TOLERANCE: u32 = 2004;
 pub const VR_PEAK_TOLERANCE: u32 = 2005;
 pub const VR_SHEAVE_INERTIA: u32 = 2006;
+pub const VR_FRICTION_CHORD: u32 = 2007;
 /// Default of `event_tolerance` [s] and `peak_tolerance` [N] (`HybridOptions::default`).
 pub const DEFAULT_EVENT_TOLERANCE: f64 = 1e-6;
 pub const DEFAULT_PEAK_TOLERANCE: f64 = 100.0;
@@ -181,6 +182,16 @@ pub fn variables(model: &Model, values: &[f64], damping_index: usize) -> Vec<Fmi
         Some("false".into()),
         "",
         "with slack or friction on: false = quasi-static sheaves (in moment balance, only the stinger dynamic; fast), true = every sheave with its own inertia (the full switching model; slow, for small reevings and checks; docs/hybrid.md)".into(),
+    );
+    push(
+        "friction_chord".into(),
+        VR_FRICTION_CHORD,
+        "parameter",
+        "fixed",
+        "Boolean",
+        Some("false".into()),
+        "",
+        "with friction on and quasi-static sheaves: false = every stick and slip of every bearing located exactly, true = the chord mode (a rope slipping all over that turns goes linearly in psi to slipping all over the other way, exact at both ends; many times faster at roller-bearing friction, approximate in between; docs/hybrid.md)".into(),
     );
     // The declared ranges, so that an importer can check a value before the run.
     let literal = |x: f64| Some(crate::poly::format_number(x));

@@ -520,7 +520,7 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let input = heave_record(dir.path(), 2.0, 5.0);
     let report = dir.path().join("report");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["--slack", "--event-tolerance", "-1e-6"], "--event-tolerance -1e-6: must be positive and finite"),
         (&["--slack", "--event-tolerance", "0"], "--event-tolerance 0: must be positive and finite"),
         (&["--event-tolerance", "inf"], "--event-tolerance inf: must be positive and finite"),
@@ -528,6 +528,7 @@ fn bad_options_are_refused_naming_the_flag_and_nothing_is_written() {
         (&["--friction", "--peak-tolerance", "NaN"], "--peak-tolerance NaN: must be a positive number of newtons"),
         (&["--slack", "--event-tolerance", "0.05"], "--event-tolerance 0.05: must be at most 0.01 s"),
         (&["--friction", "--sheave-inertia", "--event-tolerance", "1e-20"], "--event-tolerance 1e-20: must be at least 1e-9 s"),
+        (&["--friction", "--sheave-inertia", "--friction-chord"], "--friction-chord is a mode of the quasi-static sheaves"),
     ];
     // A record sampled at 200 Hz: the largest tolerance is more than its step.
     let fine_dir = tempfile::tempdir().unwrap();
@@ -615,6 +616,39 @@ fn friction_is_reported_with_either_sheave_model_and_a_refused_run_leaves_no_rep
         let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).filter(|n| n.to_string_lossy().starts_with('.')).collect();
         assert!(left.is_empty(), "{command}: scratch left behind: {left:?}");
     }
+}
+
+/// `--friction-chord`: the chord friction mode is what the run says it used (summary.json's
+/// `friction_mode`, "exact" without the flag, null with friction off; the report's note),
+/// and its prediction follows the exact mode's: in a heave that slackens the rope every
+/// wave (2 m at 2.5 rad/s) friction moves the load cell by some 2 kN RMS, the chord mode
+/// misses the exact record by some 26 N (with the rope taut, 0.3 m, friction moves it by 2 N
+/// and the chord mode misses by as much: nothing to tell apart). Without `--friction` the
+/// flag is noted as having no effect.
+#[test]
+fn the_chord_friction_mode_is_reported_and_follows_the_exact_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let (moving, reeving) = (heave_record(dir.path(), 2.0, 20.0), reeving());
+    let run = |name: &str, flags: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["run", s(&reeving), s(&moving), "--report", s(&out), "--slack"];
+        args.extend_from_slice(flags);
+        let (code, _, err) = hangoff(&args);
+        assert_eq!(code, Some(0), "{args:?}: {err}");
+        (json(&out.join("summary.json"))["switching"].clone(), column(&out.join("predictions.csv"), "fl_load_cell_main"), std::fs::read_to_string(out.join("index.html")).unwrap(), err)
+    };
+    let (none, fl_none, _, _) = run("none", &[]);
+    let (exact, fl_exact, html_exact, _) = run("exact", &["--friction"]);
+    let (chord, fl_chord, html_chord, _) = run("chord", &["--friction", "--friction-chord"]);
+    assert_eq!((none["friction_mode"].clone(), exact["friction_mode"].as_str(), chord["friction_mode"].as_str()), (Value::Null, Some("exact"), Some("chord")));
+    assert!(html_exact.contains("every stick and slip located exactly") && html_chord.contains("in the chord mode (--friction-chord"));
+    let rms = |a: &[f64], b: &[f64]| (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+    let (effect, miss) = (rms(&fl_exact, &fl_none), rms(&fl_chord, &fl_exact));
+    eprintln!("friction moves the load cell by {effect:.1} N RMS, the chord mode misses by {miss:.1} N");
+    assert!(effect > 0.0 && miss < 0.5 * effect, "friction's effect {effect} N RMS, the chord mode's miss {miss} N");
+    let (without, _, _, err) = run("chord_without_friction", &["--friction-chord"]);
+    assert!(err.contains("note: --friction-chord has no effect without --friction"), "{err}");
+    assert_eq!(without["friction_mode"], Value::Null);
 }
 
 /// `hangoff study --slack` carries the same slack events as `hangoff run --slack` on the

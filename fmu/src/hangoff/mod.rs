@@ -13,7 +13,8 @@
 //!   `integrator` (0 automatic, 1 direct, 2 modal), vr 2002/2003 `slack`/`friction`
 //!   (Boolean, default false), vr 2004/2005 `event_tolerance` [s] / `peak_tolerance` [N],
 //!   vr 2006 `sheave_inertia` (Boolean: the full switching model instead of quasi-static
-//!   sheaves);
+//!   sheaves), vr 2007 `friction_chord` (Boolean: the chord friction mode of the
+//!   quasi-static sheaves);
 //! - outputs after `min_tension`: `peak_tension` [N] (Real), `slack_segments` (Integer)
 //!   and `any_slack` (Boolean).
 //!
@@ -79,6 +80,7 @@ pub const VR_FRICTION: u32 = 2003;
 pub const VR_EVENT_TOLERANCE: u32 = 2004;
 pub const VR_PEAK_TOLERANCE: u32 = 2005;
 pub const VR_SHEAVE_INERTIA: u32 = 2006;
+pub const VR_FRICTION_CHORD: u32 = 2007;
 
 /// The generated items of one vessel (docs/generated-code.md), gathered for the runtime.
 #[derive(Clone, Copy)]
@@ -119,6 +121,7 @@ enum Role {
     EventTolerance,
     PeakTolerance,
     SheaveInertia,
+    FrictionChord,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -222,6 +225,7 @@ impl<S: VesselSpec> HangoffModel<S> {
                 VR_EVENT_TOLERANCE => Role::EventTolerance,
                 VR_PEAK_TOLERANCE => Role::PeakTolerance,
                 VR_SHEAVE_INERTIA => Role::SheaveInertia,
+                VR_FRICTION_CHORD => Role::FrictionChord,
                 vr => panic!("variable {} has value reference {vr}, outside the layout of docs/generated-code.md", v.name),
             })
             .collect()
@@ -757,6 +761,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             Role::Slack => self.switching.slack,
             Role::Friction => self.switching.friction,
             Role::SheaveInertia => self.switching.sheave_inertia,
+            Role::FrictionChord => self.switching.friction_chord,
             Role::AnySlack => self.n_slack > 0,
             r => unreachable!("{r:?} is not a Boolean variable"),
         }
@@ -801,7 +806,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
     fn check_boolean(&self, var: usize, _value: bool) -> Result<(), String> {
         match self.roles[var] {
             // Either value is an option setting.
-            Role::Slack | Role::Friction | Role::SheaveInertia => Ok(()),
+            Role::Slack | Role::Friction | Role::SheaveInertia | Role::FrictionChord => Ok(()),
             r => Err(format!("{r:?} is not a Boolean parameter")),
         }
     }
@@ -811,6 +816,7 @@ impl<S: VesselSpec> CoSimModel for HangoffModel<S> {
             Role::Slack => self.switching.slack = value,
             Role::Friction => self.switching.friction = value,
             Role::SheaveInertia => self.switching.sheave_inertia = value,
+            Role::FrictionChord => self.switching.friction_chord = value,
             r => unreachable!("{r:?} cannot be set as Boolean"),
         }
         self.invalidate();

@@ -28,8 +28,8 @@ impl Bytes {
     }
 }
 
-/// 4: the switching options (the `slack`, `friction` and `sheave_inertia` switches as i32
-/// 0 / 1) and the switching model's state: the full model's (q, qd, pattern) or the
+/// 4: the switching options (the `slack`, `friction`, `sheave_inertia` and `friction_chord`
+/// switches as i32 0 / 1) and the switching model's state: the full model's (q, qd, pattern) or the
 /// quasi-static model's (phi, phi', rope and bearing states, held sheave angles, each
 /// rope's chord: direction 0 / 1 / -1 and start), and peak_tension. Earlier versions (3:
 /// no chords) are refused.
@@ -95,6 +95,7 @@ impl<S: VesselSpec> HangoffModel<S> {
         b.i32(self.switching.slack as i32);
         b.i32(self.switching.friction as i32);
         b.i32(self.switching.sheave_inertia as i32);
+        b.i32(self.switching.friction_chord as i32);
         b.f64s(&[self.switching.event_tolerance, self.switching.peak_tolerance]);
         b.f64s(&self.u);
         b.f64s(&self.du);
@@ -179,11 +180,12 @@ impl<S: VesselSpec> HangoffModel<S> {
         let slack = switch("slack", c.i32()?)?;
         let friction = switch("friction", c.i32()?)?;
         let sheave_inertia = switch("sheave_inertia", c.i32()?)?;
+        let friction_chord = switch("friction_chord", c.i32()?)?;
         let tolerances = c.f64s()?;
         let [event_tolerance, peak_tolerance] = tolerances[..] else {
             return Err("the state's tolerances have the wrong length".into());
         };
-        let switching = Switching { slack, friction, event_tolerance, peak_tolerance, sheave_inertia };
+        let switching = Switching { slack, friction, event_tolerance, peak_tolerance, sheave_inertia, friction_chord };
         switching.check()?;
         let u = c.f64s()?;
         let du = c.f64s()?;

@@ -1,8 +1,9 @@
-//! The switching model behind the FMU (parameters `slack`, `friction`, `sheave_inertia`):
+//! The switching model behind the FMU (parameters `slack`, `friction`, `sheave_inertia`,
+//! `friction_chord`):
 //! its options, how the contract outputs follow from its segment tensions, and a step
 //! that puts the instance back where it was when it fails.
 
-use hangoff_linear::hybrid::{HybridOptions, Tolerance};
+use hangoff_linear::hybrid::{FrictionMode, HybridOptions, Tolerance};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator};
 use hangoff_linear::{LinearModel, OutputRow};
 use nalgebra::{DMatrix, DVector};
@@ -11,7 +12,8 @@ use super::{linear_error, HangoffModel, VesselSpec, N_INPUTS};
 use crate::fmi2::ModelError;
 
 /// The switching-model options (parameters `slack`, `friction`, `event_tolerance` [s],
-/// `peak_tolerance` [N], `sheave_inertia`); both switches off is the linear model.
+/// `peak_tolerance` [N], `sheave_inertia`, `friction_chord`); `slack` and `friction` off is
+/// the linear model.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Switching {
     pub(super) slack: bool,
@@ -20,10 +22,12 @@ pub(super) struct Switching {
     pub(super) peak_tolerance: f64,
     /// The full switching model (every sheave's inertia) instead of quasi-static sheaves.
     pub(super) sheave_inertia: bool,
+    /// The chord friction mode (`FrictionMode::Chord`) instead of the exact one.
+    pub(super) friction_chord: bool,
 }
 
 impl Switching {
-    pub(super) const DEFAULT: Switching = Switching { slack: false, friction: false, event_tolerance: 1e-6, peak_tolerance: 100.0, sheave_inertia: false };
+    pub(super) const DEFAULT: Switching = Switching { slack: false, friction: false, event_tolerance: 1e-6, peak_tolerance: 100.0, sheave_inertia: false, friction_chord: false };
 
     pub(super) fn sheave_model(&self) -> SheaveModel {
         if self.sheave_inertia {
@@ -41,6 +45,7 @@ impl Switching {
         self.slack == o.slack
             && self.friction == o.friction
             && self.sheave_inertia == o.sheave_inertia
+            && self.friction_chord == o.friction_chord
             && self.event_tolerance.to_bits() == o.event_tolerance.to_bits()
             && self.peak_tolerance.to_bits() == o.peak_tolerance.to_bits()
     }
@@ -51,6 +56,7 @@ impl Switching {
             friction: self.friction,
             time_tolerance: self.event_tolerance,
             peak_tolerance: self.peak_tolerance,
+            friction_mode: if self.friction_chord { FrictionMode::Chord } else { FrictionMode::Exact },
             ..HybridOptions::default()
         }
     }

@@ -384,8 +384,8 @@ fn snapshots_of_previous_versions_are_refused() {
 }
 
 /// The Boolean switches are saved as i32 0/1 after damping_model and integrator
-/// (slack, friction, sheave_inertia), round-trip with the state of the sheave model in
-/// use, and a saved flag other than 0 and 1 is refused naming the switch.
+/// (slack, friction, sheave_inertia, friction_chord), round-trip with the state of the
+/// sheave model in use, and a saved flag other than 0 and 1 is refused naming the switch.
 #[test]
 fn snapshots_keep_the_switches_and_the_sheave_model() {
     for inertia in [false, true] {
@@ -393,7 +393,7 @@ fn snapshots_keep_the_switches_and_the_sheave_model() {
         let snap = a.snapshot();
         // version, phase, the parameters (u32 count + f64s), damping_model, integrator.
         let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4;
-        assert_eq!(&snap[at..at + 12], &[1, 0, 0, 0, 0, 0, 0, 0, u8::from(inertia), 0, 0, 0], "slack, friction, sheave_inertia as i32");
+        assert_eq!(&snap[at..at + 16], &[1, 0, 0, 0, 0, 0, 0, 0, u8::from(inertia), 0, 0, 0, 0, 0, 0, 0], "slack, friction, sheave_inertia, friction_chord as i32");
         let mut b = Fmu::new();
         b.restore(&snap).unwrap();
         assert!(b.get_boolean(var("slack")) && !b.get_boolean(var("friction")));
@@ -404,6 +404,47 @@ fn snapshots_keep_the_switches_and_the_sheave_model() {
         bad[at + 4] = 2;
         let e = Fmu::new().restore(&bad).unwrap_err();
         assert!(e.contains("friction = 2 in the saved state: must be 0 (false) or 1 (true)"), "{e}");
+        bad[at + 4] = 0;
+        bad[at + 12] = 7;
+        let e = Fmu::new().restore(&bad).unwrap_err();
+        assert!(e.contains("friction_chord = 7 in the saved state"), "{e}");
+    }
+}
+
+/// `friction_chord` runs the chord friction mode: with slack and friction on, the drive's
+/// record puts ropes on chords (the saved state says so; never in the exact mode), its
+/// switches come at far fewer instants, and a state saved on a chord, restored into
+/// another instance, continues bit for bit (with the switch saved along).
+#[test]
+fn friction_chord_runs_the_chord_mode_and_a_state_on_a_chord_continues_bit_for_bit() {
+    let on_chord = |m: &Fmu| matches!(m.switching_state(), Some(SwitchingState::QuasiStatic(st)) if st.rope_chord.iter().any(Option::is_some));
+    let run = |chord: bool| {
+        let mut m = started(&[("slack", true), ("friction", true), ("friction_chord", chord)], &[]);
+        let (mut instants, mut chorded, mut saved) = (0, false, None);
+        for k in 0..120 {
+            drive(&mut m, k);
+            let ev = m.last_events().unwrap();
+            instants += ev.windows(2).filter(|w| w[1].time != w[0].time).count() + usize::from(!ev.is_empty());
+            chorded |= on_chord(&m);
+            if saved.is_none() && on_chord(&m) {
+                saved = Some((k + 1, m.snapshot()));
+            }
+        }
+        (instants, chorded, saved)
+    };
+    let (exact, exact_chorded, _) = run(false);
+    let (chord, chorded, saved) = run(true);
+    eprintln!("switches at {exact} instants exact, {chord} in the chord mode");
+    assert!(!exact_chorded && chorded, "chords in the chord mode only");
+    assert!(chord * 2 < exact, "switches at {chord} instants on chords, {exact} exact");
+    let (at, snap) = saved.expect("a state on a chord");
+    let (mut a, mut b) = (Fmu::new(), Fmu::new());
+    a.restore(&snap).unwrap();
+    b.restore(&snap).unwrap();
+    assert!(b.get_boolean(var("friction_chord")) && on_chord(&b));
+    let outs = outputs();
+    for k in at..at + 20 {
+        step_both_alike(&mut a, &mut b, k, &outs);
     }
 }
 

@@ -134,6 +134,12 @@ pub struct SwitchingArgs {
     /// slow, for small reevings and checks) instead of quasi-static sheaves.
     #[arg(long)]
     pub sheave_inertia: bool,
+    /// With --friction: the chord friction mode, many times faster at roller-bearing
+    /// friction: a rope slipping all over that turns goes linearly to slipping all over
+    /// the other way (exact at both ends) instead of through every stick and slip
+    /// (docs/hybrid.md gives its accuracy).
+    #[arg(long)]
+    pub friction_chord: bool,
 }
 
 impl SwitchingArgs {
@@ -145,6 +151,7 @@ impl SwitchingArgs {
             event_tolerance: self.event_tolerance,
             peak_tolerance: self.peak_tolerance,
             sheave_inertia: self.sheave_inertia,
+            friction_chord: self.friction_chord,
             ..SwitchingOptions::default()
         };
         o.check()?;
@@ -167,6 +174,9 @@ impl SwitchingArgs {
         } else if o.on() && !o.sheave_inertia && o.peak_tolerance != d.peak_tolerance {
             // Quasi-static sheaves take the largest tension between switches exactly.
             eprintln!("note: --peak-tolerance has no effect with quasi-static sheaves (their peaks are exact); it is the peak search's of --sheave-inertia");
+        }
+        if o.friction_chord && !o.friction {
+            eprintln!("note: --friction-chord has no effect without --friction");
         }
         Ok(o)
     }

@@ -37,7 +37,7 @@ use std::collections::BTreeSet;
 
 use anyhow::{anyhow, bail, Context, Result};
 use hangoff_generator::model::Cable;
-use hangoff_linear::hybrid::{check_tolerances, EventKind, HybridOptions, Tolerance, SHORTEST_PIECE_TOLERANCES};
+use hangoff_linear::hybrid::{check_tolerances, EventKind, FrictionMode, HybridOptions, Tolerance, SHORTEST_PIECE_TOLERANCES};
 use hangoff_linear::switching::{SheaveModel, SwitchingPropagator, SwitchingState};
 use hangoff_linear::LinearError;
 use hangoff_linear::{LinearModel, OutputRow};
@@ -64,6 +64,10 @@ pub struct SwitchingOptions {
     /// The full switching model (every sheave's inertia, `--sheave-inertia`) instead of
     /// quasi-static sheaves (docs/hybrid.md).
     pub sheave_inertia: bool,
+    /// With friction and quasi-static sheaves: the chord friction mode
+    /// (`--friction-chord`, `FrictionMode::Chord`, docs/hybrid.md) instead of every stick
+    /// and slip located exactly.
+    pub friction_chord: bool,
 }
 
 impl Default for SwitchingOptions {
@@ -77,6 +81,7 @@ impl Default for SwitchingOptions {
             peak_tolerance: d.peak_tolerance,
             max_events_per_step: d.max_events_per_step,
             sheave_inertia: false,
+            friction_chord: false,
         }
     }
 }
@@ -98,6 +103,9 @@ impl SwitchingOptions {
         if self.max_events_per_step == 0 {
             bail!("the largest number of switches in one step must be at least 1");
         }
+        if self.friction_chord && self.sheave_inertia {
+            bail!("--friction-chord is a mode of the quasi-static sheaves; the full switching model (--sheave-inertia) follows friction exactly: give one of the two");
+        }
         Ok(())
     }
 
@@ -105,7 +113,8 @@ impl SwitchingOptions {
     pub fn describe(&self) -> String {
         let on = |b: bool| if b { "on" } else { "off" };
         let sheaves = if self.sheave_inertia { "sheave inertia" } else { "quasi-static sheaves" };
-        format!("slack {}, friction {}, {sheaves}", on(self.slack), on(self.friction))
+        let chord = if self.friction && self.friction_chord { " (chord mode)" } else { "" };
+        format!("slack {}, friction {}{chord}, {sheaves}", on(self.slack), on(self.friction))
     }
 
     fn sheave_model(&self) -> SheaveModel {
@@ -123,6 +132,7 @@ impl SwitchingOptions {
             time_tolerance: self.event_tolerance,
             peak_tolerance: self.peak_tolerance,
             max_events_per_step: self.max_events_per_step,
+            friction_mode: if self.friction_chord { FrictionMode::Chord } else { FrictionMode::Exact },
             ..HybridOptions::default()
         }
     }
@@ -828,6 +838,9 @@ pub struct SwitchingSummary {
     pub largest_snap_peak_event_start_s: Option<f64>,
     /// The full switching model (every sheave's inertia) rather than quasi-static sheaves.
     pub sheave_inertia: bool,
+    /// How friction was followed: "exact" or "chord" (`--friction-chord`); None with
+    /// friction off.
+    pub friction_mode: Option<String>,
     pub events: Vec<SlackEvent>,
 }
 
@@ -858,6 +871,7 @@ impl SwitchingRun {
             largest_snap_peak_n: largest.and_then(|e| e.snap_peak_n),
             largest_snap_peak_event_start_s: largest.map(|e| e.start_s),
             sheave_inertia: self.options.sheave_inertia,
+            friction_mode: self.options.friction.then(|| if self.options.friction_chord { "chord" } else { "exact" }.to_string()),
             events: self.slack_events.clone(),
         }
     }

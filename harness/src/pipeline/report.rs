@@ -169,9 +169,14 @@ pub fn add_switching_section(report: &mut Report, sw: &SwitchingRun, t0: f64, dt
     let span = sw.t_end - sw.t_start;
     if sw.options.friction {
         report.note(format!(
-            "Bearing friction on (--friction; thesis eq. 7.51-7.53, with the reeving's friction coefficient {} and bore diameter {} m): {stick} stick and {slip} slip switches of the sheave bearings over the record.",
+            "Bearing friction on (--friction; thesis eq. 7.51-7.53, with the reeving's friction coefficient {} and bore diameter {} m){}: {stick} stick and {slip} slip switches of the sheave bearings over the record.",
             sw.friction_coefficient,
-            sw.bore_diameter_m
+            sw.bore_diameter_m,
+            if sw.options.friction_chord {
+                ", in the chord mode (--friction-chord: a rope slipping all over that turns goes linearly in psi to slipping all over the other way, exact at both ends and approximate in between; docs/hybrid.md)"
+            } else {
+                ", every stick and slip located exactly"
+            }
         ));
     }
     if !sw.options.slack {
