@@ -7,7 +7,8 @@
 //!
 //! A variant reads only the load cells and `total_force` (no `phi`, no `min_tension`), and
 //! "set-up only" times instantiation, initialisation and freeing without any step. The
-//! "slack" and "slack+friction" cases switch those options on (quasi-static sheaves, the
+//! "slack", "slack+friction" and "slack+fr.chord" (friction in the chord mode,
+//! `friction_chord`) cases switch those options on (quasi-static sheaves, the
 //! default damping model) in a JONSWAP seaway that slackens Audacia's ropes again and
 //! again (`hangoff_linear::synthetic::JonswapSea`, Tp 9 s, heave 1.6 m and pitch 1.6
 //! degrees standard deviation: issue 7's benchmark through the FMI layer).
@@ -72,6 +73,7 @@ struct Setup {
     integrator_vr: u32,
     slack_vr: u32,
     friction_vr: u32,
+    friction_chord_vr: u32,
 }
 
 fn setup() -> Setup {
@@ -110,6 +112,7 @@ fn setup() -> Setup {
         integrator_vr: vr("integrator"),
         slack_vr: vr("slack"),
         friction_vr: vr("friction"),
+        friction_chord_vr: vr("friction_chord"),
     }
 }
 
@@ -126,6 +129,8 @@ enum Options {
     Linear,
     Slack,
     SlackFriction,
+    /// Slack and friction in the chord friction mode (`friction_chord`).
+    SlackFrictionChord,
 }
 
 /// Which outputs the master reads after each step.
@@ -232,8 +237,11 @@ fn run(
         if options != Options::Linear {
             assert_eq!(fmi::fmi2SetBoolean(c, &s.slack_vr, 1, on.as_ptr()), Status::Ok);
         }
-        if options == Options::SlackFriction {
+        if matches!(options, Options::SlackFriction | Options::SlackFrictionChord) {
             assert_eq!(fmi::fmi2SetBoolean(c, &s.friction_vr, 1, on.as_ptr()), Status::Ok);
+        }
+        if options == Options::SlackFrictionChord {
+            assert_eq!(fmi::fmi2SetBoolean(c, &s.friction_chord_vr, 1, on.as_ptr()), Status::Ok);
         }
         assert_eq!(
             fmi::fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, DURATION),
@@ -298,6 +306,7 @@ fn main() {
         ("-", 1.0, "direct (1)", modal, 1, Reads::SetupOnly, "set-up only", Options::Linear),
         ("1.0 s", 1.0, "slack", default_damping, 0, Reads::All, "all", Options::Slack),
         ("1.0 s", 1.0, "slack+friction", default_damping, 0, Reads::All, "all", Options::SlackFriction),
+        ("1.0 s", 1.0, "slack+fr.chord", default_damping, 0, Reads::All, "all", Options::SlackFrictionChord),
     ];
     let name = |label: &str, integ: &str, reads: &str| format!("{label} {integ} {reads}");
     let filter = filter();

@@ -411,6 +411,22 @@ fn snapshots_keep_the_switches_and_the_sheave_model() {
     }
 }
 
+/// `friction_chord` with `sheave_inertia` is refused at fmi2ExitInitializationMode with
+/// why (the full model follows friction exactly); the instance takes the quasi-static
+/// sheaves after it.
+#[test]
+fn friction_chord_with_sheave_inertia_is_refused_at_exit_initialization() {
+    let mut m = Fmu::new();
+    for n in ["slack", "friction", "sheave_inertia", "friction_chord"] {
+        m.set_boolean(var(n), true);
+    }
+    m.enter_initialization(&Experiment::default()).unwrap();
+    let e = m.exit_initialization().unwrap_err();
+    assert!(e.message.contains("the chord friction mode: it needs quasi-static sheaves"), "{}", e.message);
+    m.set_boolean(var("sheave_inertia"), false);
+    m.exit_initialization().unwrap();
+}
+
 /// `friction_chord` runs the chord friction mode: with slack and friction on, the drive's
 /// record puts ropes on chords (the saved state says so; never in the exact mode), its
 /// switches come at far fewer instants, and a state saved on a chord, restored into
