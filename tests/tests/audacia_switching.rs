@@ -192,6 +192,13 @@ fn plain_bearing_friction_without_slack_stops_inside_the_step_and_says_why() {
 /// `u` of the present time: a stuck one within its limit and not turning, a slipping one at
 /// its limit and turning its way; returns how many were stuck and how many slipping.
 fn obeys_coulomb(model: &LinearModel, p: &QuasiStaticPropagator, u: &[f64; 9], what: &str) -> (usize, usize) {
+    obeys_coulomb_off_chords(model, p, u, &vec![false; model.segments.len()], what)
+}
+
+/// [`obeys_coulomb`] where the segments marked `on_chord` belong to ropes on a chord (the
+/// chord friction mode): their sheaves, reported stuck, move along the chord, so only the
+/// limit is checked for them.
+fn obeys_coulomb_off_chords(model: &LinearModel, p: &QuasiStaticPropagator, u: &[f64; 9], on_chord: &[bool], what: &str) -> (usize, usize) {
     let (tension, slack, qd, state) = (p.tensions(u), p.slack_segments(), p.qd(), p.state());
     let (mut stuck, mut slipping) = (0, 0);
     for (contact, bearing) in model.sheave_contacts.iter().zip(&state.bearings) {
@@ -212,7 +219,9 @@ fn obeys_coulomb(model: &LinearModel, p: &QuasiStaticPropagator, u: &[f64; 9], w
             Bearing::Stuck => {
                 stuck += 1;
                 assert!(lambda.abs() <= kappa * n + tol, "{what}: sheave {} stuck with moment {lambda} N m beyond kappa N = {}", contact.dof, kappa * n);
-                assert_eq!(qd[contact.dof], 0.0, "{what}: a stuck sheave does not turn");
+                if !on_chord[sa] {
+                    assert_eq!(qd[contact.dof], 0.0, "{what}: a stuck sheave does not turn");
+                }
             }
             Bearing::Slipping(sigma) => {
                 slipping += 1;
@@ -268,5 +277,61 @@ fn every_bearing_obeys_coulomb_across_reevings_seas_and_frictions_at_either_tole
                 assert!((coarse_peak - peak).abs() <= 0.03 * peak, "{coarse}: peak {coarse_peak} N, {peak} N at the default tolerance");
             }
         }
+    }
+}
+
+/// The chord friction mode (`FrictionMode::Chord`) through the bench's 3 hours on both
+/// parameter sets at the thesis's roller-bearing friction: every step runs and ropes go
+/// onto chords; at every communication point every bearing is within its friction limit
+/// (a sheave on a chord moves between two states at their limits, and so stays within
+/// them: `|lambda| <= kappa N` along it by the triangle inequality) and those of a rope off a
+/// chord obey Coulomb's law as in the exact mode; and a segment's standard deviation over
+/// the record moves from the exact mode's by less than half of what friction moves it
+/// (measured: 0.00 % against 0.11 % on `base`, 1.6 % against 11.9 % on `adjusted`;
+/// docs/hybrid.md).
+#[test]
+fn the_chord_mode_runs_three_hours_within_the_friction_limits_on_both_parameter_sets() {
+    use hangoff_linear::hybrid::FrictionMode;
+    let reeving = Reeving::load(&hangoff_tests::vessel("audacia.toml")).expect("vessels/audacia.toml");
+    let sea = sea(1.0);
+    for set in ["base", "adjusted"] {
+        let model = linear_model(&reeving, Some(set), None);
+        let rope_segments = QuasiStaticModel::new(&HybridModel::from_linear(&model).unwrap()).unwrap().rope_segments();
+        let record = |friction: bool, friction_mode: FrictionMode| {
+            let mut p = at_rest(&model, HybridOptions { slack: true, friction, friction_mode, ..Default::default() }, &sea);
+            let (mut tensions, mut chords) = (Vec::new(), 0);
+            for i in 0..3 * 3600 {
+                let (a, du, b) = second(&sea, i);
+                p.step(&a, &du, 1.0).unwrap_or_else(|e| panic!("{set}, {friction_mode:?}, step from {i} s: {e}"));
+                if friction && friction_mode == FrictionMode::Chord {
+                    let mut on_chord = vec![false; model.segments.len()];
+                    for (segments, chord) in rope_segments.iter().zip(p.state().rope_chord) {
+                        chords += usize::from(chord.is_some());
+                        segments.iter().for_each(|&j| on_chord[j] = chord.is_some());
+                    }
+                    obeys_coulomb_off_chords(&model, &p, &b, &on_chord, &format!("{set}, chord mode, {} s", i + 1));
+                }
+                tensions.push(p.tensions(&b));
+            }
+            (tensions, chords)
+        };
+        let std_of = |rec: &[Vec<f64>]| -> Vec<f64> {
+            let n = rec.len() as f64;
+            (0..rec[0].len())
+                .map(|j| {
+                    let mean = rec.iter().map(|t| t[j]).sum::<f64>() / n;
+                    (rec.iter().map(|t| (t[j] - mean).powi(2)).sum::<f64>() / n).sqrt()
+                })
+                .collect()
+        };
+        let (none, exact, (chord, chords)) = (record(false, FrictionMode::Exact).0, record(true, FrictionMode::Exact).0, record(true, FrictionMode::Chord));
+        // At communication points (a chord of `adjusted`, at 1.57 Hz, lasts a fraction of
+        // a second: 5 755 rope-seconds of 43 200; of `base` 25 160).
+        assert!(chords > 1000, "{set}: ropes on chords at {chords} rope-seconds");
+        let largest_change = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| ((y - x) / x).abs()).fold(0.0, f64::max);
+        let (s_none, s_exact, s_chord) = (std_of(&none), std_of(&exact), std_of(&chord));
+        let (effect, miss) = (largest_change(&s_none, &s_exact), largest_change(&s_exact, &s_chord));
+        eprintln!("{set}: friction moves a segment's standard deviation by up to {:.2} %, the chord mode misses the exact one by {:.2} %; ropes on chords at {chords} rope-seconds", 100.0 * effect, 100.0 * miss);
+        assert!(effect > 0.0 && miss < 0.5 * effect, "{set}: friction's effect on the standard deviations {effect}, the chord mode's miss {miss}");
     }
 }

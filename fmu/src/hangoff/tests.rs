@@ -505,9 +505,9 @@ fn a_saved_state_is_checked_without_restoring_it() {
 #[test]
 fn a_saved_states_bad_tolerances_are_named_in_the_librarys_order() {
     let snap = started(&[("slack", true)], &[]).snapshot();
-    // version, phase, parameters, damping_model, integrator, three switches, the
+    // version, phase, parameters, damping_model, integrator, four switches, the
     // tolerances' count, then event_tolerance and peak_tolerance.
-    let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4 + 12 + 4;
+    let at = 2 + 4 + 8 * crate::generated::PARAMETERS.len() + 4 + 4 + 16 + 4;
     assert_eq!(&snap[at - 4..at], &2u32.to_le_bytes(), "two tolerances");
     let with = |event: f64, peak: f64| {
         let mut s = snap.clone();
