@@ -668,7 +668,8 @@ impl QuasiStaticPropagator {
                     // A rope slipping all over that turns takes its chord instead of the
                     // cascade of sticks and slips (the chord friction mode).
                     let rope = &model.ropes[r];
-                    if self.options.friction_mode == FrictionMode::Chord && dir != 0.0 && rope.full_slip_direction(st) == Some(-dir) {
+                    let full_slip = if self.options.friction_mode == FrictionMode::Chord { rope.full_slip_direction(st) } else { None };
+                    if dir != 0.0 && full_slip == Some(-dir) {
                         rope.enter_chord(&mut self.ropes[r], psi, dir)?;
                         for (i, sh) in rope.sheaves.iter().enumerate() {
                             if rope.has_friction(i) {
@@ -684,7 +685,9 @@ impl QuasiStaticPropagator {
                     // next consistently slipping, and then it does not stop).
                     let range = if only.is_some() { st.touched_sheaves() } else { 0..st.bearings.len() };
                     let turned = |i: &usize| rope.turns_against(st, *i, dir);
-                    let found = if st.may_turn_against() { range.clone().find(turned) } else { None };
+                    // Slipping all over as a chord ends, in the direction psi moves: every
+                    // sheave turns its way (the cascade that found the state checked it).
+                    let found = if st.may_turn_against() && (dir == 0.0 || full_slip != Some(dir)) { range.clone().find(turned) } else { None };
                     if let Some(i) = found {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);

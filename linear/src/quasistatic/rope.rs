@@ -194,6 +194,9 @@ pub(crate) struct RopeState {
     /// over the stick limits of a rope slipping all over or on a chord, where every one is
     /// `0 psi + infinity`.
     limits_live: bool,
+    /// Settled and slipping all over as a chord ends: the direction psi moves in along that
+    /// chord (+1, -1; the chord friction mode only, [`Rope::full_slip_direction`]).
+    full_slip: Option<f64>,
     /// The four sums, `n_slipping` and the levels are out of date ([`Rope::settle`]).
     unsettled: bool,
     /// The sheaves re-solved since the last [`Rope::settle`] (first, last): only their
@@ -362,11 +365,18 @@ impl Rope {
 
     /// The direction psi moves in (+1, -1) if this taut rope slips all over as one of its
     /// chords ends, off a chord (only then does a turn of psi start a chord).
+    /// Settled, as its sums found it; in a cascade, from its bearings.
     pub fn full_slip_direction(&self, st: &RopeState) -> Option<f64> {
-        if st.slack || st.chord.is_some() || !st.may_turn_against() {
+        if !st.unsettled {
+            return st.full_slip;
+        }
+        if st.slack || st.chord.is_some() {
             return None;
         }
-        let shapes = self.chords.get()?.as_ref().ok()?;
+        self.chord_end_of(self.chords.get()?.as_ref().ok()?, st)
+    }
+
+    fn chord_end_of(&self, shapes: &[ChordShape; 2], st: &RopeState) -> Option<f64> {
         [-1.0, 1.0].into_iter().find(|&d| shapes[chord_index(d)].to == st.bearings)
     }
 
@@ -393,6 +403,7 @@ impl Rope {
             st.alpha_fixed[i] = st.alpha(i, psi);
         }
         st.copy_scaled(slipping, 1.0);
+        st.full_slip = Some(if through { d } else { -d });
         Ok(())
     }
 
@@ -449,6 +460,7 @@ impl Rope {
             damping: 0.0,
             n_slipping: 0,
             limits_live: true,
+            full_slip: None,
             unsettled: false,
             taken_up: false,
             touched: None,
@@ -553,6 +565,7 @@ impl Rope {
         let n = self.sheaves.len();
         let stuck = |st: &RopeState, j: usize| friction && st.bearings[j] == Bearing::Stuck;
         st.limits_live = true;
+        st.full_slip = None;
         let mut i = lo;
         while i <= hi {
             if stuck(st, i) {
@@ -696,6 +709,9 @@ impl Rope {
         // switch (a turn of psi sticks none of it).
         st.n_slipping = if friction { (0..st.bearings.len()).filter(|&i| st.bearings[i] != Bearing::Stuck && self.has_friction(i)).count() } else { 0 };
         st.limits_live = friction && !st.slack && st.chord.is_none() && st.bearings.contains(&Bearing::Stuck);
+        // Slipping all over (nothing stuck) as a chord ends; the chords are known only once
+        // set up, so the kept states of the set-up itself have none.
+        st.full_slip = if friction && !st.slack && st.chord.is_none() && !st.limits_live { self.chords.get().and_then(|c| c.as_ref().ok()).and_then(|shapes| self.chord_end_of(shapes, st)) } else { None };
         if st.slack {
             return;
         }
@@ -731,6 +747,7 @@ impl RopeState {
         (self.stiffness, self.offset, self.inertia, self.damping) = (tpl.stiffness, tpl.offset * c, tpl.inertia, tpl.damping);
         self.n_slipping = tpl.n_slipping;
         self.limits_live = tpl.limits_live;
+        self.full_slip = tpl.full_slip;
         self.levels = tpl.levels.map(|((up, g_up), (down, g_down))| ((up * c, g_up), (down * c, g_down)));
         self.bounded_by_levels = tpl.bounded_by_levels;
         self.unsettled = false;
