@@ -349,14 +349,13 @@ impl Rope {
             }
             let ((up, _), (down, _)) = st.thresholds(false);
             let next = if dir > 0.0 { up } else { down };
-            if !next.is_finite() {
-                return Err("after a turn no bearing reaches its friction limit".into());
+            let unloading = dir * start < 0.0;
+            // With psi unloading the rope, no level ahead means one beyond psi = 0: slack first.
+            if (unloading && !next.is_finite()) || (next.is_finite() && (0..st.tau.len()).any(|j| st.tension(j, next) <= 0.0)) {
+                return Err("after a turn the rope unloads to zero tension before every bearing slips the other way: the friction is too large for a chord (the exact mode follows it)".into());
             }
-            if (0..st.tau.len()).any(|j| st.tension(j, next) <= 0.0) {
-                return Err(format!(
-                    "after a turn the rope unloads to zero tension before every bearing slips (at {:.3} of the turn's psi): the friction is too large for a chord; use the exact mode",
-                    next / start
-                ));
+            if !next.is_finite() {
+                return Err("after a turn no bearing reaches its friction limit however far the rope is loaded: the friction is too large for a chord (the exact mode follows it)".into());
             }
             psi = next;
         }
