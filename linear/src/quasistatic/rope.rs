@@ -275,9 +275,10 @@ impl Rope {
     /// cascades at psi of 1 rad in the direction that loads the rope (slack off): from the
     /// frictionless position loaded until every bearing slips, unloaded from there until
     /// every bearing slips the other way, and loaded again (which must end where the first
-    /// did). An error if the rope unloads to zero before every bearing slips (a friction
-    /// so large that a turn does not get through to slipping all over the other way), so
-    /// the mode can be refused at set-up instead of failing in a run.
+    /// did). An error where a turn does not get through to slipping all over the other way
+    /// (the rope unloads to zero tension first, or, stuck after unloading, no bearing slips
+    /// however far it is loaded again: a friction too large for chords), so that the mode
+    /// is refused at set-up instead of failing in a run.
     pub fn chord_shapes(&self) -> Result<&[ChordShape; 2], LinearError> {
         self.chords.get_or_init(|| self.chord_cascades()).as_ref().map_err(|e| LinearError::ChordMode(e.clone()))
     }
@@ -363,8 +364,8 @@ impl Rope {
     }
 
     /// The direction psi moves in (+1, -1) if this taut rope slips all over as one of its
-    /// chords ends, off a chord (only then does a turn of psi start a chord).
-    /// Settled, as its sums found it; in a cascade, from its bearings.
+    /// chords ends, off a chord (only then does a turn of psi start a chord): for a settled
+    /// rope as its sums found it, in a cascade from its bearings.
     pub fn full_slip_direction(&self, st: &RopeState) -> Option<f64> {
         if !st.unsettled {
             return st.full_slip;
