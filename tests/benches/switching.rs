@@ -1,15 +1,18 @@
 //! The switching model (slack ropes, bearing friction) with quasi-static sheaves on the
 //! Audacia reeving (vessels/audacia.toml, 45 DOFs, 48 segments, 4 ropes): a 3-hour record
 //! at 1 s steps in a sea state that slackens the ropes again and again, with slack only
-//! and with slack and friction (issue 7's speed target). Prints the best wall time of
-//! `HANGOFF_BENCH_REPEAT` (default 5) runs, switches and slack events.
+//! and with slack and friction (issue 7's speed target), friction in the exact mode and in
+//! the chord mode (`FrictionMode`, docs/hybrid.md). Prints the best wall time of
+//! `HANGOFF_BENCH_REPEAT` (default 5) runs, switches and slack events, what friction changes
+//! in the record and how far the chord mode is from the exact one.
 //!
 //! `cargo bench -p hangoff-tests --bench switching`. `HANGOFF_BENCH_HOURS` sets the record
 //! length (default 3), `HANGOFF_BENCH_SCALE` scales the sea (default 1), `HANGOFF_BENCH_STEP`
 //! the sampling and communication step [s] (default 1), `HANGOFF_BENCH_TOL` the time
 //! tolerance [s] (default 1e-6), `HANGOFF_BENCH_SET` runs one parameter set only (`base`
 //! or `adjusted`; default both), `HANGOFF_BENCH_FRICTION` the bearings' friction
-//! coefficient (default the reeving's, 0.0011: rolling bearings). Only the steps are timed,
+//! coefficient (default the reeving's, 0.0011: rolling bearings), `HANGOFF_BENCH_FRICTION_MODES`
+//! the friction modes run (`exact,chord` by default; either alone). Only the steps are timed,
 //! not the counting of their events or the recording of the tensions that show what
 //! friction changes.
 //!
@@ -72,7 +75,7 @@ fn main() {
         let q0 = static_equilibrium(&model, &DVector::zeros(9)).expect("static equilibrium");
         // Every segment's tension at every communication point of the last run, without
         // friction and with it: what friction changes.
-        let mut traces: Vec<Vec<Vec<f64>>> = Vec::new();
+        let mut traces: Vec<(bool, FrictionMode, Vec<Vec<f64>>)> = Vec::new();
         for (friction, friction_mode) in [(false, FrictionMode::Exact), (true, FrictionMode::Exact), (true, FrictionMode::Chord)] {
             if friction && !modes.contains(&friction_mode) {
                 continue;
@@ -106,7 +109,7 @@ fn main() {
                     chord_ends = p.chord_ends();
                 }
             }
-            traces.push(trace);
+            traces.push((friction, friction_mode, trace));
             if !chord_ends.is_empty() {
                 let shown: Vec<String> = chord_ends.iter().map(|e| e.map_or("none".into(), |[down, up]| format!("{down:.6} / {up:.6}"))).collect();
                 println!("  chords end at (psi falling / rising, times the psi of the turn), per rope: {}", shown.join(", "));
@@ -119,9 +122,13 @@ fn main() {
                 peak / 1e3
             );
         }
-        if let [without, with, chord] = &traces[..] {
-            println!("  friction's effect on {set}: {}", friction_effect(without, with));
-            println!("  the chord mode against the exact friction on {set}: {}", friction_effect(with, chord));
+        let trace = |friction: bool, mode: FrictionMode| traces.iter().find(|t| t.0 == friction && (!friction || t.1 == mode)).map(|t| &t.2);
+        let (without, exact, chord) = (trace(false, FrictionMode::Exact), trace(true, FrictionMode::Exact), trace(true, FrictionMode::Chord));
+        if let (Some(without), Some(exact)) = (without, exact) {
+            println!("  friction's effect on {set}: {}", friction_effect(without, exact));
+        }
+        if let (Some(exact), Some(chord)) = (exact, chord) {
+            println!("  the chord mode against the exact friction on {set}: {}", friction_effect(exact, chord));
         }
     }
 }
