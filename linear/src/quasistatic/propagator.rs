@@ -512,7 +512,7 @@ impl QuasiStaticPropagator {
                             continue;
                         }
                         // A rope slipping all over that turns takes its chord (`resolve`).
-                        if chords && dir != 0.0 && rope.full_slip_direction(st) == Some(-dir) {
+                        if chords && rope.turns_onto_chord(st, dir) {
                             continue;
                         }
                         for i in 0..st.bearings.len() {
@@ -668,8 +668,8 @@ impl QuasiStaticPropagator {
                     // A rope slipping all over that turns takes its chord instead of the
                     // cascade of sticks and slips (the chord friction mode).
                     let rope = &model.ropes[r];
-                    let full_slip = if self.options.friction_mode == FrictionMode::Chord { rope.full_slip_direction(st) } else { None };
-                    if dir != 0.0 && full_slip == Some(-dir) {
+                    let chords = self.options.friction_mode == FrictionMode::Chord;
+                    if chords && rope.turns_onto_chord(st, dir) {
                         rope.enter_chord(&mut self.ropes[r], psi, dir)?;
                         for (i, sh) in rope.sheaves.iter().enumerate() {
                             if rope.has_friction(i) {
@@ -687,7 +687,8 @@ impl QuasiStaticPropagator {
                     let turned = |i: &usize| rope.turns_against(st, *i, dir);
                     // Slipping all over as a chord ends, in the direction psi moves: every
                     // sheave turns its way (the cascade that found the state checked it).
-                    let found = if st.may_turn_against() && (dir == 0.0 || full_slip != Some(dir)) { range.clone().find(turned) } else { None };
+                    let slips_onward = chords && dir != 0.0 && rope.full_slip_direction(st) == Some(dir);
+                    let found = if st.may_turn_against() && !slips_onward { range.clone().find(turned) } else { None };
                     if let Some(i) = found {
                         let st = &mut self.ropes[r];
                         st.alpha_fixed[i] = st.alpha(i, psi);

@@ -376,6 +376,13 @@ impl Rope {
         self.chord_end_of(self.chords.get()?.as_ref().ok()?, st)
     }
 
+    /// Whether this rope, with psi now moving in `dir` (0 at rest), goes onto a chord: it
+    /// slips all over the other way, as a chord ends (the chord mode's rule for a turn, both
+    /// inside a step and at a communication point).
+    pub fn turns_onto_chord(&self, st: &RopeState, dir: f64) -> bool {
+        dir != 0.0 && self.full_slip_direction(st) == Some(-dir)
+    }
+
     fn chord_end_of(&self, shapes: &[ChordShape; 2], st: &RopeState) -> Option<f64> {
         [-1.0, 1.0].into_iter().find(|&d| shapes[chord_index(d)].to == st.bearings)
     }
